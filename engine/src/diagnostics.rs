@@ -1,0 +1,82 @@
+//! Global diagnostics measured after every step: the `Energy.dat` columns,
+//! total momentum, and what problems add to `summary.json`.
+
+use crate::components::*;
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+use std::collections::BTreeMap;
+
+/// Energies as volume integrals (Σ m q, with dV = m/ρ), comparable with a
+/// grid code's history file (Athena++'s KE and ME columns are ∫ ½ρv² dV, ∫ ½B² dV).
+#[derive(Resource, Clone, Debug, Default)]
+pub struct EnergyReport {
+    pub e_kin: f64,
+    pub e_th: f64,
+    pub e_mag: f64,
+    pub e_kin_y: f64,
+    pub e_mag_y: f64,
+    /// Mean and max over magnetised particles of h|∇·B|/|B|.
+    pub divb_mean: f64,
+    pub divb_max: f64,
+    /// Σ m v.
+    pub momentum: DVec3,
+    /// Further energy terms plugins add during `Diagnostics` (e.g. E_grav);
+    /// they enter E_tot and get their own Energy.dat columns.
+    pub extra: Vec<(&'static str, f64)>,
+}
+
+impl EnergyReport {
+    pub fn e_tot(&self) -> f64 {
+        self.e_kin + self.e_th + self.e_mag + self.extra.iter().map(|e| e.1).sum::<f64>()
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.e_tot().is_finite() && self.momentum.is_finite()
+    }
+}
+
+/// Extra `summary.json` entries, filled by problems in the `Finalize` schedule.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct SummaryExtras(pub BTreeMap<String, serde_json::Value>);
+
+/// Sums in row order (fixed for a given setup), so the figures do not depend
+/// on the thread count.
+pub fn measure_energies(
+    q: Query<(
+        &Mass,
+        &Velocity,
+        &InternalEnergy,
+        &MagneticField,
+        &Density,
+        &SmoothingLength,
+        &DivergenceB,
+    )>,
+    mut report: ResMut<EnergyReport>,
+) {
+    let mut r = EnergyReport::default();
+    let mut n_mag = 0usize;
+    let mut divb_sum = 0.0;
+    for (m, v, u, b, rho, h, divb) in &q {
+        let (m, v, b) = (m.0, v.0, b.0);
+        r.e_kin += 0.5 * m * v.length_squared();
+        r.e_kin_y += 0.5 * m * v.y * v.y;
+        r.e_th += m * u.0;
+        let vol = m / rho.0;
+        r.e_mag += 0.5 * vol * b.length_squared();
+        r.e_mag_y += 0.5 * vol * b.y * b.y;
+        r.momentum += m * v;
+        let bmag = b.length();
+        if bmag > 0.0 {
+            let e = h.0 * divb.0.abs() / bmag;
+            divb_sum += e;
+            r.divb_max = r.divb_max.max(e);
+            n_mag += 1;
+        }
+    }
+    r.divb_mean = if n_mag > 0 {
+        divb_sum / n_mag as f64
+    } else {
+        0.0
+    };
+    *report = r;
+}

@@ -1,0 +1,39 @@
+//! The core of the SPMHD engine: particles as bevy_ecs entities, the ordered
+//! sets of one time step, parameters, kernels, neighbour search, the gathered
+//! particle arrays, the recording and the run loop. It knows no physics scheme
+//! and no problem: those come as plugins (`spmhd_physics`, `spmhd_problems`).
+
+pub mod components;
+pub mod diagnostics;
+pub mod domain;
+pub mod hash;
+pub mod kernels;
+pub mod neighbours;
+pub mod params;
+pub mod particles;
+pub mod plugin;
+pub mod recording;
+pub mod run;
+pub mod schedule;
+pub mod time;
+
+pub use bevy_app;
+pub use bevy_ecs;
+pub use glam;
+
+pub mod prelude {
+    pub use crate::components::*;
+    pub use crate::diagnostics::{EnergyReport, SummaryExtras};
+    pub use crate::domain::Domain;
+    pub use crate::kernels::{Kernel, KernelChoice, KernelEval, KernelKind};
+    pub use crate::params::{Check, ParamSchema, ParamSpec, ParamValue, Params};
+    pub use crate::particles::ParticleArrays;
+    pub use crate::plugin::{KernelEta, RunMetadata};
+    pub use crate::run::{Output, Progress, RunError, RunSummary, SetupError, Silent, Simulation};
+    pub use crate::schedule::{Finalize, Setup, Step, StepSet};
+    pub use crate::time::{SimClock, TimestepLimit, WorkCounters};
+    pub use crate::with_kernel;
+    pub use bevy_app::{App, Plugin};
+    pub use bevy_ecs::prelude::*;
+    pub use glam::DVec3;
+}

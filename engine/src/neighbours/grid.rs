@@ -1,0 +1,190 @@
+use crate::domain::Domain;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Uniform cell grid over the box. Particles are counting-sorted by cell, so
+/// neighbour loops walk contiguous memory. Periodic axes wrap; a search radius
+/// larger than the box visits several images of the same particle, each once.
+#[derive(Clone, Debug, Default)]
+pub struct CellGrid {
+    dim: usize,
+    lo: DVec3,
+    len: DVec3,
+    periodic: [bool; 3],
+    nc: [i64; 3],
+    width: DVec3,
+    /// Sorted particles of cell c are `cell_start[c]..cell_start[c + 1]`.
+    cell_start: Vec<u32>,
+}
+
+const WRAP_BIAS: i64 = 16;
+const WRAP_BITS: u32 = 5;
+
+/// Separation used by every loop: `(x_i − x_j) − shift`, with `shift` the
+/// periodic image offset of j. Evaluated the same way everywhere so that a
+/// pair seen from both sides gives exactly negated vectors.
+#[inline(always)]
+pub fn image_dx(xi: DVec3, xj: DVec3, shift: DVec3) -> DVec3 {
+    (xi - xj) - shift
+}
+
+impl CellGrid {
+    /// Sorts `positions` into cells no narrower than `min_cell`. Returns the
+    /// permutation `perm[sorted] = input index`; the caller reorders its
+    /// arrays with it before searching.
+    pub fn build(domain: &Domain, positions: &[DVec3], min_cell: f64) -> (CellGrid, Vec<u32>) {
+        let len = domain.size();
+        let n = positions.len();
+        // Cap the cell count near the particle count: more cells only cost memory.
+        let max_cells = (4 * n).max(64) as f64;
+        let mut width = min_cell.max(1e-300);
+        let cells = |w: f64| -> [i64; 3] {
+            let mut nc = [1i64; 3];
+            for (a, c) in nc.iter_mut().enumerate().take(domain.dim) {
+                *c = ((len[a] / w).floor() as i64).max(1);
+            }
+            nc
+        };
+        let mut nc = cells(width);
+        while (nc[0] * nc[1] * nc[2]) as f64 > max_cells {
+            width *= 1.25;
+            nc = cells(width);
+        }
+        let mut grid = CellGrid {
+            dim: domain.dim,
+            lo: domain.lo,
+            len,
+            periodic: domain.periodic,
+            nc,
+            width: DVec3::new(
+                len.x / nc[0] as f64,
+                len.y / nc[1] as f64,
+                if domain.dim == 3 {
+                    len.z / nc[2] as f64
+                } else {
+                    f64::INFINITY
+                },
+            ),
+            cell_start: Vec::new(),
+        };
+        let ncell = (nc[0] * nc[1] * nc[2]) as usize;
+        let cell_of: Vec<u32> = positions
+            .par_iter()
+            .map(|&x| grid.cell_index(grid.cell_coord(x)) as u32)
+            .collect();
+        let mut start = vec![0u32; ncell + 1];
+        for &c in &cell_of {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut perm = vec![0u32; n];
+        for (i, &c) in cell_of.iter().enumerate() {
+            perm[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+        grid.cell_start = start;
+        (grid, perm)
+    }
+
+    fn cell_coord(&self, x: DVec3) -> [i64; 3] {
+        let mut c = [0i64; 3];
+        for (a, ca) in c.iter_mut().enumerate().take(self.dim) {
+            let v = ((x[a] - self.lo[a]) / self.width[a]).floor();
+            *ca = (v as i64).clamp(0, self.nc[a] - 1);
+        }
+        c
+    }
+
+    fn cell_index(&self, c: [i64; 3]) -> usize {
+        (c[0] + self.nc[0] * (c[1] + self.nc[1] * c[2])) as usize
+    }
+
+    /// Periodic offset of the image with shift code `code`.
+    #[inline(always)]
+    pub fn shift(&self, code: u16) -> DVec3 {
+        if code == Self::NO_SHIFT {
+            return DVec3::ZERO;
+        }
+        let mask = (1u16 << WRAP_BITS) - 1;
+        let w = |s: u32| ((code >> s) & mask) as i64 - WRAP_BIAS;
+        DVec3::new(
+            w(0) as f64 * self.len.x,
+            w(WRAP_BITS) as f64 * self.len.y,
+            w(2 * WRAP_BITS) as f64 * self.len.z,
+        )
+    }
+
+    /// The code of the unshifted image.
+    pub const NO_SHIFT: u16 =
+        (WRAP_BIAS | (WRAP_BIAS << WRAP_BITS) | (WRAP_BIAS << (2 * WRAP_BITS))) as u16;
+
+    fn encode(w: [i64; 3]) -> u16 {
+        assert!(
+            w.iter().all(|&v| (-WRAP_BIAS..WRAP_BIAS).contains(&v)),
+            "search radius spans more than {WRAP_BIAS} periodic boxes"
+        );
+        ((w[0] + WRAP_BIAS)
+            | ((w[1] + WRAP_BIAS) << WRAP_BITS)
+            | ((w[2] + WRAP_BIAS) << (2 * WRAP_BITS))) as u16
+    }
+
+    /// Calls `f(j, shift_code, dx, r²)` for every particle image j with
+    /// |dx| < radius, dx = image_dx(x, pos[j], shift). `pos` is in sorted order.
+    /// The order of calls is deterministic.
+    #[inline]
+    pub fn for_each_within<F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        radius: f64,
+        mut f: F,
+    ) {
+        let c = self.cell_coord(x);
+        let r2max = radius * radius;
+        let mut range = [(0i64, 0i64); 3];
+        for (a, ra) in range.iter_mut().enumerate() {
+            if a >= self.dim {
+                *ra = (0, 0);
+                continue;
+            }
+            let k = (radius / self.width[a]).ceil() as i64;
+            *ra = if self.periodic[a] {
+                (c[a] - k, c[a] + k)
+            } else {
+                ((c[a] - k).max(0), (c[a] + k).min(self.nc[a] - 1))
+            };
+        }
+        for oz in range[2].0..=range[2].1 {
+            let (cz, wz) = self.wrap_axis(2, oz);
+            for oy in range[1].0..=range[1].1 {
+                let (cy, wy) = self.wrap_axis(1, oy);
+                for ox in range[0].0..=range[0].1 {
+                    let (cx, wx) = self.wrap_axis(0, ox);
+                    let code = Self::encode([wx, wy, wz]);
+                    let shift = self.shift(code);
+                    let cell = self.cell_index([cx, cy, cz]);
+                    let (s, e) = (self.cell_start[cell], self.cell_start[cell + 1]);
+                    for j in s..e {
+                        let dx = image_dx(x, pos[j as usize], shift);
+                        let r2 = dx.length_squared();
+                        if r2 < r2max {
+                            f(j, code, dx, r2);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn wrap_axis(&self, a: usize, cc: i64) -> (i64, i64) {
+        if a < self.dim && self.periodic[a] {
+            (cc.rem_euclid(self.nc[a]), cc.div_euclid(self.nc[a]))
+        } else {
+            (cc, 0)
+        }
+    }
+}

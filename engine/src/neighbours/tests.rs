@@ -1,0 +1,118 @@
+use super::*;
+use crate::domain::Domain;
+use glam::DVec3;
+
+/// Brute-force list of (j, shift) images within `radius`, for comparison.
+fn brute(domain: &Domain, pos: &[DVec3], x: DVec3, radius: f64) -> Vec<(usize, [i64; 3])> {
+    let len = domain.size();
+    let k = |a: usize| {
+        if a < domain.dim && domain.periodic[a] {
+            (radius / len[a]).ceil() as i64 + 1
+        } else {
+            0
+        }
+    };
+    let mut out = Vec::new();
+    for (j, &xj) in pos.iter().enumerate() {
+        for wz in -k(2)..=k(2) {
+            for wy in -k(1)..=k(1) {
+                for wx in -k(0)..=k(0) {
+                    let s = DVec3::new(wx as f64 * len.x, wy as f64 * len.y, wz as f64 * len.z);
+                    if (x - xj - s).length() < radius {
+                        out.push((j, [wx, wy, wz]));
+                    }
+                }
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn pseudo_random_positions(domain: &Domain, n: usize) -> Vec<DVec3> {
+    // A fixed low-discrepancy sequence: reproducible without an RNG.
+    let g = [
+        0.754_877_666_246_692_7,
+        0.569_840_290_998_053_3,
+        0.430_159_709_001_946_7,
+    ];
+    (0..n)
+        .map(|i| {
+            let mut x = domain.lo;
+            for a in 0..domain.dim {
+                x[a] += domain.size()[a] * ((0.5 + g[a] * i as f64) % 1.0);
+            }
+            x
+        })
+        .collect()
+}
+
+#[test]
+fn grid_search_matches_brute_force_with_images() {
+    for (domain, radii) in [
+        (
+            Domain::periodic_box(2, DVec3::ZERO, DVec3::new(1.0, 2.0, 0.0)),
+            vec![0.05, 0.3, 1.3],
+        ),
+        (
+            Domain::periodic_box(3, DVec3::splat(-1.0), DVec3::ONE),
+            vec![0.2, 0.7, 2.5],
+        ),
+        (
+            Domain {
+                periodic: [true, false, false],
+                ..Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE)
+            },
+            vec![0.1, 0.6],
+        ),
+    ] {
+        let pos = pseudo_random_positions(&domain, 300);
+        for &radius in &radii {
+            let (grid, perm) = CellGrid::build(&domain, &pos, 0.15);
+            let sorted: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+            for &x in pos.iter().step_by(17) {
+                let mut found = Vec::new();
+                grid.for_each_within(&sorted, x, radius, |j, code, dx, r2| {
+                    let s = grid.shift(code);
+                    assert_eq!(dx, image_dx(x, sorted[j as usize], s));
+                    assert!((dx.length_squared() - r2).abs() < 1e-15);
+                    let len = domain.size();
+                    let w = [
+                        (s.x / len.x).round() as i64,
+                        (s.y / len.y).round() as i64,
+                        if domain.dim == 3 {
+                            (s.z / len.z).round() as i64
+                        } else {
+                            0
+                        },
+                    ];
+                    found.push((perm[j as usize] as usize, w));
+                });
+                found.sort();
+                assert_eq!(found, brute(&domain, &pos, x, radius), "radius {radius}");
+            }
+        }
+    }
+}
+
+#[test]
+fn pair_list_is_symmetric() {
+    let domain = Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE);
+    let pos = pseudo_random_positions(&domain, 400);
+    let h: Vec<f64> = (0..pos.len())
+        .map(|i| 0.03 + 0.02 * ((i * 7) % 5) as f64)
+        .collect();
+    let (grid, perm) = CellGrid::build(&domain, &pos, 0.1);
+    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+    let sh: Vec<f64> = perm.iter().map(|&p| h[p as usize]).collect();
+    let list = PairList::build(&grid, &sp, &sh, 2.0);
+    for i in 0..sp.len() {
+        for k in list.range(i) {
+            let j = list.neighbours[k] as usize;
+            let back = list.range(j).any(|kk| list.neighbours[kk] as usize == i);
+            assert!(back, "pair ({i},{j}) missing its reverse");
+            let dx = image_dx(sp[i], sp[j], grid.shift(list.images[k]));
+            assert!(dx.length() < 2.0 * sh[i].max(sh[j]));
+        }
+    }
+}

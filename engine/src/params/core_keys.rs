@@ -1,0 +1,72 @@
+use super::schema::{Check, ParamSchema, ParamSpec};
+use super::value::ParamValue::{Float, Int, Str};
+
+/// Kernel numbers accepted by `Hydro.SelectKernelType` (see `kernels`).
+pub const KERNEL_NUMBERS: &[i64] = &[1, 2, 5];
+
+/// The keys the core itself reads: particle count, output, end time, kernel
+/// and smoothing length (seed §2.1.3).
+pub fn declare_core_params(schema: &mut ParamSchema) {
+    schema
+        .declare(
+            ParamSpec::new(
+                "Mode",
+                "NParticles",
+                Int(64),
+                "Particles along the problem's reference axis (see the problem's description); not always the total.",
+            )
+            .check(Check::IntAtLeast(4)),
+        )
+        .declare(
+            ParamSpec::new("IO", "OutDir", Str("runs/run".into()), "Directory for the run's outputs (created if missing).")
+                .check(Check::NonEmptyStr),
+        )
+        .declare(
+            ParamSpec::new("IO", "RunName", Str("run".into()), "Prefix of the output files: RunName.mcap.")
+                .check(Check::NonEmptyStr),
+        )
+        .declare(
+            ParamSpec::new(
+                "IO",
+                "OutputFileNumber",
+                Int(10),
+                "Snapshots written up to TEnd, evenly spaced by TEnd/OutputFileNumber (plus t = 0).",
+            )
+            .check(Check::IntAtLeast(1)),
+        )
+        .declare(
+            ParamSpec::new(
+                "IO",
+                "dNstepOutput",
+                Int(1),
+                "If > 1, write a snapshot every dNstepOutput steps instead of at even times.",
+            )
+            .check(Check::IntAtLeast(1)),
+        )
+        .declare(
+            ParamSpec::new("Time", "TEnd", Float(1.0), "End time of the run (code units).")
+                .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "SelectKernelType",
+                Int(5),
+                "Kernel: 1 = cubic spline (support 2h), 2 = Wendland C2 (2h), 5 = Gaussian exp(-r^2/h^2) (3h).",
+            )
+            .check(Check::IntOneOf(KERNEL_NUMBERS, "1 (cubic spline), 2 (Wendland C2), 5 (Gaussian)")),
+        )
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "KernelEvaluationType",
+                Int(1),
+                "How h is found: 1 = h and rho solved together by Newton iteration (the only choice for SPMHD).",
+            )
+            .check(Check::IntOneOf(&[1], "1 (Newton iteration of h and rho)")),
+        )
+        .declare(
+            ParamSpec::new("Hydro", "KernelEta", Float(1.2), "eta in h = eta (m/rho)^(1/d).")
+                .check(Check::FloatAbove(0.0)),
+        );
+}

@@ -1,0 +1,207 @@
+//! The gathered particle arrays: spatially sorted copies of the components that
+//! neighbour loops read (DESIGN §6–7). The ECS stays the source of truth:
+//! [`gather_particles`] copies in at the start of the rate evaluation,
+//! [`scatter_particles`] writes the results back.
+
+use crate::components::*;
+use crate::domain::Domain;
+use crate::kernels::KernelChoice;
+use crate::neighbours::{CellGrid, PairList};
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+/// Sorted particle columns. Index `s` is the sorted index; loops use it.
+#[derive(Resource, Default)]
+pub struct ParticleArrays {
+    /// Entity of each sorted particle.
+    pub entity: Vec<Entity>,
+    pub id: Vec<u64>,
+    pub mass: Vec<f64>,
+    pub pos: Vec<DVec3>,
+    pub vel: Vec<DVec3>,
+    pub u: Vec<f64>,
+    pub b: Vec<DVec3>,
+    pub psi: Vec<f64>,
+    /// Smoothing length: the guess on gather, the solution after `Density`.
+    pub h: Vec<f64>,
+    pub rho: Vec<f64>,
+    /// Grad-h correction Ω = 1 + (h/(dρ)) ∂ρ/∂h.
+    pub omega: Vec<f64>,
+    pub pressure: Vec<f64>,
+    pub sound_speed: Vec<f64>,
+    pub acc: Vec<DVec3>,
+    pub dudt: Vec<f64>,
+    pub dbdt: Vec<DVec3>,
+    pub dpsidt: Vec<f64>,
+    pub divb: Vec<f64>,
+    pub grid: CellGrid,
+    pub pairs: PairList,
+    /// sorted index of ECS query row r at the last gather.
+    sorted_of_row: Vec<u32>,
+}
+
+impl ParticleArrays {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+}
+
+type GatherData = (
+    Entity,
+    &'static ParticleId,
+    &'static Mass,
+    &'static Position,
+    &'static Velocity,
+    &'static InternalEnergy,
+    &'static MagneticField,
+    &'static Psi,
+    &'static SmoothingLength,
+);
+
+/// Cells at least this many kernel supports of the largest h wide, so a
+/// typical search visits only the adjacent cells even after h grows a little.
+const CELL_MARGIN: f64 = 1.1;
+
+/// One particle's state as the gather query reads it.
+struct Row {
+    entity: Entity,
+    id: u64,
+    mass: f64,
+    pos: DVec3,
+    vel: DVec3,
+    u: f64,
+    b: DVec3,
+    psi: f64,
+    h: f64,
+}
+
+/// Copies the state components into spatially sorted arrays and builds the grid.
+pub fn gather_particles(
+    q: Query<GatherData>,
+    domain: Res<Domain>,
+    kernel: Res<KernelChoice>,
+    mut arr: ResMut<ParticleArrays>,
+) {
+    let rows: Vec<Row> = q
+        .iter()
+        .map(|(entity, id, m, x, v, u, b, psi, h)| Row {
+            entity,
+            id: id.0,
+            mass: m.0,
+            pos: x.0,
+            vel: v.0,
+            u: u.0,
+            b: b.0,
+            psi: psi.0,
+            h: h.0,
+        })
+        .collect();
+    let n = rows.len();
+    let pos_rows: Vec<DVec3> = rows.iter().map(|r| r.pos).collect();
+    let h_max = rows.iter().map(|r| r.h).fold(0.0, f64::max);
+    let (grid, perm) = CellGrid::build(&domain, &pos_rows, kernel.0.radius() * h_max * CELL_MARGIN);
+    let a = &mut *arr;
+    a.grid = grid;
+    fn fill<T>(dst: &mut Vec<T>, perm: &[u32], rows: &[Row], f: impl Fn(&Row) -> T) {
+        dst.clear();
+        dst.extend(perm.iter().map(|&r| f(&rows[r as usize])));
+    }
+    fill(&mut a.entity, &perm, &rows, |r| r.entity);
+    fill(&mut a.id, &perm, &rows, |r| r.id);
+    fill(&mut a.mass, &perm, &rows, |r| r.mass);
+    fill(&mut a.pos, &perm, &rows, |r| r.pos);
+    fill(&mut a.vel, &perm, &rows, |r| r.vel);
+    fill(&mut a.u, &perm, &rows, |r| r.u);
+    fill(&mut a.b, &perm, &rows, |r| r.b);
+    fill(&mut a.psi, &perm, &rows, |r| r.psi);
+    fill(&mut a.h, &perm, &rows, |r| r.h);
+    a.sorted_of_row.resize(n, 0);
+    for (s, &r) in perm.iter().enumerate() {
+        a.sorted_of_row[r as usize] = s as u32;
+    }
+    for v in [
+        &mut a.rho,
+        &mut a.omega,
+        &mut a.pressure,
+        &mut a.sound_speed,
+        &mut a.dudt,
+        &mut a.dpsidt,
+        &mut a.divb,
+    ] {
+        v.clear();
+        v.resize(n, 0.0);
+    }
+    for v in [&mut a.acc, &mut a.dbdt] {
+        v.clear();
+        v.resize(n, DVec3::ZERO);
+    }
+    a.pairs = PairList::default();
+}
+
+/// Builds the pair list from the solved smoothing lengths.
+pub fn build_pair_list(mut arr: ResMut<ParticleArrays>, kernel: Res<KernelChoice>) {
+    let a = &mut *arr;
+    a.pairs = PairList::build(&a.grid, &a.pos, &a.h, kernel.0.radius());
+}
+
+type ScatterData = (
+    Entity,
+    &'static mut SmoothingLength,
+    &'static mut Density,
+    &'static mut Pressure,
+    &'static mut SoundSpeed,
+    &'static mut Acceleration,
+    &'static mut EnergyRate,
+    &'static mut InductionRate,
+    &'static mut PsiRate,
+    &'static mut DivergenceB,
+);
+
+type ScatterRow<'a> = (
+    Entity,
+    Mut<'a, SmoothingLength>,
+    Mut<'a, Density>,
+    Mut<'a, Pressure>,
+    Mut<'a, SoundSpeed>,
+    Mut<'a, Acceleration>,
+    Mut<'a, EnergyRate>,
+    Mut<'a, InductionRate>,
+    Mut<'a, PsiRate>,
+    Mut<'a, DivergenceB>,
+);
+
+/// Writes the rate evaluation's results back into the components.
+pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
+    let write = |s: usize, mut row: ScatterRow| {
+        row.1.0 = arr.h[s];
+        row.2.0 = arr.rho[s];
+        row.3.0 = arr.pressure[s];
+        row.4.0 = arr.sound_speed[s];
+        row.5.0 = arr.acc[s];
+        row.6.0 = arr.dudt[s];
+        row.7.0 = arr.dbdt[s];
+        row.8.0 = arr.dpsidt[s];
+        row.9.0 = arr.divb[s];
+    };
+    // Fast path: the rows come in the order of the gather query (one table).
+    let in_order = q.iter().enumerate().all(|(r, row)| {
+        arr.sorted_of_row
+            .get(r)
+            .is_some_and(|&s| arr.entity[s as usize] == row.0)
+    });
+    if in_order {
+        for (r, row) in q.iter_mut().enumerate() {
+            write(arr.sorted_of_row[r] as usize, row);
+        }
+    } else {
+        for s in 0..arr.len() {
+            if let Ok(row) = q.get_mut(arr.entity[s]) {
+                write(s, row);
+            }
+        }
+    }
+}

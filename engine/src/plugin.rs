@@ -1,0 +1,79 @@
+//! The core plugin: schedules, ordered step sets, core resources and the
+//! scheme-independent systems (gather, pair list, scatter, diagnostics).
+
+use crate::diagnostics::{EnergyReport, SummaryExtras, measure_energies};
+use crate::domain::Domain;
+use crate::kernels::{KernelChoice, KernelKind};
+use crate::params::Params;
+use crate::particles::{ParticleArrays, build_pair_list, gather_particles, scatter_particles};
+use crate::schedule::{Finalize, Setup, Step, StepSet};
+use crate::time::{SimClock, TimestepLimit, WorkCounters};
+use bevy_app::{App, Plugin};
+use bevy_ecs::prelude::*;
+use std::collections::BTreeMap;
+
+/// Facts about the run that go into the recording's `/run/info` and
+/// `summary.json`; plugins add theirs (e.g. γ) while they build.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct RunMetadata(pub BTreeMap<String, serde_json::Value>);
+
+/// Smoothing-length parameter η of h = η (m/ρ)^(1/d).
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct KernelEta(pub f64);
+
+pub struct CorePlugin;
+
+impl Plugin for CorePlugin {
+    fn build(&self, app: &mut App) {
+        let params = app.world().resource::<Params>().clone();
+        let kernel = KernelKind::from_number(params.i64("Hydro", "SelectKernelType"))
+            .expect("SelectKernelType validated against the kernel list");
+        app.init_schedule(Setup)
+            .init_schedule(Step)
+            .init_schedule(Finalize)
+            .configure_sets(
+                Step,
+                (
+                    StepSet::OpeningKick,
+                    StepSet::Drift,
+                    StepSet::Gather,
+                    StepSet::Density,
+                    StepSet::PairList,
+                    StepSet::Eos,
+                    StepSet::Gradients,
+                    StepSet::Force,
+                    StepSet::Cleaning,
+                    StepSet::Sources,
+                    StepSet::Scatter,
+                    StepSet::ClosingKick,
+                    StepSet::Timestep,
+                    StepSet::Diagnostics,
+                )
+                    .chain(),
+            )
+            .insert_resource(KernelChoice(kernel))
+            .insert_resource(KernelEta(params.f64("Hydro", "KernelEta")))
+            .init_resource::<Domain>()
+            .init_resource::<SimClock>()
+            .init_resource::<TimestepLimit>()
+            .init_resource::<WorkCounters>()
+            .init_resource::<ParticleArrays>()
+            .init_resource::<EnergyReport>()
+            .init_resource::<SummaryExtras>()
+            .init_resource::<RunMetadata>()
+            .add_systems(Step, reset_timestep_limit.in_set(StepSet::OpeningKick))
+            .add_systems(Step, gather_particles.in_set(StepSet::Gather))
+            .add_systems(Step, build_pair_list.in_set(StepSet::PairList))
+            .add_systems(Step, scatter_particles.in_set(StepSet::Scatter))
+            .add_systems(Step, measure_energies.in_set(StepSet::Diagnostics));
+        let mut meta = app.world_mut().resource_mut::<RunMetadata>();
+        meta.0.insert(
+            "kernel".into(),
+            serde_json::json!({"number": kernel.number(), "name": kernel.name()}),
+        );
+    }
+}
+
+fn reset_timestep_limit(mut limit: ResMut<TimestepLimit>) {
+    limit.reset();
+}

@@ -1,0 +1,244 @@
+//! Snapshot messages: every particle field, in particle-id order.
+//!
+//! Layout of one message (little-endian):
+//!
+//! ```text
+//! u32 H                        length of the JSON header
+//! H bytes                      JSON: {"format": "spmhd.snapshot.v1", "time", "step", "dt", "n",
+//!                                     "fields": [{"name", "dtype", "shape", "offset"}]}
+//! zero padding to a multiple of 8
+//! arrays                       field k starts at base + offset_k, base = align8(4 + H);
+//!                              dtype "<f8" (float64) or "<u8" (uint64), C order
+//! ```
+
+use crate::components::*;
+use crate::time::SimClock;
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+pub const SNAPSHOT_ENCODING: &str = "spmhd.snapshot.v1";
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Column {
+    U64(Vec<u64>),
+    F64(Vec<f64>),
+    Vec3(Vec<DVec3>),
+}
+
+impl Column {
+    fn len(&self) -> usize {
+        match self {
+            Column::U64(v) => v.len(),
+            Column::F64(v) => v.len(),
+            Column::Vec3(v) => v.len(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    pub time: f64,
+    pub step: u64,
+    pub dt: f64,
+    pub columns: Vec<(String, Column)>,
+}
+
+impl Snapshot {
+    pub fn n(&self) -> usize {
+        self.columns.first().map(|c| c.1.len()).unwrap_or(0)
+    }
+
+    pub fn column(&self, name: &str) -> Option<&Column> {
+        self.columns.iter().find(|c| c.0 == name).map(|c| &c.1)
+    }
+
+    pub fn encode(&self) -> Vec<u8> {
+        let n = self.n();
+        let mut fields = Vec::new();
+        let mut offset = 0usize;
+        for (name, col) in &self.columns {
+            let (dtype, shape, bytes) = match col {
+                Column::U64(_) => ("<u8", vec![n], 8 * n),
+                Column::F64(_) => ("<f8", vec![n], 8 * n),
+                Column::Vec3(_) => ("<f8", vec![n, 3], 24 * n),
+            };
+            fields.push(
+                serde_json::json!({"name": name, "dtype": dtype, "shape": shape, "offset": offset}),
+            );
+            offset += bytes;
+        }
+        let header = serde_json::json!({
+            "format": SNAPSHOT_ENCODING, "time": self.time, "step": self.step, "dt": self.dt,
+            "n": n, "fields": fields,
+        })
+        .to_string();
+        let base = (4 + header.len()).div_ceil(8) * 8;
+        let mut out = Vec::with_capacity(base + offset);
+        out.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        out.resize(base, 0);
+        for (_, col) in &self.columns {
+            match col {
+                Column::U64(v) => v
+                    .iter()
+                    .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+                Column::F64(v) => v
+                    .iter()
+                    .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+                Column::Vec3(v) => v.iter().for_each(|x| {
+                    for c in [x.x, x.y, x.z] {
+                        out.extend_from_slice(&c.to_le_bytes());
+                    }
+                }),
+            }
+        }
+        out
+    }
+
+    pub fn decode(data: &[u8]) -> Result<Snapshot, String> {
+        let bad = |why: &str| format!("not a {SNAPSHOT_ENCODING} message: {why}");
+        if data.len() < 4 {
+            return Err(bad("too short"));
+        }
+        let hlen = u32::from_le_bytes(data[..4].try_into().unwrap()) as usize;
+        let header_bytes = data
+            .get(4..4 + hlen)
+            .ok_or_else(|| bad("header truncated"))?;
+        let header: serde_json::Value =
+            serde_json::from_slice(header_bytes).map_err(|e| bad(&format!("header: {e}")))?;
+        let base = (4 + hlen).div_ceil(8) * 8;
+        let num = |k: &str| {
+            header
+                .get(k)
+                .and_then(|v| v.as_f64())
+                .ok_or_else(|| bad(&format!("no '{k}'")))
+        };
+        let n = header
+            .get("n")
+            .and_then(|v| v.as_u64())
+            .ok_or_else(|| bad("no 'n'"))? as usize;
+        let mut columns = Vec::new();
+        for f in header
+            .get("fields")
+            .and_then(|f| f.as_array())
+            .ok_or_else(|| bad("no fields"))?
+        {
+            let name = f["name"]
+                .as_str()
+                .ok_or_else(|| bad("field without name"))?
+                .to_string();
+            let off = base
+                + f["offset"]
+                    .as_u64()
+                    .ok_or_else(|| bad("field without offset"))? as usize;
+            let width = f["shape"].as_array().map(|s| s.len()).unwrap_or(1);
+            let words = |count: usize| -> Result<Vec<[u8; 8]>, String> {
+                let bytes = data
+                    .get(off..off + 8 * count)
+                    .ok_or_else(|| bad(&format!("field {name} truncated")))?;
+                Ok(bytes
+                    .chunks_exact(8)
+                    .map(|c| c.try_into().unwrap())
+                    .collect())
+            };
+            let col = match (f["dtype"].as_str(), width) {
+                (Some("<u8"), 1) => {
+                    Column::U64(words(n)?.into_iter().map(u64::from_le_bytes).collect())
+                }
+                (Some("<f8"), 1) => {
+                    Column::F64(words(n)?.into_iter().map(f64::from_le_bytes).collect())
+                }
+                (Some("<f8"), 2) => {
+                    let w: Vec<f64> = words(3 * n)?.into_iter().map(f64::from_le_bytes).collect();
+                    Column::Vec3(
+                        w.chunks_exact(3)
+                            .map(|c| DVec3::new(c[0], c[1], c[2]))
+                            .collect(),
+                    )
+                }
+                _ => return Err(bad(&format!("field {name} has an unknown dtype/shape"))),
+            };
+            columns.push((name, col));
+        }
+        Ok(Snapshot {
+            time: num("time")?,
+            step: header.get("step").and_then(|v| v.as_u64()).unwrap_or(0),
+            dt: num("dt")?,
+            columns,
+        })
+    }
+}
+
+/// Reads every particle field from the world, ordered by particle id.
+pub fn collect_snapshot(world: &mut World) -> Snapshot {
+    let clock = *world.resource::<SimClock>();
+    let mut q = world.query::<(
+        &ParticleId,
+        &Mass,
+        (&Position, &Velocity, &InternalEnergy, &MagneticField, &Psi),
+        (
+            &SmoothingLength,
+            &Density,
+            &Pressure,
+            &SoundSpeed,
+            &DivergenceB,
+        ),
+        (&Acceleration, &EnergyRate, &InductionRate, &PsiRate),
+    )>();
+    let mut rows: Vec<_> = q.iter(world).collect();
+    rows.sort_by_key(|r| r.0.0);
+    let f = |g: &dyn Fn(usize) -> f64| Column::F64((0..rows.len()).map(g).collect());
+    let v = |g: &dyn Fn(usize) -> DVec3| Column::Vec3((0..rows.len()).map(g).collect());
+    let columns = vec![
+        (
+            "id".to_string(),
+            Column::U64(rows.iter().map(|r| r.0.0).collect()),
+        ),
+        ("mass".into(), f(&|i| rows[i].1.0)),
+        ("pos".into(), v(&|i| rows[i].2.0.0)),
+        ("vel".into(), v(&|i| rows[i].2.1.0)),
+        ("u".into(), f(&|i| rows[i].2.2.0)),
+        ("B".into(), v(&|i| rows[i].2.3.0)),
+        ("psi".into(), f(&|i| rows[i].2.4.0)),
+        ("h".into(), f(&|i| rows[i].3.0.0)),
+        ("rho".into(), f(&|i| rows[i].3.1.0)),
+        ("P".into(), f(&|i| rows[i].3.2.0)),
+        ("cs".into(), f(&|i| rows[i].3.3.0)),
+        ("divB".into(), f(&|i| rows[i].3.4.0)),
+        ("acc".into(), v(&|i| rows[i].4.0.0)),
+        ("dudt".into(), f(&|i| rows[i].4.1.0)),
+        ("dBdt".into(), v(&|i| rows[i].4.2.0)),
+        ("dpsidt".into(), f(&|i| rows[i].4.3.0)),
+    ];
+    Snapshot {
+        time: clock.t,
+        step: clock.step,
+        dt: clock.dt,
+        columns,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn encode_decode_round_trip() {
+        let s = Snapshot {
+            time: 0.25,
+            step: 7,
+            dt: 1e-3,
+            columns: vec![
+                ("id".into(), Column::U64(vec![0, 1, 2])),
+                ("rho".into(), Column::F64(vec![1.0, 2.0, f64::MIN_POSITIVE])),
+                (
+                    "pos".into(),
+                    Column::Vec3(vec![DVec3::X, DVec3::Y, DVec3::new(0.1, -0.2, 3e-300)]),
+                ),
+            ],
+        };
+        let bytes = s.encode();
+        assert_eq!(Snapshot::decode(&bytes).unwrap(), s);
+        assert!(Snapshot::decode(&bytes[..bytes.len() - 3]).is_err());
+    }
+}

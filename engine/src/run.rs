@@ -1,0 +1,396 @@
+//! The run loop: set up, evaluate the initial rates, step to `TEnd`, write the
+//! recording, `Energy.dat` and `summary.json`.
+
+use crate::components::ParticleId;
+use crate::diagnostics::{EnergyReport, SummaryExtras};
+use crate::domain::Domain;
+use crate::hash::state_hash;
+use crate::params::Params;
+use crate::plugin::{CorePlugin, RunMetadata};
+use crate::recording::{EnergyLog, Recording, collect_snapshot};
+use crate::schedule::{Finalize, Setup, Step};
+use crate::time::{SimClock, TimestepLimit, WorkCounters};
+use bevy_app::{App, Plugins};
+use bevy_ecs::prelude::*;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Why a run stopped early.
+#[derive(Debug)]
+pub enum RunError {
+    /// The problem could not be set up from the parameters (bad input).
+    Setup(String),
+    /// Output could not be written.
+    Io(String),
+    /// The state became non-finite or the time step collapsed.
+    Unstable(String),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Setup(m) | RunError::Io(m) | RunError::Unstable(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Progress reporting, implemented by the front end (a progress bar).
+pub trait Progress {
+    fn begin(&mut self, _t_end: f64) {}
+    fn advance(&mut self, _step: u64, _t: f64, _dt: f64) {}
+    fn end(&mut self) {}
+}
+
+/// No progress output.
+pub struct Silent;
+impl Progress for Silent {}
+
+/// Where a run's files go; `None` runs in memory (benchmarks, tests).
+#[derive(Clone, Debug)]
+pub enum Output {
+    Files,
+    None,
+}
+
+/// What `summary.json` holds.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    pub json: serde_json::Map<String, serde_json::Value>,
+    pub out_dir: Option<PathBuf>,
+}
+
+impl RunSummary {
+    pub fn f64(&self, key: &str) -> Option<f64> {
+        self.json.get(key).and_then(|v| v.as_f64())
+    }
+}
+
+/// A configured run: the bevy `App` with the core plugin, to which the
+/// physics plugins and one problem plugin are added.
+pub struct Simulation {
+    pub app: App,
+    problem: String,
+}
+
+impl Simulation {
+    pub fn new(problem: &str, params: Params) -> Simulation {
+        let mut app = App::empty();
+        app.insert_resource(params);
+        app.add_plugins(CorePlugin);
+        Simulation {
+            app,
+            problem: problem.to_string(),
+        }
+    }
+
+    pub fn add_plugins<M>(&mut self, plugins: impl Plugins<M>) -> &mut Self {
+        self.app.add_plugins(plugins);
+        self
+    }
+
+    pub fn world(&self) -> &World {
+        self.app.world()
+    }
+
+    pub fn world_mut(&mut self) -> &mut World {
+        self.app.world_mut()
+    }
+
+    /// Runs the problem's setup and the first rate evaluation (a step with dt = 0).
+    pub fn initialise(&mut self) -> Result<(), RunError> {
+        self.app.finish();
+        self.app.cleanup();
+        let world = self.app.world_mut();
+        world
+            .try_run_schedule(Setup)
+            .map_err(|e| RunError::Setup(format!("setup failed: {e}")))?;
+        if let Some(err) = world.remove_resource::<SetupError>() {
+            return Err(RunError::Setup(err.0));
+        }
+        let n = world.query::<&ParticleId>().iter(world).count();
+        if n == 0 {
+            return Err(RunError::Setup(format!(
+                "problem {} created no particles",
+                self.problem
+            )));
+        }
+        let mut clock = world.resource_mut::<SimClock>();
+        clock.dt = 0.0;
+        world.run_schedule(Step);
+        Ok(())
+    }
+
+    /// Advances by one step of length `dt`.
+    pub fn step(&mut self, dt: f64) {
+        let world = self.app.world_mut();
+        world.resource_mut::<SimClock>().dt = dt;
+        world.run_schedule(Step);
+        let mut clock = world.resource_mut::<SimClock>();
+        clock.t += dt;
+        clock.step += 1;
+    }
+
+    pub fn n_particles(&mut self) -> usize {
+        let world = self.app.world_mut();
+        world.query::<&ParticleId>().iter(world).count()
+    }
+
+    /// Runs to `Time.TEnd`, writing outputs if `output` is `Files`.
+    pub fn run(
+        &mut self,
+        output: Output,
+        progress: &mut dyn Progress,
+    ) -> Result<RunSummary, RunError> {
+        let wall0 = Instant::now();
+        let cpu0 = cpu_seconds();
+        self.initialise()?;
+        let params = self.world().resource::<Params>().clone();
+        let t_end = params.f64("Time", "TEnd");
+        let n_out = params.usize("IO", "OutputFileNumber");
+        let every_steps = params.usize("IO", "dNstepOutput");
+        let n = self.n_particles();
+        let report0 = self.world().resource::<EnergyReport>().clone();
+
+        let mut files = match output {
+            Output::Files => Some(OutputFiles::create(self, &params, &report0)?),
+            Output::None => None,
+        };
+        if let Some(f) = files.as_mut() {
+            f.record(self)?;
+            f.snapshot(self)?;
+        }
+
+        progress.begin(t_end);
+        let dt_first = self.world().resource::<TimestepLimit>().get();
+        let mut dt_min = f64::INFINITY;
+        let mut next_out = 1usize;
+        let t_out = |k: usize| t_end * k as f64 / n_out as f64;
+        loop {
+            let (t, step) = {
+                let c = self.world().resource::<SimClock>();
+                (c.t, c.step)
+            };
+            if t >= t_end * (1.0 - 1e-12) {
+                break;
+            }
+            let limit = *self.world().resource::<TimestepLimit>();
+            let mut dt = limit.get();
+            if !(dt.is_finite() && dt > 0.0) || dt < 1e-12 * dt_first {
+                let msg = format!(
+                    "time step collapsed at step {step}, t = {t:.6e}: dt = {dt:.3e} (limited by {}); \
+                     outputs so far are kept — try Hydro.FacSrcTermDivB = 1 or a smaller Hydro.CFL",
+                    limit.limited_by
+                );
+                return Err(self.abort(files, msg));
+            }
+            // Land exactly on output times and on TEnd.
+            let target = if every_steps > 1 {
+                t_end
+            } else {
+                t_out(next_out).min(t_end)
+            };
+            let mut landed = false;
+            if t + dt >= target * (1.0 - 1e-12) {
+                dt = target - t;
+                landed = true;
+            }
+            dt_min = dt_min.min(dt);
+            self.step(dt);
+            if landed {
+                self.world_mut().resource_mut::<SimClock>().t = target;
+            }
+            let clock = *self.world().resource::<SimClock>();
+            let report = self.world().resource::<EnergyReport>().clone();
+            if !report.is_finite() {
+                let msg = format!(
+                    "state became non-finite at step {}, t = {:.6e}; outputs so far are kept",
+                    clock.step, clock.t
+                );
+                return Err(self.abort(files, msg));
+            }
+            progress.advance(clock.step, clock.t, dt);
+            if let Some(f) = files.as_mut() {
+                f.record(self)?;
+                let due = if every_steps > 1 {
+                    clock.step % every_steps as u64 == 0 || clock.t >= t_end * (1.0 - 1e-12)
+                } else {
+                    landed
+                        && target < t_end * (1.0 + 1e-12)
+                        && (target == t_out(next_out) || target == t_end)
+                };
+                if due {
+                    f.snapshot(self)?;
+                }
+            }
+            if landed && every_steps <= 1 {
+                next_out += 1;
+            }
+        }
+        progress.end();
+
+        self.world_mut().run_schedule(Finalize);
+        let world = self.app.world_mut();
+        let report = world.resource::<EnergyReport>().clone();
+        let clock = *world.resource::<SimClock>();
+        let work = *world.resource::<WorkCounters>();
+        let domain = world.resource::<Domain>().clone();
+        let extras = world.resource::<SummaryExtras>().clone();
+        let hash = state_hash(world);
+        let e0 = report0.e_tot();
+        let mut json = serde_json::Map::new();
+        let mut put = |k: &str, v: serde_json::Value| {
+            json.insert(k.to_string(), v);
+        };
+        put("problem", self.problem.clone().into());
+        put("dim", domain.dim.into());
+        put("n_particles", n.into());
+        put("steps", clock.step.into());
+        put("t_end", clock.t.into());
+        put("wall_seconds", wall0.elapsed().as_secs_f64().into());
+        put("cpu_seconds", (cpu_seconds() - cpu0).into());
+        put("particle_updates", work.particle_updates.into());
+        put(
+            "energy_rel_error",
+            ((report.e_tot() - e0).abs() / e0.abs()).into(),
+        );
+        put(
+            "momentum_abs_error",
+            (report.momentum - report0.momentum).length().into(),
+        );
+        put("divb_mean", report.divb_mean.into());
+        put("divb_max", report.divb_max.into());
+        put("dt_first", dt_first.into());
+        put("dt_min_over_dt_first", (dt_min / dt_first).into());
+        put("final_state_hash", hash.into());
+        put("threads", rayon::current_num_threads().into());
+        for (k, v) in extras.0 {
+            json.insert(k, v);
+        }
+        let out_dir = files.as_ref().map(|f| f.dir.clone());
+        let summary = RunSummary { json, out_dir };
+        if let Some(f) = files {
+            f.finish(&summary)?;
+        }
+        Ok(summary)
+    }
+
+    /// Closes the outputs of a failed run and returns its error.
+    fn abort(&mut self, files: Option<OutputFiles>, msg: String) -> RunError {
+        if let Some(mut f) = files {
+            // Keep what was written; the last state helps to see what broke.
+            let _ = f.snapshot(self);
+            let _ = f.close();
+        }
+        RunError::Unstable(msg)
+    }
+}
+
+/// A problem's setup reports bad input by inserting this resource.
+#[derive(Resource, Debug)]
+pub struct SetupError(pub String);
+
+struct OutputFiles {
+    dir: PathBuf,
+    recording: Recording,
+    energy: EnergyLog,
+}
+
+fn io(path: &Path, e: std::io::Error) -> RunError {
+    RunError::Io(format!("cannot write {}: {e}", path.display()))
+}
+
+impl OutputFiles {
+    fn create(
+        sim: &Simulation,
+        params: &Params,
+        report0: &EnergyReport,
+    ) -> Result<OutputFiles, RunError> {
+        let dir = PathBuf::from(params.str("IO", "OutDir"));
+        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
+        let mcap_path = dir.join(format!("{}.mcap", params.str("IO", "RunName")));
+        let world = sim.world();
+        let domain = world.resource::<Domain>();
+        let mut info = serde_json::json!({
+            "problem": sim.problem,
+            "engine_version": env!("CARGO_PKG_VERSION"),
+            "dim": domain.dim,
+            "box_lo": domain.lo.to_array(),
+            "box_hi": domain.hi.to_array(),
+            "periodic": domain.periodic,
+            "params": params.to_json(),
+            "param_toml": params.to_toml(),
+        });
+        for (k, v) in &world.resource::<RunMetadata>().0 {
+            info[k] = v.clone();
+        }
+        let recording = Recording::create(&mcap_path, &info).map_err(|e| io(&mcap_path, e))?;
+        let energy_path = dir.join("Energy.dat");
+        let energy = EnergyLog::create(&energy_path, report0).map_err(|e| io(&energy_path, e))?;
+        Ok(OutputFiles {
+            dir,
+            recording,
+            energy,
+        })
+    }
+
+    fn record(&mut self, sim: &Simulation) -> Result<(), RunError> {
+        let world = sim.world();
+        let clock = world.resource::<SimClock>();
+        let r = world.resource::<EnergyReport>();
+        let path = self.dir.join("Energy.dat");
+        self.energy
+            .row(clock.t, clock.dt, r)
+            .map_err(|e| io(&path, e))?;
+        let mut row = serde_json::json!({
+            "t": clock.t, "step": clock.step, "dt": clock.dt,
+            "E_kin": r.e_kin, "E_th": r.e_th, "E_mag": r.e_mag, "E_tot": r.e_tot(),
+            "E_kin_y": r.e_kin_y, "E_mag_y": r.e_mag_y, "divB_mean": r.divb_mean, "divB_max": r.divb_max,
+        });
+        for (k, v) in &r.extra {
+            row[*k] = (*v).into();
+        }
+        let t = clock.t;
+        self.recording
+            .diagnostics(t, &row)
+            .map_err(|e| io(&self.dir, e))
+    }
+
+    fn snapshot(&mut self, sim: &mut Simulation) -> Result<(), RunError> {
+        let snap = collect_snapshot(sim.world_mut());
+        self.recording
+            .snapshot(&snap)
+            .map_err(|e| io(&self.dir, e))?;
+        let path = self.dir.join("Energy.dat");
+        self.energy.flush().map_err(|e| io(&path, e))
+    }
+
+    fn close(mut self) -> Result<(), RunError> {
+        let path = self.dir.join("Energy.dat");
+        self.energy.flush().map_err(|e| io(&path, e))?;
+        self.recording.finish().map_err(|e| io(&self.dir, e))
+    }
+
+    fn finish(self, summary: &RunSummary) -> Result<(), RunError> {
+        let dir = self.dir.clone();
+        self.close()?;
+        let path = dir.join("summary.json");
+        let text = serde_json::to_string_pretty(&summary.json).expect("summary serialises");
+        std::fs::write(&path, text + "\n").map_err(|e| io(&path, e))
+    }
+}
+
+/// User + system CPU time of the whole process (all threads).
+pub fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage only writes into the struct we pass.
+    unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        if libc::getrusage(libc::RUSAGE_SELF, &mut u) != 0 {
+            return 0.0;
+        }
+        let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+        tv(u.ru_utime) + tv(u.ru_stime)
+    }
+}

@@ -1,0 +1,75 @@
+//! The schedules of a run and the ordered system sets of one step.
+//!
+//! One call of the [`Step`] schedule advances the state by `SimClock::dt` with
+//! kick–drift–kick leap-frog; a step with dt = 0 (the first one) only evaluates
+//! the rates. Systems order themselves with `.in_set(StepSet::…)`; the sets run
+//! in the order below, single-threaded, and parallelise inside with rayon.
+//!
+//! | set | what is valid on entry | what it produces |
+//! |---|---|---|
+//! | `OpeningKick` | components at time t, rates from the last evaluation | half-step velocities etc. (integrator state) |
+//! | `Drift` | half-step state | positions at t + dt, predicted v, u, B, ψ in the components |
+//! | `Gather` | components at t + dt | [`ParticleArrays`](crate::particles::ParticleArrays): sorted copies, cell grid; rates zeroed |
+//! | `Density` | arrays: pos, mass, h guess | arrays: ρ, h, Ω |
+//! | `PairList` | arrays: h | arrays: the pair list |
+//! | `Eos` | arrays: ρ, u | arrays: P, c_s |
+//! | `Gradients` | arrays: primitives, pairs | scheme-private gradients |
+//! | `Force` | all of the above | arrays: dv/dt, du/dt, dB/dt, local dt |
+//! | `Cleaning` | forces | arrays: dψ/dt, cleaning part of dB/dt, ∇·B |
+//! | `Sources` | arrays | extra terms added to the rates (gravity, …) |
+//! | `Scatter` | arrays complete | components: ρ, h, P, c_s, rates, ∇·B |
+//! | `ClosingKick` | components with new rates | the state at t + dt |
+//! | `Timestep` | state at t + dt | `TimestepLimit` proposals |
+//! | `Diagnostics` | state at t + dt | `EnergyReport` and problem diagnostics |
+
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::ScheduleLabel;
+
+/// Runs once before the first step: problems spawn particles and set the `Domain`.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Setup;
+
+/// One time step.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Step;
+
+/// Runs once after the last step: problems add their figures to the summary.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Finalize;
+
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StepSet {
+    OpeningKick,
+    Drift,
+    Gather,
+    Density,
+    PairList,
+    Eos,
+    Gradients,
+    Force,
+    Cleaning,
+    Sources,
+    Scatter,
+    ClosingKick,
+    Timestep,
+    Diagnostics,
+}
+
+impl StepSet {
+    pub const ORDER: [StepSet; 14] = [
+        StepSet::OpeningKick,
+        StepSet::Drift,
+        StepSet::Gather,
+        StepSet::Density,
+        StepSet::PairList,
+        StepSet::Eos,
+        StepSet::Gradients,
+        StepSet::Force,
+        StepSet::Cleaning,
+        StepSet::Sources,
+        StepSet::Scatter,
+        StepSet::ClosingKick,
+        StepSet::Timestep,
+        StepSet::Diagnostics,
+    ];
+}

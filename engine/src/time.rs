@@ -1,0 +1,54 @@
+//! Simulation time and the time-step proposals systems make.
+
+use bevy_ecs::prelude::*;
+
+/// Current time, the step being taken, and how many steps have been taken.
+/// During a step `t` is the time at its start; the run loop advances it after.
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct SimClock {
+    pub t: f64,
+    pub dt: f64,
+    pub step: u64,
+}
+
+/// The smallest time step any system asked for during the last step; the run
+/// loop takes the next step's dt from it (clipped to output times and TEnd).
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct TimestepLimit {
+    dt: f64,
+    /// Who asked for the smallest step, for error messages.
+    pub limited_by: &'static str,
+}
+
+impl Default for TimestepLimit {
+    fn default() -> Self {
+        TimestepLimit {
+            dt: f64::INFINITY,
+            limited_by: "nothing",
+        }
+    }
+}
+
+impl TimestepLimit {
+    pub fn reset(&mut self) {
+        *self = TimestepLimit::default();
+    }
+
+    pub fn propose(&mut self, dt: f64, by: &'static str) {
+        if dt < self.dt || dt.is_nan() {
+            self.dt = dt;
+            self.limited_by = by;
+        }
+    }
+
+    pub fn get(&self) -> f64 {
+        self.dt
+    }
+}
+
+/// Work done so far, for speed figures.
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct WorkCounters {
+    /// Particle force evaluations (one per active particle per step).
+    pub particle_updates: u64,
+}
