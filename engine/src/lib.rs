@@ -30,7 +30,7 @@ pub mod prelude {
     pub use crate::particles::ParticleArrays;
     pub use crate::plugin::{KernelEta, RunMetadata};
     pub use crate::run::{Output, Progress, RunError, RunSummary, SetupError, Silent, Simulation};
-    pub use crate::schedule::{Finalize, Setup, Step, StepSet};
+    pub use crate::schedule::{Finalize, Setup, SetupSet, Step, StepSet};
     pub use crate::time::{SimClock, TimestepLimit, WorkCounters};
     pub use crate::with_kernel;
     pub use bevy_app::{App, Plugin};

@@ -34,6 +34,8 @@ pub struct ParticleArrays {
     pub dbdt: Vec<DVec3>,
     pub dpsidt: Vec<f64>,
     pub divb: Vec<f64>,
+    /// Largest signal speed over the particle's pairs (for the time step).
+    pub vsig: Vec<f64>,
     pub grid: CellGrid,
     pub pairs: PairList,
     /// sorted index of ECS query row r at the last gather.
@@ -131,6 +133,7 @@ pub fn gather_particles(
         &mut a.dudt,
         &mut a.dpsidt,
         &mut a.divb,
+        &mut a.vsig,
     ] {
         v.clear();
         v.resize(n, 0.0);

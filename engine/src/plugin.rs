@@ -6,7 +6,7 @@ use crate::domain::Domain;
 use crate::kernels::{KernelChoice, KernelKind};
 use crate::params::Params;
 use crate::particles::{ParticleArrays, build_pair_list, gather_particles, scatter_particles};
-use crate::schedule::{Finalize, Setup, Step, StepSet};
+use crate::schedule::{Finalize, Setup, SetupSet, Step, StepSet};
 use crate::time::{SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
@@ -31,6 +31,7 @@ impl Plugin for CorePlugin {
         app.init_schedule(Setup)
             .init_schedule(Step)
             .init_schedule(Finalize)
+            .configure_sets(Setup, (SetupSet::Spawn, SetupSet::Prepare).chain())
             .configure_sets(
                 Step,
                 (

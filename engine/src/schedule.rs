@@ -29,6 +29,14 @@ use bevy_ecs::schedule::ScheduleLabel;
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Setup;
 
+/// Sets of the `Setup` schedule: problems spawn, then plugins attach their
+/// per-particle state.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SetupSet {
+    Spawn,
+    Prepare,
+}
+
 /// One time step.
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Step;

@@ -1,0 +1,85 @@
+//! Hyperbolic divergence cleaning (Dedner et al. 2002 GLM, Lagrangian form;
+//! seed eqs. 1.13–1.14):
+//!
+//! dB_i/dt ∋ −ρ_i Σ_j m_j (ψ_i ∂W(h_i)/(Ω_iρ_i²) + ψ_j ∂W(h_j)/(Ω_jρ_j²)) e_ij,
+//! dψ_i/dt = −c_h² (∇·B)_i − ψ_i/τ_i + v_i·(∇ψ)_i,  τ_i = h_i/(σ c_h),
+//!
+//! with (∇·B)_i and (∇ψ)_i in the difference form and c_h the largest fast
+//! magnetosonic speed. The magnetic energy cleaning removes is not returned to
+//! the gas: it shows in `Energy.dat` as a small loss of E_tot.
+
+use crate::eos::AdiabaticIndex;
+use crate::gspmhd::pair::fast_speed_max;
+use rayon::prelude::*;
+use spmhd_engine::neighbours::image_dx;
+use spmhd_engine::prelude::*;
+
+/// σ of τ = h/(σ c_h) (`Hydro.DivergenceCleaningDampingParameter`).
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct GlmCleaning {
+    pub sigma: f64,
+}
+
+pub struct GlmCleaningPlugin;
+
+impl Plugin for GlmCleaningPlugin {
+    fn build(&self, app: &mut App) {
+        let sigma = app.world().resource::<Params>().f64("Hydro", "DivergenceCleaningDampingParameter");
+        app.insert_resource(GlmCleaning { sigma })
+            .add_systems(Step, clean_divergence.in_set(StepSet::Cleaning));
+    }
+}
+
+pub fn clean_divergence(
+    mut arr: ResMut<ParticleArrays>,
+    kernel: Res<KernelChoice>,
+    domain: Res<Domain>,
+    gamma: Res<AdiabaticIndex>,
+    glm: Res<GlmCleaning>,
+) {
+    let g = gamma.0;
+    let c_h = (0..arr.len())
+        .map(|i| fast_speed_max(g, arr.pressure[i], arr.rho[i], arr.b[i].length_squared()))
+        .fold(0.0, f64::max);
+    let out: Vec<(f64, DVec3, f64)> = with_kernel!(kernel.0, K => {
+        let k = KernelEval::<K>::new(domain.dim);
+        let a = &*arr;
+        (0..a.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|i| cleaning_rates(&k, a, c_h, glm.sigma, i))
+            .collect()
+    });
+    for (i, (divb, db, dpsi)) in out.into_iter().enumerate() {
+        arr.divb[i] = divb;
+        arr.dbdt[i] += db;
+        arr.dpsidt[i] = dpsi;
+    }
+}
+
+fn cleaning_rates<K: Kernel>(k: &KernelEval<K>, a: &ParticleArrays, c_h: f64, sigma: f64, i: usize) -> (f64, DVec3, f64) {
+    let (xi, bi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.psi[i], a.rho[i], a.h[i]);
+    let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
+    let mut divb = 0.0;
+    let mut grad_psi = DVec3::ZERO;
+    let mut grad_psi_sym = DVec3::ZERO;
+    for kk in a.pairs.range(i) {
+        let j = a.pairs.neighbours[kk] as usize;
+        let dx = image_dx(xi, a.pos[j], a.grid.shift(a.pairs.images[kk]));
+        let r = dx.length();
+        let wi = -k.dw_dr(r, hi);
+        let wj = -k.dw_dr(r, a.h[j]);
+        let e = dx * (-1.0 / r);
+        let mj = a.mass[j];
+        divb += mj * (a.b[j] - bi).dot(e) * wi;
+        grad_psi += (mj * (a.psi[j] - psii) * wi) * e;
+        let aj = wj / (a.omega[j] * a.rho[j] * a.rho[j]);
+        grad_psi_sym += (mj * (psii * wi * fac_i + a.psi[j] * aj)) * e;
+    }
+    let norm = 1.0 / (a.omega[i] * rhoi);
+    divb *= norm;
+    grad_psi *= norm;
+    let dbdt = -rhoi * grad_psi_sym;
+    let dpsi = -c_h * c_h * divb - sigma * c_h * psii / hi + a.vel[i].dot(grad_psi);
+    (divb, dbdt, dpsi)
+}

@@ -1,0 +1,26 @@
+//! The Godunov SPMHD scheme of the seed §1.3 (Iwasaki & Inutsuka 2011):
+//! density and h, gradients for MUSCL, the pair Riemann problem with the method
+//! of characteristics for the transverse field, and the resulting rates.
+
+pub mod characteristics;
+pub mod density;
+pub mod force;
+pub mod gradients;
+pub mod pair;
+pub mod reconstruction;
+pub mod riemann;
+
+use spmhd_engine::prelude::*;
+
+pub struct GodunovSpmhdPlugin;
+
+impl Plugin for GodunovSpmhdPlugin {
+    fn build(&self, app: &mut App) {
+        let xi = app.world().resource::<Params>().f64("Hydro", "FacSrcTermDivB");
+        app.insert_resource(force::BorveSourceTerm(xi))
+            .init_resource::<gradients::PrimitiveField>()
+            .add_systems(Step, density::compute_density.in_set(StepSet::Density))
+            .add_systems(Step, gradients::compute_gradients.in_set(StepSet::Gradients))
+            .add_systems(Step, force::compute_forces.in_set(StepSet::Force));
+    }
+}

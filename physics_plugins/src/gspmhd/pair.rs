@@ -1,0 +1,150 @@
+//! The interface state of one particle pair and the fluxes it gives:
+//! longitudinal Riemann problem ([`riemann`](super::riemann)) plus transverse
+//! characteristics ([`characteristics`](super::characteristics)), combined into
+//! the stress T*·e and the energy flux e·T*·v* (DESIGN §1–2, seed eq. 1.13).
+
+use super::characteristics;
+use super::reconstruction::Primitive;
+use super::riemann::{self, LagrangianState};
+use glam::DVec3;
+
+/// What a pair exchanges, for the orientation e = L → R.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairFlux {
+    /// T*·e = (P*_tot − B∥²/2) e − B∥ B⊥*. Flips sign with e.
+    pub traction: DVec3,
+    /// e·T*·v* = (P*_tot − B∥²/2) v∥* − B∥ B⊥*·v⊥*. Flips sign with e.
+    pub energy_flux: f64,
+    /// sgn(B∥)(B⊥R − B⊥L)/(√ρL + √ρR); independent of the orientation.
+    pub upwind: DVec3,
+}
+
+/// Fast magnetosonic speed along a direction with normal field `bn`:
+/// c_f² = ½[a² + b² + √((a² + b²)² − 4a² bn²/ρ)], a² = γP/ρ, b² = B²/ρ.
+#[inline(always)]
+pub fn fast_speed_along(gamma: f64, p: f64, rho: f64, b2: f64, bn: f64) -> f64 {
+    let a2 = gamma * p / rho;
+    let s = a2 + b2 / rho;
+    let disc = (s * s - 4.0 * a2 * bn * bn / rho).max(0.0);
+    (0.5 * (s + disc.sqrt())).sqrt()
+}
+
+/// Largest fast speed over directions, √(c_s² + v_A²).
+#[inline(always)]
+pub fn fast_speed_max(gamma: f64, p: f64, rho: f64, b2: f64) -> f64 {
+    ((gamma * p + b2) / rho).sqrt()
+}
+
+#[inline(always)]
+fn lagrangian_side(q: &Primitive, vn: f64, bn: f64, bt: DVec3, gamma: f64) -> LagrangianState {
+    let bt2 = bt.length_squared();
+    let p_tot = q.p + 0.5 * bt2;
+    let cf = fast_speed_along(gamma, q.p, q.rho, bn * bn + bt2, bn);
+    LagrangianState {
+        rho: q.rho,
+        v: vn,
+        p: p_tot,
+        c: q.rho * cf,
+        // Perpendicular compression: d P_tot / d ln ρ = γP + B⊥² (B⊥ ∝ ρ).
+        gamma: (gamma * q.p + bt2) / p_tot,
+    }
+}
+
+/// Solves the pair problem between reconstructed states `l` and `r`, e from L to R.
+#[inline]
+pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64) -> PairFlux {
+    let bn_l = l.b.dot(e);
+    let bn_r = r.b.dot(e);
+    // B∥ is continuous across the pair: take the mean of the two sides.
+    let bn = 0.5 * (bn_l + bn_r);
+    let bt_l = l.b - bn_l * e;
+    let bt_r = r.b - bn_r * e;
+    let vn_l = l.v.dot(e);
+    let vn_r = r.v.dot(e);
+    let vt_l = l.v - vn_l * e;
+    let vt_r = r.v - vn_r * e;
+
+    let star = riemann::solve(
+        &lagrangian_side(l, vn_l, bn, bt_l, gamma),
+        &lagrangian_side(r, vn_r, bn, bt_r, gamma),
+    );
+    let t = characteristics::solve(l.rho, r.rho, vt_l, vt_r, bt_l, bt_r, bn);
+    let p_eff = star.p - 0.5 * bn * bn;
+    PairFlux {
+        traction: p_eff * e - bn * t.b,
+        energy_flux: p_eff * star.v - bn * t.b.dot(t.v),
+        upwind: t.upwind,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const G: f64 = 5.0 / 3.0;
+
+    fn state(rho: f64, p: f64, v: DVec3, b: DVec3) -> Primitive {
+        Primitive { rho, p, v, b }
+    }
+
+    #[test]
+    fn pure_shear_pair_exchanges_only_pressure() {
+        let e = DVec3::X;
+        let l = state(1.0, 1.0, DVec3::new(0.0, 1.0, 0.0), DVec3::ZERO);
+        let r = state(1.0, 1.0, DVec3::new(0.0, -1.0, 0.5), DVec3::ZERO);
+        let f = pair_flux(&l, &r, e, G);
+        assert!((f.traction - DVec3::X).length() < 1e-14, "{:?}", f.traction);
+        assert!(f.energy_flux.abs() < 1e-14);
+        assert_eq!(f.upwind, DVec3::ZERO);
+    }
+
+    #[test]
+    fn symmetric_compression_pushes_apart_and_does_no_net_work() {
+        let e = DVec3::new(0.6, 0.8, 0.0);
+        let b = DVec3::new(0.0, 0.0, 0.7);
+        let l = state(1.0, 1.0, e, b);
+        let r = state(1.0, 1.0, -e, b);
+        let f = pair_flux(&l, &r, e, G);
+        let p_tot = 1.0 + 0.5 * 0.49;
+        let along = f.traction.dot(e);
+        assert!(along > 1.5 * p_tot, "compression must raise P_tot: {along}");
+        assert!((f.traction - along * e).length() < 1e-14);
+        assert!(f.energy_flux.abs() < 1e-14, "v* = 0 at the symmetric interface");
+    }
+
+    #[test]
+    fn strongly_magnetised_states_keep_positive_pressure() {
+        // β ~ 1e-4 across a compressive and an expanding pair.
+        let e = DVec3::X;
+        let b = DVec3::new(3.0, 30.0, -10.0);
+        for dv in [-5.0, -1.0, 1.0, 5.0] {
+            let l = state(1.0, 0.01, DVec3::new(dv, 0.5, 0.0), b);
+            let r = state(0.3, 0.002, DVec3::new(-dv, -0.5, 0.0), b * 1.1);
+            let f = pair_flux(&l, &r, e, G);
+            let bn = 0.5 * (l.b.x + r.b.x);
+            let p_star = f.traction.dot(e) + 0.5 * bn * bn;
+            assert!(p_star >= 0.0 && f.traction.is_finite() && f.energy_flux.is_finite());
+        }
+    }
+
+    #[test]
+    fn reversing_the_pair_negates_the_fluxes() {
+        let l = state(1.2, 0.8, DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.5, 1.0, -0.2));
+        let r = state(0.7, 1.1, DVec3::new(-0.3, 0.1, 0.0), DVec3::new(0.4, 0.8, 0.1));
+        let e = DVec3::new(0.8, -0.6, 0.0);
+        let a = pair_flux(&l, &r, e, G);
+        let b = pair_flux(&r, &l, -e, G);
+        assert!((a.traction + b.traction).length() < 1e-14);
+        assert!((a.energy_flux + b.energy_flux).abs() < 1e-14);
+        assert!((a.upwind - b.upwind).length() < 1e-14);
+    }
+
+    #[test]
+    fn fast_speed_limits() {
+        // Along B: max(c_s, v_A); across B: √(c_s² + v_A²).
+        let (p, rho) = (0.6, 1.0);
+        let cs = (G * p / rho).sqrt();
+        assert!((fast_speed_along(G, p, rho, 4.0, 2.0) - 2.0f64.max(cs)).abs() < 1e-14);
+        assert!((fast_speed_along(G, p, rho, 4.0, 0.0) - (cs * cs + 4.0).sqrt()).abs() < 1e-14);
+    }
+}

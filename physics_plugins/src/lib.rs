@@ -1,0 +1,63 @@
+//! Physics plugins of the SPMHD engine. Each is a bevy `Plugin` that adds its
+//! systems to the core's step sets; [`GodunovSpmhdPlugins`] is the set a
+//! Godunov SPMHD run needs.
+//!
+//! | plugin | sets | file |
+//! |---|---|---|
+//! | [`gspmhd::GodunovSpmhdPlugin`] | Density, Gradients, Force | `gspmhd/` |
+//! | [`cleaning::GlmCleaningPlugin`] | Cleaning | `cleaning.rs` |
+//! | [`eos::ideal::IdealGasPlugin`] | Eos | `eos/ideal.rs` |
+//! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, ClosingKick, Timestep | `integrator/` |
+
+pub mod cleaning;
+pub mod eos;
+pub mod gspmhd;
+pub mod integrator;
+
+use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Float};
+use spmhd_engine::prelude::*;
+
+/// The keys these plugins read (all in `[Hydro]`).
+pub fn declare_params(schema: &mut ParamSchema) {
+    schema
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "FacSrcTermDivB",
+                Float(0.5),
+                "xi of the Borve source term -xi B (div B) that removes the tensile instability; 1 for the hardest cases, 0 conserves momentum exactly.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "DivergenceCleaningDampingParameter",
+                Float(0.2),
+                "sigma of the GLM damping time tau = h/(sigma c_h); 0 switches damping off.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")
+                .check(Check::FloatAboveAtMost(0.0, 1.0)),
+        )
+        .declare(
+            ParamSpec::new("Hydro", "Gamma", Float(5.0 / 3.0), "Adiabatic index of the ideal gas.")
+                .check(Check::FloatAbove(1.0)),
+        );
+}
+
+/// Everything a Godunov SPMHD run with an ideal gas needs.
+pub struct GodunovSpmhdPlugins;
+
+impl Plugin for GodunovSpmhdPlugins {
+    fn build(&self, app: &mut App) {
+        app.add_plugins((
+            eos::ideal::IdealGasPlugin,
+            gspmhd::GodunovSpmhdPlugin,
+            cleaning::GlmCleaningPlugin,
+            integrator::LeapfrogPlugin,
+        ));
+    }
+}

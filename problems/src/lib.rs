@@ -1,0 +1,50 @@
+//! The problems a run can be, one file each (as Athena++ keeps one file per
+//! problem generator): a [`Problem`] declares its parameters and defaults and
+//! adds a plugin that spawns the particles and measures what the problem is for.
+
+pub mod lattice;
+pub mod mhd_alfven;
+pub mod mhd_box;
+
+use spmhd_engine::params::{ParamSchema, ParamValue, declare_core_params};
+use spmhd_engine::prelude::*;
+
+pub trait Problem: Sync {
+    /// The `--problem` name.
+    fn name(&self) -> &'static str;
+    /// One line for `--list-problems`.
+    fn summary(&self) -> &'static str;
+    /// Declares the `[Problem]` keys and overrides shared defaults.
+    fn declare_params(&self, schema: &mut ParamSchema);
+    /// Adds the problem's plugin (setup, extra physics, diagnostics).
+    fn add_to(&self, sim: &mut Simulation);
+}
+
+static PROBLEMS: [&dyn Problem; 2] = [&mhd_alfven::MhdAlfven, &mhd_box::MhdBox];
+
+pub fn all() -> &'static [&'static dyn Problem] {
+    &PROBLEMS
+}
+
+pub fn find(name: &str) -> Option<&'static dyn Problem> {
+    all().iter().copied().find(|p| p.name() == name)
+}
+
+/// Every key a run of `problem` knows, with the problem's defaults.
+pub fn schema_for(problem: &dyn Problem) -> ParamSchema {
+    let mut s = ParamSchema::new();
+    declare_core_params(&mut s);
+    spmhd_physics::declare_params(&mut s);
+    s.set_default("IO", "OutDir", ParamValue::Str(format!("runs/{}", problem.name())));
+    s.set_default("IO", "RunName", ParamValue::Str(problem.name().to_string()));
+    problem.declare_params(&mut s);
+    s
+}
+
+/// A run of `problem` with the Godunov SPMHD physics.
+pub fn simulation(problem: &dyn Problem, params: Params) -> Simulation {
+    let mut sim = Simulation::new(problem.name(), params);
+    sim.add_plugins(spmhd_physics::GodunovSpmhdPlugins);
+    problem.add_to(&mut sim);
+    sim
+}

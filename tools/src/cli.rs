@@ -1,0 +1,86 @@
+//! Command-line interface.
+
+use crate::Failure;
+use crate::commands;
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "engine",
+    version,
+    about = "Godunov SPMHD engine: runs the seed's MHD test problems.",
+    args_conflicts_with_subcommands = true
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// Options of a run (`engine --problem NAME ...`).
+#[derive(Args, Debug, Default, Clone)]
+pub struct RunArgs {
+    /// Problem to run (see --list-problems).
+    #[arg(long, value_name = "NAME")]
+    pub problem: Option<String>,
+    /// Parameter file (param.toml); every key is optional.
+    #[arg(long, value_name = "FILE")]
+    pub param: Option<PathBuf>,
+    /// Override one parameter; repeatable.
+    #[arg(long = "set", value_name = "Section.Key=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// List the problems and exit.
+    #[arg(long)]
+    pub list_problems: bool,
+    /// Print the complete effective param.toml of the problem and exit.
+    #[arg(long)]
+    pub print_params: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a resolution series and tabulate the error against the exact solution.
+    Convergence(commands::convergence::ConvergenceArgs),
+    /// Measure particle-updates per CPU- and wall-second on fixed cases.
+    Bench(commands::bench::BenchArgs),
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Convergence(a)) => commands::convergence::run(&a),
+        Some(Command::Bench(a)) => commands::bench::run(&a),
+        None => commands::run::run(&cli.run),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            ExitCode::from(f.status)
+        }
+    }
+}
+
+/// Runs `f` on a pool of `threads` workers (or rayon's default).
+pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, Failure> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(Failure::input("--threads 0: need at least 1 thread")),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| Failure::run(format!("cannot start {n} threads: {e}")))?;
+            Ok(pool.install(f))
+        }
+    }
+}

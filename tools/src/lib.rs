@@ -1,0 +1,39 @@
+//! The front end: command-line parsing, progress display and the subcommands.
+
+pub mod cli;
+pub mod commands;
+pub mod progress;
+
+/// A failure of a command: the message (one line) and the exit status.
+#[derive(Debug)]
+pub struct Failure {
+    pub message: String,
+    pub status: u8,
+}
+
+impl Failure {
+    /// Bad input: exit status 2.
+    pub fn input(message: impl Into<String>) -> Failure {
+        Failure { message: message.into(), status: 2 }
+    }
+
+    /// The run itself failed: exit status 1.
+    pub fn run(message: impl Into<String>) -> Failure {
+        Failure { message: message.into(), status: 1 }
+    }
+}
+
+impl From<spmhd_engine::params::ParamError> for Failure {
+    fn from(e: spmhd_engine::params::ParamError) -> Failure {
+        Failure::input(e.0)
+    }
+}
+
+impl From<spmhd_engine::run::RunError> for Failure {
+    fn from(e: spmhd_engine::run::RunError) -> Failure {
+        match e {
+            spmhd_engine::run::RunError::Setup(m) => Failure::input(m),
+            other => Failure::run(other.to_string()),
+        }
+    }
+}

@@ -1,0 +1,46 @@
+//! Progress on a terminal: step, t, dt and ETA, drawn by indicatif.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use spmhd_engine::run::Progress;
+use std::io::IsTerminal;
+
+pub struct Bar {
+    bar: Option<ProgressBar>,
+    t_end: f64,
+}
+
+/// Resolution of the bar: thousandths of TEnd.
+const TICKS: u64 = 1000;
+
+impl Bar {
+    /// A bar on stderr, or nothing under `--quiet` or without a terminal.
+    pub fn new(quiet: bool) -> Bar {
+        let show = !quiet && std::io::stderr().is_terminal();
+        Bar { bar: show.then(|| ProgressBar::with_draw_target(Some(TICKS), ProgressDrawTarget::stderr())), t_end: 1.0 }
+    }
+}
+
+impl Progress for Bar {
+    fn begin(&mut self, t_end: f64) {
+        self.t_end = t_end;
+        if let Some(b) = &self.bar {
+            b.set_style(
+                ProgressStyle::with_template("{bar:30} {percent:>3}% {msg} ETA {eta}")
+                    .expect("valid template"),
+            );
+        }
+    }
+
+    fn advance(&mut self, step: u64, t: f64, dt: f64) {
+        if let Some(b) = &self.bar {
+            b.set_position(((t / self.t_end) * TICKS as f64).round() as u64);
+            b.set_message(format!("step {step} t {t:.4e} dt {dt:.3e}"));
+        }
+    }
+
+    fn end(&mut self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
