@@ -8,7 +8,7 @@ use glam::DVec3;
 
 /// Stable particle identity, assigned by the problem setup (0..N). Hashes,
 /// snapshots and replays are ordered by it.
-#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct ParticleId(pub u64);
 
 #[derive(Component, Clone, Copy, Debug, Default)]
@@ -85,12 +85,6 @@ pub struct ParticleBundle {
     pub induction_rate: InductionRate,
     pub psi_rate: PsiRate,
     pub divergence_b: DivergenceB,
-}
-
-impl Default for ParticleId {
-    fn default() -> Self {
-        ParticleId(0)
-    }
 }
 
 impl ParticleBundle {

@@ -45,7 +45,11 @@ impl Domain {
     /// Moves a position by `dx` within the simulated dimensions (in 2-D the
     /// out-of-plane velocity of 2.5-D MHD does not move particles) and wraps it.
     pub fn displace(&self, x: DVec3, dx: DVec3) -> DVec3 {
-        let dx = if self.dim == 2 { DVec3::new(dx.x, dx.y, 0.0) } else { dx };
+        let dx = if self.dim == 2 {
+            DVec3::new(dx.x, dx.y, 0.0)
+        } else {
+            dx
+        };
         self.wrap(x + dx)
     }
 

@@ -215,7 +215,8 @@ impl Simulation {
             if let Some(f) = files.as_mut() {
                 f.record(self)?;
                 let due = if every_steps > 1 {
-                    clock.step % every_steps as u64 == 0 || clock.t >= t_end * (1.0 - 1e-12)
+                    clock.step.is_multiple_of(every_steps as u64)
+                        || clock.t >= t_end * (1.0 - 1e-12)
                 } else {
                     landed
                         && target < t_end * (1.0 + 1e-12)

@@ -24,7 +24,10 @@ pub struct GlmCleaningPlugin;
 
 impl Plugin for GlmCleaningPlugin {
     fn build(&self, app: &mut App) {
-        let sigma = app.world().resource::<Params>().f64("Hydro", "DivergenceCleaningDampingParameter");
+        let sigma = app
+            .world()
+            .resource::<Params>()
+            .f64("Hydro", "DivergenceCleaningDampingParameter");
         app.insert_resource(GlmCleaning { sigma })
             .add_systems(Step, clean_divergence.in_set(StepSet::Cleaning));
     }
@@ -57,7 +60,13 @@ pub fn clean_divergence(
     }
 }
 
-fn cleaning_rates<K: Kernel>(k: &KernelEval<K>, a: &ParticleArrays, c_h: f64, sigma: f64, i: usize) -> (f64, DVec3, f64) {
+fn cleaning_rates<K: Kernel>(
+    k: &KernelEval<K>,
+    a: &ParticleArrays,
+    c_h: f64,
+    sigma: f64,
+    i: usize,
+) -> (f64, DVec3, f64) {
     let (xi, bi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.psi[i], a.rho[i], a.h[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let mut divb = 0.0;

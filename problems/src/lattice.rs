@@ -10,7 +10,11 @@ pub fn triangular(nx: usize, ny: usize, lx: f64, ly: f64) -> Vec<DVec3> {
     for j in 0..ny {
         let shift = if j % 2 == 0 { 0.25 } else { 0.75 };
         for i in 0..nx {
-            out.push(DVec3::new((i as f64 + shift) * dx, (j as f64 + 0.5) * dy, 0.0));
+            out.push(DVec3::new(
+                (i as f64 + shift) * dx,
+                (j as f64 + 0.5) * dy,
+                0.0,
+            ));
         }
     }
     out
@@ -24,8 +28,16 @@ pub fn cartesian(dim: usize, n: [usize; 3], lo: DVec3, hi: DVec3) -> Vec<DVec3> 
     for k in 0..nz {
         for j in 0..n[1] {
             for i in 0..n[0] {
-                let z = if dim == 3 { lo.z + (k as f64 + 0.5) * d.z } else { 0.0 };
-                out.push(DVec3::new(lo.x + (i as f64 + 0.5) * d.x, lo.y + (j as f64 + 0.5) * d.y, z));
+                let z = if dim == 3 {
+                    lo.z + (k as f64 + 0.5) * d.z
+                } else {
+                    0.0
+                };
+                out.push(DVec3::new(
+                    lo.x + (i as f64 + 0.5) * d.x,
+                    lo.y + (j as f64 + 0.5) * d.y,
+                    z,
+                ));
             }
         }
     }

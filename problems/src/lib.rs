@@ -18,6 +18,11 @@ pub trait Problem: Sync {
     fn declare_params(&self, schema: &mut ParamSchema);
     /// Adds the problem's plugin (setup, extra physics, diagnostics).
     fn add_to(&self, sim: &mut Simulation);
+    /// The `summary.json` key holding the error against an exact solution,
+    /// for problems that have one (used by `engine convergence`).
+    fn error_key(&self) -> Option<&'static str> {
+        None
+    }
 }
 
 static PROBLEMS: [&dyn Problem; 2] = [&mhd_alfven::MhdAlfven, &mhd_box::MhdBox];
@@ -35,7 +40,11 @@ pub fn schema_for(problem: &dyn Problem) -> ParamSchema {
     let mut s = ParamSchema::new();
     declare_core_params(&mut s);
     spmhd_physics::declare_params(&mut s);
-    s.set_default("IO", "OutDir", ParamValue::Str(format!("runs/{}", problem.name())));
+    s.set_default(
+        "IO",
+        "OutDir",
+        ParamValue::Str(format!("runs/{}", problem.name())),
+    );
     s.set_default("IO", "RunName", ParamValue::Str(problem.name().to_string()));
     problem.declare_params(&mut s);
     s

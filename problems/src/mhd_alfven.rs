@@ -44,6 +44,10 @@ impl Problem for MhdAlfven {
     fn add_to(&self, sim: &mut Simulation) {
         sim.add_plugins(AlfvenPlugin);
     }
+
+    fn error_key(&self) -> Option<&'static str> {
+        Some("l1_error_bz")
+    }
 }
 
 /// The wave's parameters, kept for the error measurement.
@@ -102,7 +106,12 @@ impl Plugin for AlfvenPlugin {
     }
 }
 
-fn spawn(mut commands: Commands, params: Res<Params>, wave: Res<AlfvenWave>, mut domain: ResMut<Domain>) {
+fn spawn(
+    mut commands: Commands,
+    params: Res<Params>,
+    wave: Res<AlfvenWave>,
+    mut domain: ResMut<Domain>,
+) {
     let l = wave.box_size();
     let nx = params.usize("Mode", "NParticles");
     // Rows of an equilateral lattice are √3/2 spacings apart; keep their number even.
@@ -136,6 +145,10 @@ fn measure_errors(
         ev += (v.0.z - ve.z).abs();
         n += 1;
     }
-    extras.0.insert("l1_error_bz".into(), (eb / n as f64).into());
-    extras.0.insert("l1_error_vz".into(), (ev / n as f64).into());
+    extras
+        .0
+        .insert("l1_error_bz".into(), (eb / n as f64).into());
+    extras
+        .0
+        .insert("l1_error_vz".into(), (ev / n as f64).into());
 }

@@ -25,17 +25,56 @@ impl Problem for MhdBox {
     }
 
     fn declare_params(&self, s: &mut ParamSchema) {
-        s.set_default("Mode", "NParticles", Int(32)).set_default("Time", "TEnd", Float(0.1));
-        s.declare(ParamSpec::new("Problem", "Dim", Int(2), "Dimension: 2 or 3.").check(Check::IntOneOf(&[2, 3], "2 or 3")))
-            .declare(ParamSpec::new("Problem", "Pressure", Float(1.0), "Gas pressure.").check(Check::FloatAbove(0.0)))
-            .declare(ParamSpec::new("Problem", "InitialFieldStrength", Float(1.0), "B0.").check(Check::FloatAtLeast(0.0)))
-            .declare(
-                ParamSpec::new("Problem", "PositionJitter", Float(0.0), "Random displacement, in lattice spacings.")
-                    .check(Check::FloatRange(0.0, 0.5)),
+        s.set_default("Mode", "NParticles", Int(32))
+            .set_default("Time", "TEnd", Float(0.1));
+        s.declare(
+            ParamSpec::new("Problem", "Dim", Int(2), "Dimension: 2 or 3.")
+                .check(Check::IntOneOf(&[2, 3], "2 or 3")),
+        )
+        .declare(
+            ParamSpec::new("Problem", "Pressure", Float(1.0), "Gas pressure.")
+                .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new("Problem", "InitialFieldStrength", Float(1.0), "B0.")
+                .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "PositionJitter",
+                Float(0.0),
+                "Random displacement, in lattice spacings.",
             )
-            .declare(ParamSpec::new("Problem", "VelocityPerturbation", Float(0.0), "Amplitude of random velocities.").check(Check::FloatAtLeast(0.0)))
-            .declare(ParamSpec::new("Problem", "FieldPerturbation", Float(0.0), "Amplitude of random field components.").check(Check::FloatAtLeast(0.0)))
-            .declare(ParamSpec::new("Problem", "Seed", Int(1), "Seed of the random perturbations.").check(Check::IntAtLeast(0)));
+            .check(Check::FloatRange(0.0, 0.5)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "VelocityPerturbation",
+                Float(0.0),
+                "Amplitude of random velocities.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "FieldPerturbation",
+                Float(0.0),
+                "Amplitude of random field components.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "Seed",
+                Int(1),
+                "Seed of the random perturbations.",
+            )
+            .check(Check::IntAtLeast(0)),
+        );
     }
 
     fn add_to(&self, sim: &mut Simulation) {
@@ -54,7 +93,15 @@ impl Plugin for BoxPlugin {
 fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>) {
     let dim = params.usize("Problem", "Dim");
     let n = params.usize("Mode", "NParticles");
-    *domain = Domain::periodic_box(dim, DVec3::ZERO, if dim == 3 { DVec3::ONE } else { DVec3::new(1.0, 1.0, 0.0) });
+    *domain = Domain::periodic_box(
+        dim,
+        DVec3::ZERO,
+        if dim == 3 {
+            DVec3::ONE
+        } else {
+            DVec3::new(1.0, 1.0, 0.0)
+        },
+    );
     let spacing = 1.0 / n as f64;
     let pos = lattice::cartesian(dim, [n, n, n], DVec3::ZERO, DVec3::ONE);
     let mass = 1.0 / pos.len() as f64;
@@ -69,7 +116,11 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
     );
     let mut rng = rand_pcg::Pcg64::seed_from_u64(params.i64("Problem", "Seed") as u64);
     let mut rnd = |amp: f64| -> DVec3 {
-        let mut v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+        let mut v = DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
         if dim == 2 {
             v.z *= 0.0;
         }

@@ -71,7 +71,10 @@ pub fn main() -> ExitCode {
 }
 
 /// Runs `f` on a pool of `threads` workers (or rayon's default).
-pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, Failure> {
+pub fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, Failure> {
     match threads {
         None => Ok(f()),
         Some(0) => Err(Failure::input("--threads 0: need at least 1 thread")),

@@ -14,12 +14,18 @@ pub struct Failure {
 impl Failure {
     /// Bad input: exit status 2.
     pub fn input(message: impl Into<String>) -> Failure {
-        Failure { message: message.into(), status: 2 }
+        Failure {
+            message: message.into(),
+            status: 2,
+        }
     }
 
     /// The run itself failed: exit status 1.
     pub fn run(message: impl Into<String>) -> Failure {
-        Failure { message: message.into(), status: 1 }
+        Failure {
+            message: message.into(),
+            status: 1,
+        }
     }
 }
 

@@ -16,7 +16,11 @@ impl Bar {
     /// A bar on stderr, or nothing under `--quiet` or without a terminal.
     pub fn new(quiet: bool) -> Bar {
         let show = !quiet && std::io::stderr().is_terminal();
-        Bar { bar: show.then(|| ProgressBar::with_draw_target(Some(TICKS), ProgressDrawTarget::stderr())), t_end: 1.0 }
+        Bar {
+            bar: show
+                .then(|| ProgressBar::with_draw_target(Some(TICKS), ProgressDrawTarget::stderr())),
+            t_end: 1.0,
+        }
     }
 }
 

@@ -11,8 +11,14 @@ impl Plugin for IdealGasPlugin {
         let gamma = app.world().resource::<Params>().f64("Hydro", "Gamma");
         app.insert_resource(AdiabaticIndex(gamma))
             .add_systems(Step, ideal_gas_eos.in_set(StepSet::Eos));
-        app.world_mut().resource_mut::<RunMetadata>().0.insert("gamma".into(), gamma.into());
-        app.world_mut().resource_mut::<RunMetadata>().0.insert("eos".into(), "ideal".into());
+        app.world_mut()
+            .resource_mut::<RunMetadata>()
+            .0
+            .insert("gamma".into(), gamma.into());
+        app.world_mut()
+            .resource_mut::<RunMetadata>()
+            .0
+            .insert("eos".into(), "ideal".into());
     }
 }
 

@@ -31,7 +31,15 @@ pub fn sign(x: f64) -> f64 {
 /// v⊥* = (√ρL v⊥L + √ρR v⊥R + sgn(B∥)(B⊥R − B⊥L)) / (√ρL + √ρR),
 /// B⊥* = (√ρR B⊥L + √ρL B⊥R + sgn(B∥)√(ρLρR)(v⊥R − v⊥L)) / (√ρL + √ρR).
 #[inline(always)]
-pub fn solve(rho_l: f64, rho_r: f64, v_l: DVec3, v_r: DVec3, b_l: DVec3, b_r: DVec3, b_par: f64) -> Transverse {
+pub fn solve(
+    rho_l: f64,
+    rho_r: f64,
+    v_l: DVec3,
+    v_r: DVec3,
+    b_l: DVec3,
+    b_r: DVec3,
+    b_par: f64,
+) -> Transverse {
     let sl = rho_l.sqrt();
     let sr = rho_r.sqrt();
     let inv = 1.0 / (sl + sr);

@@ -30,10 +30,20 @@ fn solve_all<K: Kernel>(arr: &mut ParticleArrays, dim: usize, eta: f64) {
         .into_par_iter()
         .with_min_len(64)
         .map_init(Vec::new, |buf, i| {
-            solve_one(&k, dim, eta, mass[i], h0[i], |radius, buf: &mut Vec<(f64, f64)>| {
-                buf.clear();
-                grid.for_each_within(pos, pos[i], radius, |j, _, _, r2| buf.push((r2.sqrt(), mass[j as usize])));
-            }, buf)
+            solve_one(
+                &k,
+                dim,
+                eta,
+                mass[i],
+                h0[i],
+                |radius, buf: &mut Vec<(f64, f64)>| {
+                    buf.clear();
+                    grid.for_each_within(pos, pos[i], radius, |j, _, _, r2| {
+                        buf.push((r2.sqrt(), mass[j as usize]))
+                    });
+                },
+                buf,
+            )
         })
         .collect();
     for (i, (h, rho, omega)) in out.into_iter().enumerate() {
@@ -76,7 +86,11 @@ fn solve_one<K: Kernel>(
         let fp = drho_dh + d * rho_h / h;
         // Newton step, kept within a factor of the current h; where the
         // derivative misbehaves, fall back to the fixed-point update.
-        let mut h_new = if fp > 0.0 { h - f / fp } else { eta * (mi / rho.max(1e-300)).powf(1.0 / d) };
+        let mut h_new = if fp > 0.0 {
+            h - f / fp
+        } else {
+            eta * (mi / rho.max(1e-300)).powf(1.0 / d)
+        };
         h_new = h_new.clamp(0.7 * h, 1.4 * h);
         if (h_new - h).abs() < TOLERANCE * h {
             break;

@@ -7,10 +7,10 @@
 //!   du_i/dt = de_i/dt − v_i·dv_i/dt − d(B²/2ρ)_i/dt with the magnetic rate taken
 //!   from the induction and continuity equations below: the semi-discrete total
 //!   energy is conserved exactly and time-integration errors do not land in u;
-//! * induction: d(B/ρ)_i/dt = (1/(Ω_iρ_i²)) Σ_j m_j (v_j − v_i)(B_i·∇_iW(h_i))
-//!   + Σ_j m_j U_ij (B_i·∇_iW(h_i)/(Ω_iρ_i²) + B_j·∇_iW(h_j)/(Ω_jρ_j²)), with U_ij
-//!   the upwind part of the characteristics' v⊥*; dB/dt = ρ d(B/ρ)/dt + (B/ρ) dρ/dt,
-//!   dρ_i/dt = (1/Ω_i) Σ_j m_j (v_i − v_j)·∇_iW(h_i).
+//! * induction: d(B/ρ)_i/dt = (1/(Ω_iρ_i²)) Σ_j m_j (v_j − v_i)(B_i·∇_iW(h_i)) +
+//!   Σ_j m_j U_ij (B_i·∇_iW(h_i)/(Ω_iρ_i²) + B_j·∇_iW(h_j)/(Ω_jρ_j²)), with U_ij
+//!   the upwind part of the characteristics' v⊥*; then
+//!   dB/dt = ρ d(B/ρ)/dt + (B/ρ) dρ/dt with dρ_i/dt = (1/Ω_i) Σ_j m_j (v_i − v_j)·∇_iW(h_i).
 //!
 //! Each pair is solved from both sides with the same orientation (L = the lower
 //! sorted index), so the two sides get bitwise-opposite momentum and energy
@@ -138,5 +138,10 @@ fn particle_rates<K: Kernel>(
     let db_over_rho = fac_i * db_main + db_upwind;
     let dbdt = rhoi * db_over_rho + (drho_dt / rhoi) * bi;
     let mag_rate = bi.dot(dbdt) / rhoi - 0.5 * bi.length_squared() * drho_dt / (rhoi * rhoi);
-    Rates { acc, dudt: (de - work_v) - mag_rate, dbdt, vsig }
+    Rates {
+        acc,
+        dudt: (de - work_v) - mag_rate,
+        dbdt,
+        vsig,
+    }
 }

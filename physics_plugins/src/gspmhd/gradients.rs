@@ -86,15 +86,20 @@ fn gradient_of<K: Kernel>(
     }
     // M maps the true gradient g to the sum: S = M g, with M_ab = Σ V (∇W)_a (dx_ji)_b.
     let det = m.determinant();
-    let scale = m.x_axis.length() * m.y_axis.length() * if dim == 3 { m.z_axis.length() } else { 1.0 };
+    let scale =
+        m.x_axis.length() * m.y_axis.length() * if dim == 3 { m.z_axis.length() } else { 1.0 };
     let g: [DVec3; 8] = if det.abs() > 1e-3 * scale && det.is_finite() {
         let inv = m.inverse();
         s.map(|v| inv * v)
     } else {
-        // Standard estimate: Σ m_j (Q_j − Q_i) ∇W / (Ω_i ρ_i) ≈ Σ V_j (...) ∇W.
-        let f = arr.rho[i] / (arr.omega[i] * arr.rho[i]);
+        // Standard estimate Σ m_j (Q_j − Q_i) ∇W / (Ω_i ρ_i), with m_j/ρ_i ≈ V_j.
+        let f = 1.0 / arr.omega[i];
         s.map(|v| v * f)
     };
-    if std::env::var("DBG_FIRST_ORDER").is_ok() { return PrimitiveGradient::default(); }
-    PrimitiveGradient { rho: g[0], p: g[1], v: [g[2], g[3], g[4]], b: [g[5], g[6], g[7]] }
+    PrimitiveGradient {
+        rho: g[0],
+        p: g[1],
+        v: [g[2], g[3], g[4]],
+        b: [g[5], g[6], g[7]],
+    }
 }

@@ -16,11 +16,17 @@ pub struct GodunovSpmhdPlugin;
 
 impl Plugin for GodunovSpmhdPlugin {
     fn build(&self, app: &mut App) {
-        let xi = app.world().resource::<Params>().f64("Hydro", "FacSrcTermDivB");
+        let xi = app
+            .world()
+            .resource::<Params>()
+            .f64("Hydro", "FacSrcTermDivB");
         app.insert_resource(force::BorveSourceTerm(xi))
             .init_resource::<gradients::PrimitiveField>()
             .add_systems(Step, density::compute_density.in_set(StepSet::Density))
-            .add_systems(Step, gradients::compute_gradients.in_set(StepSet::Gradients))
+            .add_systems(
+                Step,
+                gradients::compute_gradients.in_set(StepSet::Gradients),
+            )
             .add_systems(Step, force::compute_forces.in_set(StepSet::Force));
     }
 }

@@ -109,7 +109,10 @@ mod tests {
         let along = f.traction.dot(e);
         assert!(along > 1.5 * p_tot, "compression must raise P_tot: {along}");
         assert!((f.traction - along * e).length() < 1e-14);
-        assert!(f.energy_flux.abs() < 1e-14, "v* = 0 at the symmetric interface");
+        assert!(
+            f.energy_flux.abs() < 1e-14,
+            "v* = 0 at the symmetric interface"
+        );
     }
 
     #[test]
@@ -129,8 +132,18 @@ mod tests {
 
     #[test]
     fn reversing_the_pair_negates_the_fluxes() {
-        let l = state(1.2, 0.8, DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.5, 1.0, -0.2));
-        let r = state(0.7, 1.1, DVec3::new(-0.3, 0.1, 0.0), DVec3::new(0.4, 0.8, 0.1));
+        let l = state(
+            1.2,
+            0.8,
+            DVec3::new(0.1, -0.2, 0.3),
+            DVec3::new(0.5, 1.0, -0.2),
+        );
+        let r = state(
+            0.7,
+            1.1,
+            DVec3::new(-0.3, 0.1, 0.0),
+            DVec3::new(0.4, 0.8, 0.1),
+        );
         let e = DVec3::new(0.8, -0.6, 0.0);
         let a = pair_flux(&l, &r, e, G);
         let b = pair_flux(&r, &l, -e, G);

@@ -26,7 +26,11 @@ pub struct PrimitiveGradient {
 #[inline(always)]
 fn limited(qi: f64, qj: f64, dq: f64) -> f64 {
     let q = qi + dq;
-    if q >= qi.min(qj) && q <= qi.max(qj) { q } else { qi }
+    if q >= qi.min(qj) && q <= qi.max(qj) {
+        q
+    } else {
+        qi
+    }
 }
 
 #[inline(always)]
@@ -40,7 +44,12 @@ fn limited_vec(qi: DVec3, qj: DVec3, g: &[DVec3; 3], half: DVec3) -> DVec3 {
 
 /// State of particle i at the midpoint, `half` = (x_j − x_i)/2 (image of j).
 #[inline(always)]
-pub fn reconstruct(qi: &Primitive, gi: &PrimitiveGradient, qj: &Primitive, half: DVec3) -> Primitive {
+pub fn reconstruct(
+    qi: &Primitive,
+    gi: &PrimitiveGradient,
+    qj: &Primitive,
+    half: DVec3,
+) -> Primitive {
     Primitive {
         rho: limited(qi.rho, qj.rho, gi.rho.dot(half)),
         p: limited(qi.p, qj.p, gi.p.dot(half)),
@@ -55,9 +64,20 @@ mod tests {
 
     #[test]
     fn linear_field_is_reconstructed_exactly_and_extrema_fall_back() {
-        let g = PrimitiveGradient { rho: DVec3::new(2.0, 0.0, 0.0), ..Default::default() };
-        let qi = Primitive { rho: 1.0, p: 1.0, ..Default::default() };
-        let qj = Primitive { rho: 1.2, p: 1.0, ..Default::default() };
+        let g = PrimitiveGradient {
+            rho: DVec3::new(2.0, 0.0, 0.0),
+            ..Default::default()
+        };
+        let qi = Primitive {
+            rho: 1.0,
+            p: 1.0,
+            ..Default::default()
+        };
+        let qj = Primitive {
+            rho: 1.2,
+            p: 1.0,
+            ..Default::default()
+        };
         let half = DVec3::new(0.05, 0.0, 0.0);
         assert!((reconstruct(&qi, &g, &qj, half).rho - 1.1).abs() < 1e-15);
         // Gradient pointing the other way from the neighbour: first order.

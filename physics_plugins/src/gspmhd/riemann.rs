@@ -3,9 +3,8 @@
 //! Lagrangian frame (Inutsuka 2002 §3; van Leer 1979 for the wave speeds).
 //!
 //! Each side's nonlinear Lagrangian wave speed W = ρ × (wave speed) follows
-//! the shock (P* > P) or rarefaction (P* < P) branch of an adiabat with the
-//! side's effective index γ_eff; the fast magnetosonic speed plays the role of
-//! the sound speed. A fixed number of fixed-point sweeps keeps the cost and the
+//! the shock adiabat with the side's effective index γ_eff (two-shock
+//! approximation); the fast magnetosonic speed plays the role of the sound speed. A fixed number of fixed-point sweeps keeps the cost and the
 //! result independent of the data order.
 
 /// One side of the longitudinal problem.
@@ -31,19 +30,14 @@ pub struct Interface {
 
 const SWEEPS: usize = 3;
 
-/// W(P*) / C for a side with pressure p and index g (van Leer 1979, eqs. 60–61).
+/// W(P*)/C = √(1 + (γ+1)/(2γ) (P*/P − 1)): the shock branch of van Leer (1979,
+/// eq. 60), used for rarefactions too (the two-shock approximation; Toro 2009
+/// §9.4.2). It needs no power function and stays ≥ √((γ−1)/(2γ)) as P* → 0.
 #[inline(always)]
 fn wave_factor(p_star: f64, p: f64, g: f64) -> f64 {
-    let x = p_star / p;
-    if x >= 1.0 {
-        (1.0 + (g + 1.0) / (2.0 * g) * (x - 1.0)).sqrt()
-    } else {
-        // Rarefaction: W/C = (γ−1)/(2γ) (1 − x) / (1 − x^((γ−1)/(2γ))), → 1 as x → 1.
-        let a = (g - 1.0) / (2.0 * g);
-        let x = x.max(1e-12);
-        let d = 1.0 - x.powf(a);
-        if d < 1e-9 { 1.0 } else { a * (1.0 - x) / d }
-    }
+    (1.0 + (g + 1.0) / (2.0 * g) * (p_star / p - 1.0))
+        .max(0.0)
+        .sqrt()
 }
 
 #[inline(always)]
@@ -71,7 +65,13 @@ mod tests {
     use super::*;
 
     fn gas(rho: f64, v: f64, p: f64, gamma: f64) -> LagrangianState {
-        LagrangianState { rho, v, p, c: (gamma * p * rho).sqrt(), gamma }
+        LagrangianState {
+            rho,
+            v,
+            p,
+            c: (gamma * p * rho).sqrt(),
+            gamma,
+        }
     }
 
     #[test]
@@ -90,12 +90,19 @@ mod tests {
         let g: f64 = 1.4;
         let w = |p: f64| (g * 1.0 * (1.0 + (g + 1.0) / (2.0 * g) * (p - 1.0))).sqrt();
         let residual = i.p - 1.0 - w(i.p);
-        assert!(i.p > 2.5 && residual.abs() < 0.05 * i.p, "P* = {}, residual {residual}", i.p);
+        assert!(
+            i.p > 2.5 && residual.abs() < 0.05 * i.p,
+            "P* = {}, residual {residual}",
+            i.p
+        );
     }
 
     #[test]
     fn strong_expansion_keeps_pressure_non_negative() {
-        let i = solve(&gas(1.0, -20.0, 0.01, 5.0 / 3.0), &gas(1.0, 20.0, 0.01, 5.0 / 3.0));
+        let i = solve(
+            &gas(1.0, -20.0, 0.01, 5.0 / 3.0),
+            &gas(1.0, 20.0, 0.01, 5.0 / 3.0),
+        );
         assert!(i.p >= 0.0 && i.p < 0.01, "P* = {}", i.p);
         assert_eq!(i.v, 0.0);
     }

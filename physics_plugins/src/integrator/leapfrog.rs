@@ -28,7 +28,10 @@ impl Plugin for LeapfrogPlugin {
     }
 }
 
-fn attach_half_step_state(mut commands: Commands, q: Query<Entity, (With<ParticleId>, Without<HalfStepState>)>) {
+fn attach_half_step_state(
+    mut commands: Commands,
+    q: Query<Entity, (With<ParticleId>, Without<HalfStepState>)>,
+) {
     for e in &q {
         commands.entity(e).insert(HalfStepState::default());
     }

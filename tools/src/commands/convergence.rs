@@ -1,10 +1,154 @@
-//! `engine convergence`: placeholder filled below.
+//! `engine convergence --problem mhd_alfven --n 16,32,64,128`: runs a resolution
+//! series and tabulates the error against the exact solution, the observed
+//! order between successive resolutions, and the cost.
+
 use crate::Failure;
+use crate::cli::with_threads;
+use crate::commands::run::{find_problem, resolve_params};
+use crate::progress::Bar;
 use clap::Args;
+use spmhd_engine::params::ParamValue;
+use spmhd_engine::run::Output;
+use std::path::PathBuf;
 
 #[derive(Args, Debug)]
-pub struct ConvergenceArgs {}
+pub struct ConvergenceArgs {
+    /// Problem with an exact solution.
+    #[arg(long, default_value = "mhd_alfven")]
+    pub problem: String,
+    /// Values of Mode.NParticles, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "16,32,64")]
+    pub n: Vec<usize>,
+    /// Parameter file applied to every run.
+    #[arg(long, value_name = "FILE")]
+    pub param: Option<PathBuf>,
+    /// Parameter overrides applied to every run.
+    #[arg(long = "set", value_name = "Section.Key=VALUE")]
+    pub set: Vec<String>,
+    /// Where the runs and the table go (default runs/convergence_PROBLEM).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-pub fn run(_a: &ConvergenceArgs) -> Result<(), Failure> {
-    Err(Failure::run("not yet"))
+/// One row of the table.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub n: usize,
+    pub particles: u64,
+    pub error: f64,
+    pub order: Option<f64>,
+    pub steps: u64,
+    pub cpu_seconds: f64,
+    pub updates_per_cpu_second: f64,
+}
+
+pub const HEADER: &str =
+    "NParticles,particles,error,order,steps,cpu_seconds,particle_updates_per_cpu_second";
+
+impl Row {
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{:.6e},{},{},{:.3},{:.4e}",
+            self.n,
+            self.particles,
+            self.error,
+            self.order.map(|o| format!("{o:.3}")).unwrap_or_default(),
+            self.steps,
+            self.cpu_seconds,
+            self.updates_per_cpu_second
+        )
+    }
+}
+
+pub fn run(a: &ConvergenceArgs) -> Result<(), Failure> {
+    let problem = find_problem(&a.problem)?;
+    let key = problem.error_key().ok_or_else(|| {
+        Failure::input(format!(
+            "problem '{}' has no exact solution to converge to",
+            a.problem
+        ))
+    })?;
+    if a.n.is_empty() {
+        return Err(Failure::input("--n: give at least one NParticles value"));
+    }
+    let base_args = crate::cli::RunArgs {
+        param: a.param.clone(),
+        set: a.set.clone(),
+        ..Default::default()
+    };
+    let base = resolve_params(problem, &base_args)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/convergence_{}", a.problem)));
+    // Validate every resolution before running any.
+    let mut runs = Vec::new();
+    for &n in &a.n {
+        let p = base
+            .clone()
+            .with("Mode", "NParticles", ParamValue::Int(n as i64))?
+            .with(
+                "IO",
+                "OutDir",
+                ParamValue::Str(out.join(format!("N{n}")).display().to_string()),
+            )?;
+        runs.push((n, p));
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    println!("# {} convergence, error = {key} at TEnd", a.problem);
+    println!(
+        "{:>10} {:>10} {:>12} {:>7} {:>7} {:>10} {:>14}",
+        "NParticles", "particles", "error", "order", "steps", "cpu_s", "updates/cpu_s"
+    );
+    for (n, params) in runs {
+        let quiet = a.quiet;
+        let s = with_threads(a.threads, move || {
+            let mut sim = spmhd_problems::simulation(problem, params);
+            sim.run(Output::Files, &mut Bar::new(quiet))
+        })??;
+        let error = s.f64(key).unwrap_or(f64::NAN);
+        let order = rows
+            .last()
+            .map(|prev| (prev.error / error).ln() / (n as f64 / prev.n as f64).ln());
+        let cpu = s.f64("cpu_seconds").unwrap_or(f64::NAN);
+        let updates = s.json["particle_updates"].as_u64().unwrap_or(0);
+        let row = Row {
+            n,
+            particles: s.json["n_particles"].as_u64().unwrap_or(0),
+            error,
+            order,
+            steps: s.json["steps"].as_u64().unwrap_or(0),
+            cpu_seconds: cpu,
+            updates_per_cpu_second: updates as f64 / cpu,
+        };
+        println!(
+            "{:>10} {:>10} {:>12.4e} {:>7} {:>7} {:>10.2} {:>14.4e}",
+            row.n,
+            row.particles,
+            row.error,
+            row.order
+                .map(|o| format!("{o:.2}"))
+                .unwrap_or_else(|| "-".into()),
+            row.steps,
+            row.cpu_seconds,
+            row.updates_per_cpu_second
+        );
+        rows.push(row);
+    }
+    std::fs::create_dir_all(&out)
+        .map_err(|e| Failure::run(format!("cannot create {}: {e}", out.display())))?;
+    let csv = out.join("convergence.csv");
+    let text: String = std::iter::once(HEADER.to_string())
+        .chain(rows.iter().map(Row::csv))
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    std::fs::write(&csv, text)
+        .map_err(|e| Failure::run(format!("cannot write {}: {e}", csv.display())))?;
+    println!("# table written to {}", csv.display());
+    Ok(())
 }

@@ -18,7 +18,10 @@ pub fn find_problem(name: &str) -> Result<&'static dyn Problem, Failure> {
             .filter(|(d, _)| *d <= 4)
             .map(|(_, n)| format!("did you mean '{n}'? "))
             .unwrap_or_default();
-        Failure::input(format!("unknown problem '{name}'; {near}(problems: {})", names.join(", ")))
+        Failure::input(format!(
+            "unknown problem '{name}'; {near}(problems: {})",
+            names.join(", ")
+        ))
     })
 }
 
@@ -34,10 +37,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         return Ok(());
     }
-    let name = args
-        .problem
-        .as_deref()
-        .ok_or_else(|| Failure::input("no problem given: use --problem NAME (see --list-problems)"))?;
+    let name = args.problem.as_deref().ok_or_else(|| {
+        Failure::input("no problem given: use --problem NAME (see --list-problems)")
+    })?;
     let problem = find_problem(name)?;
     let params = resolve_params(problem, args)?;
     if args.print_params {
@@ -50,7 +52,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         sim.run(Output::Files, &mut Bar::new(quiet))
     })??;
     if !quiet {
-        let dir = summary.out_dir.as_ref().map(|d| d.display().to_string()).unwrap_or_default();
+        let dir = summary
+            .out_dir
+            .as_ref()
+            .map(|d| d.display().to_string())
+            .unwrap_or_default();
         eprintln!(
             "{}: {} particles, {} steps to t = {:.6}; energy error {:.2e}; outputs in {dir}",
             name,

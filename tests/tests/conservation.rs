@@ -1,0 +1,54 @@
+//! Conservation on a randomly perturbed periodic MHD box: the pairwise
+//! exchanges are antisymmetric, so without the (non-conservative) Børve term
+//! total momentum is conserved to round-off.
+
+use spmhd_engine::prelude::*;
+use spmhd_tests::{initialised, momentum};
+
+const PERTURBED: [&str; 4] = [
+    "Problem.PositionJitter=0.2",
+    "Problem.VelocityPerturbation=0.3",
+    "Problem.FieldPerturbation=0.3",
+    "Problem.Seed=7",
+];
+
+fn momentum_drift(dim: &str, kernel: &str, xi: &str, steps: usize) -> (f64, f64) {
+    let mut sets = vec!["Mode.NParticles=12", dim, kernel, xi];
+    sets.extend(PERTURBED);
+    let mut sim = initialised("mhd_box", &sets);
+    let (p0, scale) = momentum(&mut sim);
+    for _ in 0..steps {
+        let dt = sim.world().resource::<TimestepLimit>().get();
+        sim.step(dt);
+    }
+    let (p1, _) = momentum(&mut sim);
+    ((p1 - p0).length(), scale)
+}
+
+#[test]
+fn momentum_is_conserved_to_round_off_without_the_borve_term() {
+    for (dim, kernel) in [
+        ("Problem.Dim=2", "Hydro.SelectKernelType=5"),
+        ("Problem.Dim=3", "Hydro.SelectKernelType=1"),
+    ] {
+        let (dp, scale) = momentum_drift(dim, kernel, "Hydro.FacSrcTermDivB=0", 50);
+        // 50 steps of N ~ 1e3 particles: a few hundred ulps of Σ m|v|.
+        assert!(
+            dp < 1e-13 * scale,
+            "{dim}: |ΔP| = {dp:.3e} with Σm|v| = {scale:.3e}"
+        );
+    }
+}
+
+#[test]
+fn borve_term_breaks_momentum_conservation_measurably() {
+    // The check above can fail: with ξ = 0.5 the same run loses momentum
+    // conservation by many orders of magnitude.
+    let (dp, scale) = momentum_drift(
+        "Problem.Dim=2",
+        "Hydro.SelectKernelType=5",
+        "Hydro.FacSrcTermDivB=0.5",
+        50,
+    );
+    assert!(dp > 1e-8 * scale, "|ΔP| = {dp:.3e}");
+}
