@@ -192,12 +192,17 @@ impl Simulation {
             } else {
                 t_out(next_out).min(t_end)
             };
-            let mut landed = false;
-            if t + dt >= target * (1.0 - 1e-12) {
-                dt = target - t;
-                landed = true;
-            }
+            // The smallest step the physics asked for (not the landing steps).
             dt_min = dt_min.min(dt);
+            let mut landed = false;
+            let remaining = target - t;
+            if dt >= remaining * (1.0 - 1e-12) {
+                dt = remaining;
+                landed = true;
+            } else if 2.0 * dt > remaining {
+                // Two equal steps to the target rather than one step and a sliver.
+                dt = 0.5 * remaining;
+            }
             self.step(dt);
             if landed {
                 self.world_mut().resource_mut::<SimClock>().t = target;

@@ -5,12 +5,15 @@
 //! dψ_i/dt = −c_h² (∇·B)_i − ψ_i/τ_i + v_i·(∇ψ)_i,  τ_i = h_i/(σ c_h),
 //!
 //! with (∇·B)_i and (∇ψ)_i in the difference form and c_h the largest fast
-//! magnetosonic speed. The magnetic energy cleaning removes is not returned to
-//! the gas: it shows in `Energy.dat` as a small loss of E_tot.
+//! magnetosonic speed. The cleaning term moves magnetic energy into ψ (and the
+//! damping removes it); that energy is not returned to the gas. It is booked as
+//! `E_cleaned`, the running integral of −Σ m B·(dB/dt)_clean/ρ, which enters
+//! E_tot and has its own `Energy.dat` column, so E_tot stays conserved.
 
 use crate::eos::AdiabaticIndex;
 use crate::gspmhd::pair::fast_speed_max;
 use rayon::prelude::*;
+use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
@@ -18,6 +21,14 @@ use spmhd_engine::prelude::*;
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct GlmCleaning {
     pub sigma: f64,
+}
+
+/// Magnetic energy removed by cleaning so far, and the removal rate of the
+/// last rate evaluation (integrated with the trapezoidal rule, as the kicks do).
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct CleanedEnergy {
+    pub removed: f64,
+    pub rate: f64,
 }
 
 pub struct GlmCleaningPlugin;
@@ -29,7 +40,14 @@ impl Plugin for GlmCleaningPlugin {
             .resource::<Params>()
             .f64("Hydro", "DivergenceCleaningDampingParameter");
         app.insert_resource(GlmCleaning { sigma })
-            .add_systems(Step, clean_divergence.in_set(StepSet::Cleaning));
+            .init_resource::<CleanedEnergy>()
+            .add_systems(Step, clean_divergence.in_set(StepSet::Cleaning))
+            .add_systems(
+                Step,
+                report_cleaned_energy
+                    .in_set(StepSet::Diagnostics)
+                    .after(measure_energies),
+            );
     }
 }
 
@@ -39,6 +57,8 @@ pub fn clean_divergence(
     domain: Res<Domain>,
     gamma: Res<AdiabaticIndex>,
     glm: Res<GlmCleaning>,
+    clock: Res<SimClock>,
+    mut cleaned: ResMut<CleanedEnergy>,
 ) {
     let g = gamma.0;
     let c_h = (0..arr.len())
@@ -53,11 +73,19 @@ pub fn clean_divergence(
             .map(|i| cleaning_rates(&k, a, c_h, glm.sigma, i))
             .collect()
     });
+    let mut rate = 0.0;
     for (i, (divb, db, dpsi)) in out.into_iter().enumerate() {
         arr.divb[i] = divb;
         arr.dbdt[i] += db;
         arr.dpsidt[i] = dpsi;
+        rate -= arr.mass[i] * arr.b[i].dot(db) / arr.rho[i];
     }
+    cleaned.removed += 0.5 * (cleaned.rate + rate) * clock.dt;
+    cleaned.rate = rate;
+}
+
+fn report_cleaned_energy(cleaned: Res<CleanedEnergy>, mut report: ResMut<EnergyReport>) {
+    report.extra.push(("E_cleaned", cleaned.removed));
 }
 
 fn cleaning_rates<K: Kernel>(

@@ -23,9 +23,15 @@ pub fn initialised(problem: &str, sets: &[&str]) -> Simulation {
 
 /// Runs `problem` to TEnd in memory.
 pub fn run(problem: &str, sets: &[&str]) -> RunSummary {
+    run_keeping_state(problem, sets).1
+}
+
+/// Runs `problem` to TEnd in memory and keeps the simulation for inspection.
+pub fn run_keeping_state(problem: &str, sets: &[&str]) -> (Simulation, RunSummary) {
     let p = spmhd_problems::find(problem).unwrap();
     let mut sim = spmhd_problems::simulation(p, params(problem, sets));
-    sim.run(Output::None, &mut Silent).expect("run succeeds")
+    let s = sim.run(Output::None, &mut Silent).expect("run succeeds");
+    (sim, s)
 }
 
 /// Runs `problem` on a pool of `threads` workers.

@@ -32,3 +32,23 @@ fn momentum_is_conserved_to_round_off_without_the_borve_term() {
     let dp = s.f64("momentum_abs_error").unwrap();
     assert!(dp <= 1e-10, "momentum_abs_error {dp:.3e}");
 }
+
+#[test]
+fn wave_stays_stable_for_four_periods() {
+    // The seed's total-energy form, which gives each particle its own side of the
+    // pair energy flux, blew up here at t = 3.69 (u went negative); the pairwise
+    // split of the dissipated energy must keep the state close to the wave.
+    let (mut sim, s) =
+        spmhd_tests::run_keeping_state("mhd_alfven", &["Mode.NParticles=32", "Time.TEnd=4"]);
+    let rho = spmhd_tests::densities(&mut sim);
+    let spread = rho.iter().map(|r| (r - 1.0).abs()).fold(0.0, f64::max);
+    assert!(
+        spread < 5e-3,
+        "max |rho - 1| = {spread:.3e} after 4 periods"
+    );
+    assert!(s.f64("energy_rel_error").unwrap() < 1e-4);
+    assert!(
+        s.f64("dt_min_over_dt_first").unwrap() > 0.5,
+        "time step collapsed"
+    );
+}

@@ -52,3 +52,33 @@ fn borve_term_breaks_momentum_conservation_measurably() {
     );
     assert!(dp > 1e-8 * scale, "|ΔP| = {dp:.3e}");
 }
+
+fn energy_error(cfl: &str) -> (f64, u64) {
+    let mut sets = vec![
+        "Mode.NParticles=16",
+        "Time.TEnd=0.2",
+        "Hydro.FacSrcTermDivB=0",
+        cfl,
+    ];
+    sets.extend(PERTURBED);
+    let s = spmhd_tests::run("mhd_box", &sets);
+    (
+        s.f64("energy_rel_error").unwrap(),
+        s.json["steps"].as_u64().unwrap(),
+    )
+}
+
+#[test]
+fn energy_error_is_time_integration_error_only() {
+    // With the cleaning's removal booked as E_cleaned and ξ = 0 the semi-discrete
+    // equations conserve E_tot, so its error must fall with the step like dt^p,
+    // p near 2 (kick–drift–kick); a semi-discrete leak would make it plateau.
+    let (e_coarse, n_coarse) = energy_error("Hydro.CFL=0.2");
+    let (e_fine, n_fine) = energy_error("Hydro.CFL=0.05");
+    let order = (e_coarse / e_fine).ln() / (n_fine as f64 / n_coarse as f64).ln();
+    assert!(e_coarse < 1e-3, "energy error {e_coarse:.3e}");
+    assert!(
+        order > 1.4,
+        "energy error {e_coarse:.3e} -> {e_fine:.3e} over {n_coarse} -> {n_fine} steps: order {order:.2}"
+    );
+}

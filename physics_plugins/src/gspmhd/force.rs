@@ -1,20 +1,31 @@
-//! The Godunov SPMHD rates of every particle (seed eq. 1.13, DESIGN §2):
+//! The Godunov SPMHD rates of every particle (seed eq. 1.13, DESIGN §2). With
+//! e_ij = (x_j − x_i)/|x_j − x_i|, a_i = |∂W(h_i)/∂r|/(Ω_iρ_i²), g_ij = a_i + a_j and
+//! T*·e the interface traction of the pair Riemann problem ([`pair`](super::pair)):
 //!
-//! * momentum: dv_i/dt = −Σ_j m_j g_ij T*_ij·e_ij − ξ B_i (∇·B)_i/ρ_i,
-//!   g_ij = |∂W(h_i)|/(Ω_iρ_i²) + |∂W(h_j)|/(Ω_jρ_j²), e_ij = (x_j − x_i)/|x_j − x_i|;
-//! * energy: de_i/dt = −Σ_j m_j g_ij e_ij·T*_ij·v*_ij (the Børve term's work
-//!   cancels in u); the code evolves u = e − v²/2 − B²/(2ρ), so
-//!   du_i/dt = de_i/dt − v_i·dv_i/dt − d(B²/2ρ)_i/dt with the magnetic rate taken
-//!   from the induction and continuity equations below: the semi-discrete total
-//!   energy is conserved exactly and time-integration errors do not land in u;
+//! * momentum: dv_i/dt = −Σ_j m_j g_ij T*_ij·e_ij − ξ B_i (∇·B)_i/ρ_i, with the
+//!   symmetric (∇·B)_i/ρ_i = Σ_j m_j (B_i·e_ij a_i + B_j·e_ij a_j) of the Børve term;
 //! * induction: d(B/ρ)_i/dt = (1/(Ω_iρ_i²)) Σ_j m_j (v_j − v_i)(B_i·∇_iW(h_i)) +
-//!   Σ_j m_j U_ij (B_i·∇_iW(h_i)/(Ω_iρ_i²) + B_j·∇_iW(h_j)/(Ω_jρ_j²)), with U_ij
-//!   the upwind part of the characteristics' v⊥*; then
-//!   dB/dt = ρ d(B/ρ)/dt + (B/ρ) dρ/dt with dρ_i/dt = (1/Ω_i) Σ_j m_j (v_i − v_j)·∇_iW(h_i).
+//!   Σ_j m_j U_ij (B_i·e_ij a_i + B_j·e_ij a_j), U_ij the upwind part of the
+//!   characteristics' v⊥*; then dB/dt = ρ d(B/ρ)/dt + (B/ρ) dρ/dt with
+//!   dρ_i/dt = (1/Ω_i) Σ_j m_j (v_i − v_j)·∇_iW(h_i), the derivative of the summation density;
+//! * internal energy: du_i/dt = (P_i/ρ_i²) dρ_i/dt + ½ Σ_j m_j H_ij, where
+//!   H_ij = a_i (T*·e − T_i·e)·v_ij + a_j (T*·e − T_j·e)·v_ij − (B_i·e a_i + B_j·e a_j) U_ij·(B_i − B_j)
+//!   is the energy the pair dissipates (T_i the particle's own stress tensor,
+//!   v_ij = v_i − v_j): the interface stress's work beyond each particle's own,
+//!   plus the upwind diffusion of B⊥. H_ij = H_ji, and Σ m_i (du_i + v_i·dv_i +
+//!   d(B_i²/2ρ_i)) = 0 term by term, so total energy is conserved by the
+//!   semi-discrete equations (the Børve term and cleaning aside).
+//!
+//! Why not the seed's de_i/dt = −Σ_j m_j g_ij e·T*·v*: it conserves the same
+//! total, but hands each particle its own side of the pair flux. In a low-β
+//! flow the sign-indefinite mismatch between the Riemann stress work and the
+//! induction equation's magnetic energy then lands in u, is amplified through the
+//! pressure and destroys the Alfvén wave within a few periods (measured: t ≈ 3.7
+//! at N = 32, t ≈ 0.8 at N = 128). Sharing each pair's H equally is stable.
 //!
 //! Each pair is solved from both sides with the same orientation (L = the lower
-//! sorted index), so the two sides get bitwise-opposite momentum and energy
-//! exchanges: momentum is conserved to round-off when ξ = 0.
+//! sorted index), so the two sides get bitwise-opposite momentum exchanges:
+//! momentum is conserved to round-off when ξ = 0.
 
 use super::gradients::PrimitiveField;
 use super::pair::{fast_speed_max, pair_flux};
@@ -79,14 +90,14 @@ fn particle_rates<K: Kernel>(
 ) -> Rates {
     let (xi, vi, bi, rhoi, hi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i], a.h[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
+    let p_tot_i = a.pressure[i] + 0.5 * bi.length_squared();
     let (qi, gi) = (&field.state[i], &field.grad[i]);
     let mut acc = DVec3::ZERO;
-    let mut de = 0.0; // de_i/dt from the pair fluxes
-    let mut work_v = 0.0; // v_i · dv_i/dt from the pair fluxes
-    let mut db_main = DVec3::ZERO;
+    let mut heat = 0.0; // ½ Σ_j m_j H_ij
+    let mut db_main = DVec3::ZERO; // Σ_j m_j (v_j − v_i)(B_i·e) |W'_i|
     let mut db_upwind = DVec3::ZERO;
     let mut divb_sym = 0.0; // (∇·B)_i/ρ_i, symmetric form
-    let mut drho = 0.0;
+    let mut drho = 0.0; // Ω_i dρ_i/dt
     let mut vsig = 2.0 * cf[i];
     for kk in a.pairs.range(i) {
         let j = a.pairs.neighbours[kk] as usize;
@@ -112,35 +123,36 @@ fn particle_rates<K: Kernel>(
         } else {
             pair_flux(&mid_j, &mid_i, -e, gamma)
         };
-        let (traction, eflux) = if i_left {
-            (flux.traction, flux.energy_flux)
+        let traction = if i_left {
+            flux.traction
         } else {
-            (-flux.traction, -flux.energy_flux)
+            -flux.traction
         };
         let mj = a.mass[j];
-        let mg = mj * gij;
-        acc -= mg * traction;
-        de -= mg * eflux;
-        work_v -= mg * traction.dot(vi);
+        acc -= (mj * gij) * traction;
 
-        let bj = a.b[j];
-        let bracket = bi.dot(e) * ai + bj.dot(e) * aj;
+        let (bj, vij) = (a.b[j], vi - a.vel[j]);
+        let (bni, bnj, vn) = (bi.dot(e), bj.dot(e), vij.dot(e));
+        let bracket = bni * ai + bnj * aj;
         divb_sym += mj * bracket;
         db_upwind += (mj * bracket) * flux.upwind;
-        let dv = a.vel[j] - vi;
-        db_main += (mj * bi.dot(e) * wi) * dv;
-        drho -= mj * dv.dot(e) * wi;
-        let w = dv.dot(e);
-        vsig = vsig.max(cf[i] + cf[j] - 3.0 * w.min(0.0));
+        db_main -= (mj * bni * wi) * vij;
+        drho += mj * vn * wi;
+        vsig = vsig.max(cf[i] + cf[j] + 3.0 * vn.max(0.0));
+
+        // Own stresses T·e = P_tot e − B_n B of each particle.
+        let own_i = p_tot_i * e - bni * bi;
+        let own_j = (a.pressure[j] + 0.5 * bj.length_squared()) * e - bnj * bj;
+        let h_ij = ai * (traction - own_i).dot(vij) + aj * (traction - own_j).dot(vij)
+            - bracket * flux.upwind.dot(bi - bj);
+        heat += 0.5 * mj * h_ij;
     }
     acc -= (xi_borve * divb_sym) * bi;
     let drho_dt = drho / a.omega[i];
-    let db_over_rho = fac_i * db_main + db_upwind;
-    let dbdt = rhoi * db_over_rho + (drho_dt / rhoi) * bi;
-    let mag_rate = bi.dot(dbdt) / rhoi - 0.5 * bi.length_squared() * drho_dt / (rhoi * rhoi);
+    let dbdt = rhoi * (fac_i * db_main + db_upwind) + (drho_dt / rhoi) * bi;
     Rates {
         acc,
-        dudt: (de - work_v) - mag_rate,
+        dudt: a.pressure[i] / (rhoi * rhoi) * drho_dt + heat,
         dbdt,
         vsig,
     }

@@ -1,7 +1,7 @@
 //! The interface state of one particle pair and the fluxes it gives:
 //! longitudinal Riemann problem ([`riemann`](super::riemann)) plus transverse
 //! characteristics ([`characteristics`](super::characteristics)), combined into
-//! the stress T*·e and the energy flux e·T*·v* (DESIGN §1–2, seed eq. 1.13).
+//! the interface traction T*·e (DESIGN §1–2, seed eq. 1.13).
 
 use super::characteristics;
 use super::reconstruction::Primitive;
@@ -13,8 +13,6 @@ use glam::DVec3;
 pub struct PairFlux {
     /// T*·e = (P*_tot − B∥²/2) e − B∥ B⊥*. Flips sign with e.
     pub traction: DVec3,
-    /// e·T*·v* = (P*_tot − B∥²/2) v∥* − B∥ B⊥*·v⊥*. Flips sign with e.
-    pub energy_flux: f64,
     /// sgn(B∥)(B⊥R − B⊥L)/(√ρL + √ρR); independent of the orientation.
     pub upwind: DVec3,
 }
@@ -72,7 +70,6 @@ pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64) -> PairFlux
     let p_eff = star.p - 0.5 * bn * bn;
     PairFlux {
         traction: p_eff * e - bn * t.b,
-        energy_flux: p_eff * star.v - bn * t.b.dot(t.v),
         upwind: t.upwind,
     }
 }
@@ -94,12 +91,11 @@ mod tests {
         let r = state(1.0, 1.0, DVec3::new(0.0, -1.0, 0.5), DVec3::ZERO);
         let f = pair_flux(&l, &r, e, G);
         assert!((f.traction - DVec3::X).length() < 1e-14, "{:?}", f.traction);
-        assert!(f.energy_flux.abs() < 1e-14);
         assert_eq!(f.upwind, DVec3::ZERO);
     }
 
     #[test]
-    fn symmetric_compression_pushes_apart_and_does_no_net_work() {
+    fn symmetric_compression_pushes_apart_along_the_axis() {
         let e = DVec3::new(0.6, 0.8, 0.0);
         let b = DVec3::new(0.0, 0.0, 0.7);
         let l = state(1.0, 1.0, e, b);
@@ -109,10 +105,6 @@ mod tests {
         let along = f.traction.dot(e);
         assert!(along > 1.5 * p_tot, "compression must raise P_tot: {along}");
         assert!((f.traction - along * e).length() < 1e-14);
-        assert!(
-            f.energy_flux.abs() < 1e-14,
-            "v* = 0 at the symmetric interface"
-        );
     }
 
     #[test]
@@ -126,7 +118,7 @@ mod tests {
             let f = pair_flux(&l, &r, e, G);
             let bn = 0.5 * (l.b.x + r.b.x);
             let p_star = f.traction.dot(e) + 0.5 * bn * bn;
-            assert!(p_star >= 0.0 && f.traction.is_finite() && f.energy_flux.is_finite());
+            assert!(p_star >= 0.0 && f.traction.is_finite() && f.upwind.is_finite());
         }
     }
 
@@ -148,7 +140,6 @@ mod tests {
         let a = pair_flux(&l, &r, e, G);
         let b = pair_flux(&r, &l, -e, G);
         assert!((a.traction + b.traction).length() < 1e-14);
-        assert!((a.energy_flux + b.energy_flux).abs() < 1e-14);
         assert!((a.upwind - b.upwind).length() < 1e-14);
     }
 
