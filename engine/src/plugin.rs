@@ -32,26 +32,6 @@ impl Plugin for CorePlugin {
             .init_schedule(Step)
             .init_schedule(Finalize)
             .configure_sets(Setup, (SetupSet::Spawn, SetupSet::Prepare).chain())
-            .configure_sets(
-                Step,
-                (
-                    StepSet::OpeningKick,
-                    StepSet::Drift,
-                    StepSet::Gather,
-                    StepSet::Density,
-                    StepSet::PairList,
-                    StepSet::Eos,
-                    StepSet::Gradients,
-                    StepSet::Force,
-                    StepSet::Cleaning,
-                    StepSet::Sources,
-                    StepSet::Scatter,
-                    StepSet::ClosingKick,
-                    StepSet::Timestep,
-                    StepSet::Diagnostics,
-                )
-                    .chain(),
-            )
             .insert_resource(KernelChoice(kernel))
             .insert_resource(KernelEta(params.f64("Hydro", "KernelEta")))
             .init_resource::<Domain>()
@@ -67,6 +47,9 @@ impl Plugin for CorePlugin {
             .add_systems(Step, build_pair_list.in_set(StepSet::PairList))
             .add_systems(Step, scatter_particles.in_set(StepSet::Scatter))
             .add_systems(Step, measure_energies.in_set(StepSet::Diagnostics));
+        for pair in StepSet::ORDER.windows(2) {
+            app.configure_sets(Step, pair[1].after(pair[0]));
+        }
         let mut meta = app.world_mut().resource_mut::<RunMetadata>();
         meta.0.insert(
             "kernel".into(),

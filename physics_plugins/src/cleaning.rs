@@ -11,7 +11,7 @@
 //! E_tot and has its own `Energy.dat` column, so E_tot stays conserved.
 
 use crate::eos::AdiabaticIndex;
-use crate::gspmhd::pair::fast_speed_max;
+use crate::gspmhd::pair::fast_speeds;
 use rayon::prelude::*;
 use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::neighbours::image_dx;
@@ -60,10 +60,7 @@ pub fn clean_divergence(
     clock: Res<SimClock>,
     mut cleaned: ResMut<CleanedEnergy>,
 ) {
-    let g = gamma.0;
-    let c_h = (0..arr.len())
-        .map(|i| fast_speed_max(g, arr.pressure[i], arr.rho[i], arr.b[i].length_squared()))
-        .fold(0.0, f64::max);
+    let c_h = fast_speeds(&arr, gamma.0).into_iter().fold(0.0, f64::max);
     let out: Vec<(f64, DVec3, f64)> = with_kernel!(kernel.0, K => {
         let k = KernelEval::<K>::new(domain.dim);
         let a = &*arr;

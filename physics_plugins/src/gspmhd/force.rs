@@ -28,7 +28,7 @@
 //! momentum is conserved to round-off when ξ = 0.
 
 use super::gradients::PrimitiveField;
-use super::pair::{fast_speed_max, pair_flux};
+use super::pair::{fast_speeds, pair_flux};
 use super::reconstruction::reconstruct;
 use crate::eos::AdiabaticIndex;
 use rayon::prelude::*;
@@ -57,9 +57,7 @@ pub fn compute_forces(
     mut work: ResMut<WorkCounters>,
 ) {
     let g = gamma.0;
-    let cf: Vec<f64> = (0..arr.len())
-        .map(|i| fast_speed_max(g, arr.pressure[i], arr.rho[i], arr.b[i].length_squared()))
-        .collect();
+    let cf = fast_speeds(&arr, g);
     let rates: Vec<Rates> = with_kernel!(kernel.0, K => {
         let k = KernelEval::<K>::new(domain.dim);
         let a = &*arr;

@@ -33,6 +33,20 @@ pub fn fast_speed_max(gamma: f64, p: f64, rho: f64, b2: f64) -> f64 {
     ((gamma * p + b2) / rho).sqrt()
 }
 
+/// √(c_s² + v_A²) of every particle in the arrays (sorted order).
+pub fn fast_speeds(arr: &spmhd_engine::particles::ParticleArrays, gamma: f64) -> Vec<f64> {
+    (0..arr.len())
+        .map(|i| {
+            fast_speed_max(
+                gamma,
+                arr.pressure[i],
+                arr.rho[i],
+                arr.b[i].length_squared(),
+            )
+        })
+        .collect()
+}
+
 #[inline(always)]
 fn lagrangian_side(q: &Primitive, vn: f64, bn: f64, bt: DVec3, gamma: f64) -> LagrangianState {
     let bt2 = bt.length_squared();

@@ -49,13 +49,49 @@ type Evolved = (
     &'static PsiRate,
 );
 
+impl HalfStepState {
+    /// This state advanced by `h` with the given rates.
+    #[inline]
+    fn kicked(
+        &self,
+        h: f64,
+        a: &Acceleration,
+        du: &EnergyRate,
+        db: &InductionRate,
+        dpsi: &PsiRate,
+    ) -> HalfStepState {
+        HalfStepState {
+            v: self.v + h * a.0,
+            u: self.u + h * du.0,
+            b: self.b + h * db.0,
+            psi: self.psi + h * dpsi.0,
+        }
+    }
+
+    fn store(
+        &self,
+        v: &mut Velocity,
+        u: &mut InternalEnergy,
+        b: &mut MagneticField,
+        psi: &mut Psi,
+    ) {
+        v.0 = self.v;
+        u.0 = self.u;
+        b.0 = self.b;
+        psi.0 = self.psi;
+    }
+}
+
 fn opening_kick(mut q: Query<Evolved>, clock: Res<SimClock>) {
     let h = 0.5 * clock.dt;
     for (mut s, v, u, b, psi, a, du, db, dpsi) in &mut q {
-        s.v = v.0 + h * a.0;
-        s.u = u.0 + h * du.0;
-        s.b = b.0 + h * db.0;
-        s.psi = psi.0 + h * dpsi.0;
+        let now = HalfStepState {
+            v: v.0,
+            u: u.0,
+            b: b.0,
+            psi: psi.0,
+        };
+        *s = now.kicked(h, a, du, db, dpsi);
     }
 }
 
@@ -79,10 +115,8 @@ fn drift(mut q: Query<Drifted>, clock: Res<SimClock>, domain: Res<Domain>) {
     let h = 0.5 * dt;
     for (s, mut x, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
         x.0 = domain.displace(x.0, dt * s.v);
-        v.0 = s.v + h * a.0;
-        u.0 = s.u + h * du.0;
-        b.0 = s.b + h * db.0;
-        psi.0 = s.psi + h * dpsi.0;
+        s.kicked(h, a, du, db, dpsi)
+            .store(&mut v, &mut u, &mut b, &mut psi);
     }
 }
 
@@ -101,9 +135,7 @@ type Kicked = (
 fn closing_kick(mut q: Query<Kicked>, clock: Res<SimClock>) {
     let h = 0.5 * clock.dt;
     for (s, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
-        v.0 = s.v + h * a.0;
-        u.0 = s.u + h * du.0;
-        b.0 = s.b + h * db.0;
-        psi.0 = s.psi + h * dpsi.0;
+        s.kicked(h, a, du, db, dpsi)
+            .store(&mut v, &mut u, &mut b, &mut psi);
     }
 }
