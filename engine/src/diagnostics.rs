@@ -20,6 +20,8 @@ pub struct EnergyReport {
     pub divb_max: f64,
     /// Σ m v.
     pub momentum: DVec3,
+    /// Particles with ρ ≤ 0, P < 0 or u < 0 (or not finite) now.
+    pub n_negative: u64,
     /// Further energy terms plugins add during `Diagnostics` (e.g. E_grav);
     /// they enter E_tot and get their own Energy.dat columns.
     pub extra: Vec<(&'static str, f64)>,
@@ -39,24 +41,27 @@ impl EnergyReport {
 #[derive(Resource, Clone, Debug, Default)]
 pub struct SummaryExtras(pub BTreeMap<String, serde_json::Value>);
 
+type MeasuredState = (
+    &'static Mass,
+    &'static Velocity,
+    &'static InternalEnergy,
+    &'static MagneticField,
+    &'static Density,
+    &'static SmoothingLength,
+    &'static DivergenceB,
+    &'static Pressure,
+);
+
 /// Sums in row order (fixed for a given setup), so the figures do not depend
 /// on the thread count.
-pub fn measure_energies(
-    q: Query<(
-        &Mass,
-        &Velocity,
-        &InternalEnergy,
-        &MagneticField,
-        &Density,
-        &SmoothingLength,
-        &DivergenceB,
-    )>,
-    mut report: ResMut<EnergyReport>,
-) {
+pub fn measure_energies(q: Query<MeasuredState>, mut report: ResMut<EnergyReport>) {
     let mut r = EnergyReport::default();
     let mut n_mag = 0usize;
     let mut divb_sum = 0.0;
-    for (m, v, u, b, rho, h, divb) in &q {
+    for (m, v, u, b, rho, h, divb, p) in &q {
+        if !(rho.0 > 0.0 && p.0 >= 0.0 && u.0 >= 0.0) {
+            r.n_negative += 1;
+        }
         let (m, v, b) = (m.0, v.0, b.0);
         r.e_kin += 0.5 * m * v.length_squared();
         r.e_kin_y += 0.5 * m * v.y * v.y;

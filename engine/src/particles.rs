@@ -145,10 +145,16 @@ pub fn gather_particles(
     a.pairs = PairList::default();
 }
 
-/// Builds the pair list from the solved smoothing lengths.
-pub fn build_pair_list(mut arr: ResMut<ParticleArrays>, kernel: Res<KernelChoice>) {
+/// Builds the pair list (and its kernel gradients) from the solved smoothing lengths.
+pub fn build_pair_list(
+    mut arr: ResMut<ParticleArrays>,
+    kernel: Res<KernelChoice>,
+    domain: Res<Domain>,
+) {
     let a = &mut *arr;
-    a.pairs = PairList::build(&a.grid, &a.pos, &a.h, kernel.0.radius());
+    a.pairs = crate::with_kernel!(kernel.0, K => {
+        PairList::build(&a.grid, &a.pos, &a.h, &crate::kernels::KernelEval::<K>::new(domain.dim))
+    });
 }
 
 type ScatterData = (

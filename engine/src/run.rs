@@ -166,6 +166,7 @@ impl Simulation {
         progress.begin(t_end);
         let dt_first = self.world().resource::<TimestepLimit>().get();
         let mut dt_min = f64::INFINITY;
+        let mut n_negative = report0.n_negative;
         let mut next_out = 1usize;
         let t_out = |k: usize| t_end * k as f64 / n_out as f64;
         loop {
@@ -216,6 +217,7 @@ impl Simulation {
                 );
                 return Err(self.abort(files, msg));
             }
+            n_negative += report.n_negative;
             progress.advance(clock.step, clock.t, dt);
             if let Some(f) = files.as_mut() {
                 f.record(self)?;
@@ -270,6 +272,7 @@ impl Simulation {
         put("divb_max", report.divb_max.into());
         put("dt_first", dt_first.into());
         put("dt_min_over_dt_first", (dt_min / dt_first).into());
+        put("n_negative", n_negative.into());
         put("final_state_hash", hash.into());
         put("threads", rayon::current_num_threads().into());
         for (k, v) in extras.0 {

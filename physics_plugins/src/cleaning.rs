@@ -53,23 +53,18 @@ impl Plugin for GlmCleaningPlugin {
 
 pub fn clean_divergence(
     mut arr: ResMut<ParticleArrays>,
-    kernel: Res<KernelChoice>,
-    domain: Res<Domain>,
     gamma: Res<AdiabaticIndex>,
     glm: Res<GlmCleaning>,
     clock: Res<SimClock>,
     mut cleaned: ResMut<CleanedEnergy>,
 ) {
     let c_h = fast_speeds(&arr, gamma.0).into_iter().fold(0.0, f64::max);
-    let out: Vec<(f64, DVec3, f64)> = with_kernel!(kernel.0, K => {
-        let k = KernelEval::<K>::new(domain.dim);
-        let a = &*arr;
-        (0..a.len())
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|i| cleaning_rates(&k, a, c_h, glm.sigma, i))
-            .collect()
-    });
+    let a = &*arr;
+    let out: Vec<(f64, DVec3, f64)> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| cleaning_rates(a, c_h, glm.sigma, i))
+        .collect();
     let mut rate = 0.0;
     for (i, (divb, db, dpsi)) in out.into_iter().enumerate() {
         arr.divb[i] = divb;
@@ -85,13 +80,7 @@ fn report_cleaned_energy(cleaned: Res<CleanedEnergy>, mut report: ResMut<EnergyR
     report.extra.push(("E_cleaned", cleaned.removed));
 }
 
-fn cleaning_rates<K: Kernel>(
-    k: &KernelEval<K>,
-    a: &ParticleArrays,
-    c_h: f64,
-    sigma: f64,
-    i: usize,
-) -> (f64, DVec3, f64) {
+fn cleaning_rates(a: &ParticleArrays, c_h: f64, sigma: f64, i: usize) -> (f64, DVec3, f64) {
     let (xi, bi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.psi[i], a.rho[i], a.h[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let mut divb = 0.0;
@@ -100,10 +89,8 @@ fn cleaning_rates<K: Kernel>(
     for kk in a.pairs.range(i) {
         let j = a.pairs.neighbours[kk] as usize;
         let dx = image_dx(xi, a.pos[j], a.grid.shift(a.pairs.images[kk]));
-        let r = dx.length();
-        let wi = -k.dw_dr(r, hi);
-        let wj = -k.dw_dr(r, a.h[j]);
-        let e = dx * (-1.0 / r);
+        let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
+        let e = dx * (-1.0 / dx.length());
         let mj = a.mass[j];
         divb += mj * (a.b[j] - bi).dot(e) * wi;
         grad_psi += (mj * (a.psi[j] - psii) * wi) * e;

@@ -4,7 +4,9 @@
 
 pub mod lattice;
 pub mod mhd_alfven;
+pub mod mhd_blast;
 pub mod mhd_box;
+pub mod mhd_ot;
 
 use spmhd_engine::params::{ParamSchema, ParamValue, declare_core_params};
 use spmhd_engine::prelude::*;
@@ -25,7 +27,12 @@ pub trait Problem: Sync {
     }
 }
 
-static PROBLEMS: [&dyn Problem; 2] = [&mhd_alfven::MhdAlfven, &mhd_box::MhdBox];
+static PROBLEMS: [&dyn Problem; 4] = [
+    &mhd_alfven::MhdAlfven,
+    &mhd_ot::MhdOt,
+    &mhd_blast::MhdBlast,
+    &mhd_box::MhdBox,
+];
 
 pub fn all() -> &'static [&'static dyn Problem] {
     &PROBLEMS

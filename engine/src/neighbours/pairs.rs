@@ -1,4 +1,5 @@
 use super::grid::CellGrid;
+use crate::kernels::{Kernel, KernelEval};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -6,12 +7,17 @@ use std::ops::Range;
 /// Every interacting pair, seen from both sides: particle i's neighbours are
 /// `neighbours[offsets[i]..offsets[i+1]]` with their periodic image codes, all
 /// j with |x_i − x_j| < R·max(h_i, h_j). Built once per step after the density
-/// solve and shared by the gradient, force and cleaning loops.
+/// solve and shared by the gradient, force and cleaning loops, with the kernel
+/// gradients of every entry evaluated once: |∂W/∂r|(r_ij, h_i) and (r_ij, h_j).
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
     pub offsets: Vec<u32>,
     pub neighbours: Vec<u32>,
     pub images: Vec<u16>,
+    /// −∂W(r_ij, h_i)/∂r ≥ 0.
+    pub grad_i: Vec<f64>,
+    /// −∂W(r_ij, h_j)/∂r ≥ 0.
+    pub grad_j: Vec<f64>,
 }
 
 /// Particles per parallel work item: big enough to amortise the per-chunk
@@ -28,18 +34,25 @@ impl PairList {
         self.neighbours.len()
     }
 
-    /// Builds the list from sorted positions and smoothing lengths; `radius`
-    /// is the kernel support in units of h.
-    pub fn build(grid: &CellGrid, pos: &[DVec3], h: &[f64], radius: f64) -> PairList {
+    /// Builds the list from sorted positions and smoothing lengths.
+    pub fn build<K: Kernel>(
+        grid: &CellGrid,
+        pos: &[DVec3],
+        h: &[f64],
+        kernel: &KernelEval<K>,
+    ) -> PairList {
+        let radius = K::RADIUS;
         let n = pos.len();
         let h_max = h.iter().cloned().fold(0.0, f64::max);
-        let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<u16>)> = (0..n.div_ceil(CHUNK))
+        type Chunk = (Vec<u32>, Vec<u32>, Vec<u16>, Vec<f64>, Vec<f64>);
+        let chunks: Vec<Chunk> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let range = c * CHUNK..((c + 1) * CHUNK).min(n);
                 let mut counts = Vec::with_capacity(range.len());
                 let mut nb = Vec::new();
                 let mut im = Vec::new();
+                let (mut gi, mut gj) = (Vec::new(), Vec::new());
                 for i in range {
                     let before = nb.len();
                     let hi = h[i];
@@ -51,16 +64,20 @@ impl PairList {
                             if j as usize == i && code == CellGrid::NO_SHIFT {
                                 return;
                             }
-                            let s = radius * hi.max(h[j as usize]);
+                            let hj = h[j as usize];
+                            let s = radius * hi.max(hj);
                             if r2 < s * s {
+                                let r = r2.sqrt();
                                 nb.push(j);
                                 im.push(code);
+                                gi.push(-kernel.dw_dr(r, hi));
+                                gj.push(-kernel.dw_dr(r, hj));
                             }
                         },
                     );
                     counts.push((nb.len() - before) as u32);
                 }
-                (counts, nb, im)
+                (counts, nb, im, gi, gj)
             })
             .collect();
         let total: usize = chunks.iter().map(|c| c.1.len()).sum();
@@ -68,16 +85,20 @@ impl PairList {
             offsets: Vec::with_capacity(n + 1),
             neighbours: Vec::with_capacity(total),
             images: Vec::with_capacity(total),
+            grad_i: Vec::with_capacity(total),
+            grad_j: Vec::with_capacity(total),
         };
         list.offsets.push(0);
         let mut acc = 0u32;
-        for (counts, nb, im) in chunks {
+        for (counts, nb, im, gi, gj) in chunks {
             for c in counts {
                 acc += c;
                 list.offsets.push(acc);
             }
             list.neighbours.extend_from_slice(&nb);
             list.images.extend_from_slice(&im);
+            list.grad_i.extend_from_slice(&gi);
+            list.grad_j.extend_from_slice(&gj);
         }
         list
     }

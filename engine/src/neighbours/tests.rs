@@ -105,12 +105,21 @@ fn pair_list_is_symmetric() {
     let (grid, perm) = CellGrid::build(&domain, &pos, 0.1);
     let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
     let sh: Vec<f64> = perm.iter().map(|&p| h[p as usize]).collect();
-    let list = PairList::build(&grid, &sp, &sh, 2.0);
+    let list = PairList::build(
+        &grid,
+        &sp,
+        &sh,
+        &crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2),
+    );
     for i in 0..sp.len() {
         for k in list.range(i) {
             let j = list.neighbours[k] as usize;
             let back = list.range(j).any(|kk| list.neighbours[kk] as usize == i);
             assert!(back, "pair ({i},{j}) missing its reverse");
+            let r = image_dx(sp[i], sp[j], grid.shift(list.images[k])).length();
+            let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2);
+            assert_eq!(list.grad_i[k], -kern.dw_dr(r, sh[i]));
+            assert_eq!(list.grad_j[k], -kern.dw_dr(r, sh[j]));
             let dx = image_dx(sp[i], sp[j], grid.shift(list.images[k]));
             assert!(dx.length() < 2.0 * sh[i].max(sh[j]));
         }

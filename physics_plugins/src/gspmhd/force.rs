@@ -50,23 +50,18 @@ struct Rates {
 pub fn compute_forces(
     mut arr: ResMut<ParticleArrays>,
     field: Res<PrimitiveField>,
-    kernel: Res<KernelChoice>,
-    domain: Res<Domain>,
     gamma: Res<AdiabaticIndex>,
     borve: Res<BorveSourceTerm>,
     mut work: ResMut<WorkCounters>,
 ) {
     let g = gamma.0;
     let cf = fast_speeds(&arr, g);
-    let rates: Vec<Rates> = with_kernel!(kernel.0, K => {
-        let k = KernelEval::<K>::new(domain.dim);
-        let a = &*arr;
-        (0..a.len())
-            .into_par_iter()
-            .with_min_len(32)
-            .map(|i| particle_rates(&k, a, &field, &cf, g, borve.0, i))
-            .collect()
-    });
+    let a = &*arr;
+    let rates: Vec<Rates> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(32)
+        .map(|i| particle_rates(a, &field, &cf, g, borve.0, i))
+        .collect();
     for (i, r) in rates.into_iter().enumerate() {
         arr.acc[i] = r.acc;
         arr.dudt[i] = r.dudt;
@@ -77,8 +72,7 @@ pub fn compute_forces(
 }
 
 #[inline]
-fn particle_rates<K: Kernel>(
-    k: &KernelEval<K>,
+fn particle_rates(
     a: &ParticleArrays,
     field: &PrimitiveField,
     cf: &[f64],
@@ -86,7 +80,7 @@ fn particle_rates<K: Kernel>(
     xi_borve: f64,
     i: usize,
 ) -> Rates {
-    let (xi, vi, bi, rhoi, hi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i], a.h[i]);
+    let (xi, vi, bi, rhoi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let p_tot_i = a.pressure[i] + 0.5 * bi.length_squared();
     let (qi, gi) = (&field.state[i], &field.grad[i]);
@@ -102,8 +96,7 @@ fn particle_rates<K: Kernel>(
         let code = a.pairs.images[kk];
         let dx = image_dx(xi, a.pos[j], a.grid.shift(code));
         let r = dx.length();
-        let wi = -k.dw_dr(r, hi);
-        let wj = -k.dw_dr(r, a.h[j]);
+        let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
         let ai = wi * fac_i;
         let aj = wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         let gij = ai + aj;

@@ -19,7 +19,6 @@ pub struct PrimitiveField {
 
 pub fn compute_gradients(
     arr: Res<ParticleArrays>,
-    kernel: Res<KernelChoice>,
     domain: Res<Domain>,
     mut field: ResMut<PrimitiveField>,
 ) {
@@ -32,36 +31,31 @@ pub fn compute_gradients(
         b: arr.b[i],
     }));
     let state = &field.state;
-    with_kernel!(kernel.0, K => {
-        let k = KernelEval::<K>::new(domain.dim);
-        field.grad = (0..arr.len())
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|i| gradient_of(&k, &arr, state, i, domain.dim))
-            .collect();
-    });
+    field.grad = (0..arr.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| gradient_of(&arr, state, i, domain.dim))
+        .collect();
 }
 
-fn gradient_of<K: Kernel>(
-    k: &KernelEval<K>,
+fn gradient_of(
     arr: &ParticleArrays,
     state: &[Primitive],
     i: usize,
     dim: usize,
 ) -> PrimitiveGradient {
-    let (xi, hi, qi) = (arr.pos[i], arr.h[i], state[i]);
+    let (xi, qi) = (arr.pos[i], state[i]);
     let mut m = DMat3::ZERO;
     let mut s = [DVec3::ZERO; 8];
     for kk in arr.pairs.range(i) {
         let j = arr.pairs.neighbours[kk] as usize;
         let dx = image_dx(xi, arr.pos[j], arr.grid.shift(arr.pairs.images[kk]));
-        let r = dx.length();
-        let dw = k.dw_dr(r, hi);
+        let dw = arr.pairs.grad_i[kk];
         if dw == 0.0 {
             continue;
         }
-        // ∇_iW(h_i) = (x_i − x_j)/r ∂W/∂r.
-        let grad_w = dx * (dw / r);
+        // ∇_iW(h_i) = (x_i − x_j)/r ∂W/∂r, with ∂W/∂r = −dw.
+        let grad_w = dx * (-dw / dx.length());
         let vj = arr.mass[j] / arr.rho[j];
         let wv = vj * grad_w;
         // Outer product ∇W ⊗ (x_j − x_i): columns are ∇W scaled by −dx components.
