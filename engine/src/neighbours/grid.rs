@@ -117,6 +117,14 @@ impl CellGrid {
         )
     }
 
+    /// The code of the opposite image (−shift): what j sees of i.
+    #[inline(always)]
+    pub fn reverse_code(code: u16) -> u16 {
+        let mask = (1u16 << WRAP_BITS) - 1;
+        let flip = |s: u32| (2 * WRAP_BIAS as u16 - ((code >> s) & mask)) << s;
+        flip(0) | flip(WRAP_BITS) | flip(2 * WRAP_BITS)
+    }
+
     /// The code of the unshifted image.
     pub const NO_SHIFT: u16 =
         (WRAP_BIAS | (WRAP_BIAS << WRAP_BITS) | (WRAP_BIAS << (2 * WRAP_BITS))) as u16;

@@ -18,6 +18,8 @@ pub struct PairList {
     pub grad_i: Vec<f64>,
     /// −∂W(r_ij, h_j)/∂r ≥ 0.
     pub grad_j: Vec<f64>,
+    /// Index of the same pair seen from the neighbour's side.
+    pub reverse: Vec<u32>,
 }
 
 /// Particles per parallel work item: big enough to amortise the per-chunk
@@ -32,6 +34,36 @@ impl PairList {
 
     pub fn total_pairs(&self) -> usize {
         self.neighbours.len()
+    }
+
+    /// Whether particle i owns the pair of entry (i → j, image `code`): the
+    /// lower index, or for a particle and its own periodic image the positive
+    /// shift. Pair quantities are computed by the owner, once.
+    #[inline(always)]
+    pub fn owns(i: usize, j: usize, code: u16) -> bool {
+        i < j || (i == j && code > CellGrid::NO_SHIFT)
+    }
+
+    fn find_reverse(&self) -> Vec<u32> {
+        let n = self.offsets.len() - 1;
+        let per_particle: Vec<Vec<u32>> = (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|i| {
+                self.range(i)
+                    .map(|k| {
+                        let j = self.neighbours[k] as usize;
+                        let back = CellGrid::reverse_code(self.images[k]);
+                        self.range(j)
+                            .find(|&kk| {
+                                self.neighbours[kk] as usize == i && self.images[kk] == back
+                            })
+                            .expect("the pair list is symmetric") as u32
+                    })
+                    .collect()
+            })
+            .collect();
+        per_particle.concat()
     }
 
     /// Builds the list from sorted positions and smoothing lengths.
@@ -87,6 +119,7 @@ impl PairList {
             images: Vec::with_capacity(total),
             grad_i: Vec::with_capacity(total),
             grad_j: Vec::with_capacity(total),
+            reverse: Vec::new(),
         };
         list.offsets.push(0);
         let mut acc = 0u32;
@@ -100,6 +133,7 @@ impl PairList {
             list.grad_i.extend_from_slice(&gi);
             list.grad_j.extend_from_slice(&gj);
         }
+        list.reverse = list.find_reverse();
         list
     }
 }

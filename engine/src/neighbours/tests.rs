@@ -114,8 +114,18 @@ fn pair_list_is_symmetric() {
     for i in 0..sp.len() {
         for k in list.range(i) {
             let j = list.neighbours[k] as usize;
-            let back = list.range(j).any(|kk| list.neighbours[kk] as usize == i);
-            assert!(back, "pair ({i},{j}) missing its reverse");
+            let kk = list.reverse[k] as usize;
+            assert!(
+                list.range(j).contains(&kk),
+                "pair ({i},{j}) missing its reverse"
+            );
+            assert_eq!(list.neighbours[kk] as usize, i);
+            assert_eq!(grid.shift(list.images[kk]), -grid.shift(list.images[k]));
+            assert_eq!(list.reverse[kk] as usize, k);
+            assert_ne!(
+                PairList::owns(i, j, list.images[k]),
+                PairList::owns(j, i, list.images[kk])
+            );
             let r = image_dx(sp[i], sp[j], grid.shift(list.images[k])).length();
             let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2);
             assert_eq!(list.grad_i[k], -kern.dw_dr(r, sh[i]));

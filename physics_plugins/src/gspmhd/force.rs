@@ -23,16 +23,16 @@
 //! pressure and destroys the Alfvén wave within a few periods (measured: t ≈ 3.7
 //! at N = 32, t ≈ 0.8 at N = 128). Sharing each pair's H equally is stable.
 //!
-//! Each pair is solved from both sides with the same orientation (L = the lower
-//! sorted index), so the two sides get bitwise-opposite momentum exchanges:
+//! Each pair's Riemann problem is solved once, by its owner (the lower sorted
+//! index), and both particles use that one traction with opposite signs:
 //! momentum is conserved to round-off when ξ = 0.
 
 use super::gradients::PrimitiveField;
-use super::pair::{fast_speeds, pair_flux};
+use super::pair::{PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::reconstruct;
 use crate::eos::AdiabaticIndex;
 use rayon::prelude::*;
-use spmhd_engine::neighbours::{CellGrid, image_dx};
+use spmhd_engine::neighbours::{PairList, image_dx};
 use spmhd_engine::prelude::*;
 
 /// ξ of the Børve et al. (2001) tensile-instability term (`Hydro.FacSrcTermDivB`).
@@ -47,20 +47,33 @@ struct Rates {
     vsig: f64,
 }
 
+/// Interface fluxes of every pair, solved once by the pair's owner
+/// ([`PairList::owns`]); `slot[k]` is where entry k's pair is stored.
+#[derive(Resource, Default)]
+pub struct PairFluxes {
+    flux: Vec<PairFlux>,
+    slot: Vec<u32>,
+}
+
+/// Particles per parallel work item of the pair solve.
+const CHUNK: usize = 256;
+
 pub fn compute_forces(
     mut arr: ResMut<ParticleArrays>,
     field: Res<PrimitiveField>,
     gamma: Res<AdiabaticIndex>,
     borve: Res<BorveSourceTerm>,
+    mut fluxes: ResMut<PairFluxes>,
     mut work: ResMut<WorkCounters>,
 ) {
     let g = gamma.0;
     let cf = fast_speeds(&arr, g);
+    solve_pairs(&arr, &field, g, &mut fluxes);
     let a = &*arr;
     let rates: Vec<Rates> = (0..a.len())
         .into_par_iter()
         .with_min_len(32)
-        .map(|i| particle_rates(a, &field, &cf, g, borve.0, i))
+        .map(|i| particle_rates(a, &fluxes, &cf, borve.0, i))
         .collect();
     for (i, r) in rates.into_iter().enumerate() {
         arr.acc[i] = r.acc;
@@ -71,19 +84,71 @@ pub fn compute_forces(
     work.particle_updates += arr.len() as u64;
 }
 
+/// Solves the Riemann problem of every pair once, from its owner, with the
+/// states reconstructed to the midpoint; orientation e = owner → partner.
+fn solve_pairs(a: &ParticleArrays, field: &PrimitiveField, gamma: f64, out: &mut PairFluxes) {
+    let n = a.len();
+    let pairs = &a.pairs;
+    let chunks: Vec<Vec<PairFlux>> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut v = Vec::new();
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                let (qi, gi) = (&field.state[i], &field.grad[i]);
+                for k in pairs.range(i) {
+                    let j = pairs.neighbours[k] as usize;
+                    let code = pairs.images[k];
+                    if !PairList::owns(i, j, code) {
+                        continue;
+                    }
+                    let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));
+                    let e = dx * (-1.0 / dx.length());
+                    let half = dx * -0.5;
+                    let (qj, gj) = (&field.state[j], &field.grad[j]);
+                    let mid_i = reconstruct(qi, gi, qj, half);
+                    let mid_j = reconstruct(qj, gj, qi, -half);
+                    v.push(pair_flux(&mid_i, &mid_j, e, gamma));
+                }
+            }
+            v
+        })
+        .collect();
+    out.flux.clear();
+    for c in chunks {
+        out.flux.extend_from_slice(&c);
+    }
+    // Owned entries are numbered in entry order; the others point to their reverse.
+    out.slot.clear();
+    out.slot.resize(pairs.total_pairs(), 0);
+    let mut next = 0u32;
+    for i in 0..n {
+        for k in pairs.range(i) {
+            if PairList::owns(i, pairs.neighbours[k] as usize, pairs.images[k]) {
+                out.slot[k] = next;
+                next += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        for k in pairs.range(i) {
+            if !PairList::owns(i, pairs.neighbours[k] as usize, pairs.images[k]) {
+                out.slot[k] = out.slot[pairs.reverse[k] as usize];
+            }
+        }
+    }
+}
+
 #[inline]
 fn particle_rates(
     a: &ParticleArrays,
-    field: &PrimitiveField,
+    fluxes: &PairFluxes,
     cf: &[f64],
-    gamma: f64,
     xi_borve: f64,
     i: usize,
 ) -> Rates {
     let (xi, vi, bi, rhoi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let p_tot_i = a.pressure[i] + 0.5 * bi.length_squared();
-    let (qi, gi) = (&field.state[i], &field.grad[i]);
     let mut acc = DVec3::ZERO;
     let mut heat = 0.0; // ½ Σ_j m_j H_ij
     let mut db_main = DVec3::ZERO; // Σ_j m_j (v_j − v_i)(B_i·e) |W'_i|
@@ -94,33 +159,22 @@ fn particle_rates(
     for kk in a.pairs.range(i) {
         let j = a.pairs.neighbours[kk] as usize;
         let code = a.pairs.images[kk];
-        let dx = image_dx(xi, a.pos[j], a.grid.shift(code));
-        let r = dx.length();
         let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
         let ai = wi * fac_i;
         let aj = wj / (a.omega[j] * a.rho[j] * a.rho[j]);
-        let gij = ai + aj;
-        if gij == 0.0 {
+        if ai + aj == 0.0 {
             continue;
         }
-        let e = dx * (-1.0 / r);
-        let half = dx * -0.5;
-        let (qj, gj) = (&field.state[j], &field.grad[j]);
-        let mid_i = reconstruct(qi, gi, qj, half);
-        let mid_j = reconstruct(qj, gj, qi, -half);
-        let i_left = i < j || (i == j && code > CellGrid::NO_SHIFT);
-        let flux = if i_left {
-            pair_flux(&mid_i, &mid_j, e, gamma)
-        } else {
-            pair_flux(&mid_j, &mid_i, -e, gamma)
-        };
-        let traction = if i_left {
+        let dx = image_dx(xi, a.pos[j], a.grid.shift(code));
+        let e = dx * (-1.0 / dx.length());
+        let flux = &fluxes.flux[fluxes.slot[kk] as usize];
+        let traction = if PairList::owns(i, j, code) {
             flux.traction
         } else {
             -flux.traction
         };
         let mj = a.mass[j];
-        acc -= (mj * gij) * traction;
+        acc -= (mj * (ai + aj)) * traction;
 
         let (bj, vij) = (a.b[j], vi - a.vel[j]);
         let (bni, bnj, vn) = (bi.dot(e), bj.dot(e), vij.dot(e));

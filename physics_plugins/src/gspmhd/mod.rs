@@ -22,6 +22,7 @@ impl Plugin for GodunovSpmhdPlugin {
             .f64("Hydro", "FacSrcTermDivB");
         app.insert_resource(force::BorveSourceTerm(xi))
             .init_resource::<gradients::PrimitiveField>()
+            .init_resource::<force::PairFluxes>()
             .add_systems(Step, density::compute_density.in_set(StepSet::Density))
             .add_systems(
                 Step,
