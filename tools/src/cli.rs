@@ -52,6 +52,10 @@ pub enum Command {
     Convergence(commands::convergence::ConvergenceArgs),
     /// Measure particle-updates per CPU- and wall-second on fixed cases.
     Bench(commands::bench::BenchArgs),
+    /// Map a recorded snapshot to a grid and write it as .npz.
+    Export(commands::export::ExportArgs),
+    /// Draw the seed's figures of a recorded run (PNG or SVG).
+    Plot(crate::plot::PlotArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -59,6 +63,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Convergence(a)) => commands::convergence::run(&a),
         Some(Command::Bench(a)) => commands::bench::run(&a),
+        Some(Command::Export(a)) => commands::export::run(&a),
+        Some(Command::Plot(a)) => crate::plot::run(&a),
         None => commands::run::run(&cli.run),
     };
     match result {

@@ -2,7 +2,10 @@
 
 pub mod cli;
 pub mod commands;
+pub mod gridding;
+pub mod plot;
 pub mod progress;
+pub mod recording;
 
 /// A failure of a command: the message (one line) and the exit status.
 #[derive(Debug)]

@@ -257,3 +257,159 @@ fn a_run_writes_recording_energy_log_and_summary() {
     assert_eq!(summary["dim"], 2);
     assert!((summary["t_end"].as_f64().unwrap() - 0.05).abs() < 1e-12);
 }
+
+/// A short recorded run to plot: 2 snapshots after t = 0.
+fn small_run(problem: &str, sets: &[&str]) -> PathBuf {
+    let dir = scratch().join("run");
+    let set = format!("IO.OutDir={}", dir.display());
+    let mut args = vec![
+        "--problem",
+        problem,
+        "--set",
+        "IO.OutputFileNumber=2",
+        "--set",
+        &set,
+        "--quiet",
+    ];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let o = engine(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    dir.join(format!("{problem}.mcap"))
+}
+
+fn assert_real_png(path: &Path, size: (u32, u32)) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    assert_eq!(img.dimensions(), size, "{}", path.display());
+    let mut colours: Vec<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(
+        colours.len() > 50,
+        "{}: only {} colours",
+        path.display(),
+        colours.len()
+    );
+}
+
+#[test]
+fn plots_are_pngs_of_the_asked_size_with_content() {
+    let rec = small_run("mhd_blast", &["Mode.NParticles=24", "Time.TEnd=0.002"]);
+    let out = scratch().join("plots");
+    let (r, o) = (rec.display().to_string(), out.display().to_string());
+    for t in ["0", "1"] {
+        let res = engine(&["plot", &r, "--type", t, "--size", "900x420", "--out", &o]);
+        assert!(
+            res.status.success(),
+            "{}",
+            String::from_utf8_lossy(&res.stderr)
+        );
+        assert_real_png(&out.join(format!("mhd_blast_type{t}_0002.png")), (900, 420));
+    }
+    let res = engine(&["plot", &r, "--frame", "all", "--type", "1", "--out", &o]);
+    assert!(res.status.success());
+    for f in 0..3 {
+        assert!(
+            out.join(format!("mhd_blast_type1_{f:04}.png")).exists(),
+            "frame {f}"
+        );
+    }
+    let alf = small_run("mhd_alfven", &["Mode.NParticles=8", "Time.TEnd=0.02"]);
+    let res = engine(&[
+        "plot",
+        &alf.display().to_string(),
+        "--type",
+        "0",
+        "--size",
+        "1000x500",
+        "--out",
+        &o,
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    assert_real_png(&out.join("mhd_alfven_type0_0002.png"), (1000, 500));
+}
+
+#[test]
+fn the_seeds_plot_file_is_understood() {
+    let rec = small_run("mhd_alfven", &["Mode.NParticles=8", "Time.TEnd=0.02"]);
+    let out = scratch().join("seedplots");
+    let file = param_file(&format!(
+        "[Mode]\nPlotType = 9\nWriteMode = 0\nShowTime = 1\n[TargetFiles]\nFileStart = 1\nFileEnd = 100\n\
+         [AlfvenWave]\nOutDir = \"{}\"\nFileName = \"alfvenwave\"\nDataDir = \"{}\"\nPlotType = 0\nGridSize = 32\n",
+        out.display(),
+        rec.parent().unwrap().display()
+    ));
+    let res = engine(&["plot", "--param", &file.display().to_string()]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    assert!(String::from_utf8_lossy(&res.stderr).contains("writing SVG instead"));
+    for f in [1, 2] {
+        let svg =
+            std::fs::read_to_string(out.join(format!("alfvenwave_type0_{f:04}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") || svg.contains("<svg"),
+            "frame {f} is not SVG"
+        );
+    }
+    assert!(
+        !out.join("alfvenwave_type0_0000.svg").exists(),
+        "FileStart = 1 skips frame 0"
+    );
+    let bad = param_file("[AlfvenWave]\nGridsize = 32\n");
+    let res = engine(&[
+        "plot",
+        "--param",
+        &bad.display().to_string(),
+        &rec.display().to_string(),
+    ]);
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert_eq!(res.status.code(), Some(2));
+    assert!(
+        err.contains("unknown key AlfvenWave.Gridsize; did you mean AlfvenWave.GridSize?"),
+        "{err}"
+    );
+}
+
+#[test]
+fn export_writes_the_asked_grid() {
+    let rec = small_run("mhd_ot", &["Mode.NParticles=16", "Time.TEnd=0.01"]);
+    let out = scratch().join("ot.npz");
+    let res = engine(&[
+        "export",
+        &rec.display().to_string(),
+        "--frame",
+        "last",
+        "--grid",
+        "20x10",
+        "--fields",
+        "rho,Bz",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    // An .npz is a zip of .npy files: check the members and one array's header.
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..2], b"PK");
+    let text = String::from_utf8_lossy(&bytes);
+    for name in ["rho.npy", "Bz.npy", "x.npy", "y.npy", "time.npy"] {
+        assert!(text.contains(name), "missing {name}");
+    }
+    assert!(
+        text.contains("'shape': (10, 20)"),
+        "rho is (NY, NX) = (10, 20)"
+    );
+}

@@ -1,3 +1,4 @@
 pub mod bench;
 pub mod convergence;
+pub mod export;
 pub mod run;

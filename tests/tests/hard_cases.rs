@@ -1,0 +1,24 @@
+//! The seed's hard 2-D cases at low resolution: they must reach TEnd without a
+//! negative pressure or density, a collapsing time step, or a runaway ∇·B.
+
+use spmhd_tests::run;
+
+#[test]
+fn orszag_tang_reaches_t_half_cleanly() {
+    let s = run("mhd_ot", &["Mode.NParticles=64"]);
+    assert!((s.f64("t_end").unwrap() - 0.5).abs() < 1e-12);
+    assert_eq!(s.json["n_negative"], 0, "negative pressure or density");
+    let divb = s.f64("divb_mean").unwrap();
+    assert!(divb <= 1e-2, "divb_mean {divb:.3e}");
+}
+
+#[test]
+fn strong_field_blast_reaches_its_end_without_collapse() {
+    let s = run("mhd_blast", &["Mode.NParticles=64"]);
+    assert!((s.f64("t_end").unwrap() - 0.02).abs() < 1e-12);
+    assert_eq!(s.json["n_negative"], 0, "negative pressure or density");
+    let ratio = s.f64("dt_min_over_dt_first").unwrap();
+    assert!(ratio >= 0.05, "dt_min/dt_first = {ratio:.3}");
+    let divb = s.f64("divb_mean").unwrap();
+    assert!(divb <= 1e-2, "divb_mean {divb:.3e}");
+}

@@ -1,0 +1,113 @@
+//! `engine export RUN.mcap --frame N|last --grid NX[xNY] --fields rho,P --out FILE.npz`:
+//! a snapshot mapped to a grid (appendix A) as float64 arrays of shape (NY, NX),
+//! row j = y index, cell-centred, plus `x`, `y` and the frame's `time`.
+
+use crate::Failure;
+use crate::gridding::{GridSpec, grid_fields};
+use crate::recording::{FrameChoice, Recording};
+use clap::Args;
+use ndarray::{Array1, Array2, arr0};
+use ndarray_npy::NpzWriter;
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// The run's recording (RunName.mcap).
+    pub recording: PathBuf,
+    /// Snapshot: its index, `last`, or `all` (then FILE_0000.npz, FILE_0001.npz, ...).
+    #[arg(long, default_value = "last")]
+    pub frame: FrameChoice,
+    /// Grid size NX or NXxNY (NY defaults to keep cells square).
+    #[arg(long, default_value = "256")]
+    pub grid: GridSize,
+    /// Fields, comma separated: rho, P, u, bmag, vmag, vx, vy, vz, Bx, By, Bz, psi, divB, h.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "rho,P,bmag,vx,vy,Bx,By,Bz"
+    )]
+    pub fields: Vec<String>,
+    /// Output file (.npz).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `NX` or `NXxNY`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridSize {
+    pub nx: usize,
+    pub ny: Option<usize>,
+}
+
+impl std::str::FromStr for GridSize {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || {
+            format!("'{s}' is not a grid size: use NX or NXxNY with sizes ≥ 2, e.g. 256 or 128x256")
+        };
+        let mut it = s.split('x');
+        let nx: usize = it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?;
+        let ny: Option<usize> = match it.next() {
+            Some(v) => Some(v.parse().map_err(|_| bad())?),
+            None => None,
+        };
+        if it.next().is_some() || nx < 2 || ny.is_some_and(|n| n < 2) {
+            return Err(bad());
+        }
+        Ok(GridSize { nx, ny })
+    }
+}
+
+impl GridSize {
+    /// The full grid over the recording's box.
+    pub fn spec(&self, rec: &Recording) -> GridSpec {
+        let d = rec.domain();
+        let l = d.size();
+        let ny = self
+            .ny
+            .unwrap_or(((self.nx as f64) * l.y / l.x).round().max(2.0) as usize);
+        GridSpec::whole(&d, self.nx, ny)
+    }
+}
+
+fn numbered(out: &Path, index: usize) -> PathBuf {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("export");
+    out.with_file_name(format!("{stem}_{index:04}.npz"))
+}
+
+pub fn run(a: &ExportArgs) -> Result<(), Failure> {
+    let rec = Recording::open(&a.recording)?;
+    let spec = a.grid.spec(&rec);
+    let frames = rec.frames(a.frame)?;
+    let many = frames.len() > 1;
+    for (index, snap) in frames {
+        let g = grid_fields(&snap, &rec.domain(), rec.kernel(), spec, &a.fields)?;
+        let path = if many {
+            numbered(&a.out, index)
+        } else {
+            a.out.clone()
+        };
+        write_npz(&path, &g, snap.time)?;
+        println!("frame {index} (t = {:.6}) -> {}", snap.time, path.display());
+    }
+    Ok(())
+}
+
+fn write_npz(path: &Path, g: &crate::gridding::Gridded, time: f64) -> Result<(), Failure> {
+    let fail =
+        |e: &dyn std::fmt::Display| Failure::run(format!("cannot write {}: {e}", path.display()));
+    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
+    let mut npz = NpzWriter::new(file);
+    let (nx, ny) = (g.spec.nx, g.spec.ny);
+    for (name, v) in g.names.iter().zip(&g.values) {
+        let a = Array2::from_shape_vec((ny, nx), v.clone()).expect("grid of NY × NX values");
+        npz.add_array(name.as_str(), &a).map_err(|e| fail(&e))?;
+    }
+    npz.add_array("x", &Array1::from(g.spec.x()))
+        .map_err(|e| fail(&e))?;
+    npz.add_array("y", &Array1::from(g.spec.y()))
+        .map_err(|e| fail(&e))?;
+    npz.add_array("time", &arr0(time)).map_err(|e| fail(&e))?;
+    npz.finish().map_err(|e| fail(&e))?;
+    Ok(())
+}

@@ -1,0 +1,320 @@
+//! Drawing the panels of a figure: particle scatter, gridded map with field
+//! lines and velocity arrows, 1-D profile, and their colour bars.
+
+use super::style::{FONT, colour, range};
+use crate::gridding::GridSpec;
+use glam::DVec3;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+pub type PlotResult = Result<(), String>;
+
+fn err<E: std::fmt::Debug>(e: E) -> String {
+    format!("drawing failed: {e:?}")
+}
+
+/// Width of a colour bar with its labels, in pixels.
+pub const BAR_WIDTH: u32 = 90;
+
+/// Plot region of a figure: x and y extent.
+#[derive(Clone, Copy, Debug)]
+pub struct Bounds {
+    pub xmin: f64,
+    pub xmax: f64,
+    pub ymin: f64,
+    pub ymax: f64,
+}
+
+impl Bounds {
+    pub fn of(spec: &GridSpec) -> Bounds {
+        Bounds {
+            xmin: spec.xmin,
+            xmax: spec.xmax,
+            ymin: spec.ymin,
+            ymax: spec.ymax,
+        }
+    }
+
+    /// Pixel size of a plot area of about `long` pixels on its longer side.
+    pub fn area_pixels(&self, long: u32) -> (u32, u32) {
+        let a = (self.ymax - self.ymin) / (self.xmax - self.xmin);
+        let (w, h) = if a >= 1.0 {
+            (long as f64 / a, long as f64)
+        } else {
+            (long as f64, long as f64 * a)
+        };
+        (w.max(120.0) as u32, h.max(120.0) as u32)
+    }
+}
+
+/// Extra layers of a map: field lines and velocity arrows.
+#[derive(Default)]
+pub struct Overlay {
+    pub lines: Vec<Vec<(f64, f64)>>,
+    pub arrows: Vec<((f64, f64), (f64, f64))>,
+}
+
+fn axes<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    b: Bounds,
+    caption: &str,
+) -> Result<
+    ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    String,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, 18))
+        .margin(8)
+        .x_label_area_size(38)
+        .y_label_area_size(52)
+        .build_cartesian_2d(b.xmin..b.xmax, b.ymin..b.ymax)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x")
+        .y_desc("y")
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 15))
+        .x_labels(6)
+        .y_labels(6)
+        .draw()
+        .map_err(err)?;
+    Ok(chart)
+}
+
+/// Particles coloured by `values`, each a square of its own size `side`
+/// (√(m/ρ), so the particles tile the plane), with a colour bar on the right.
+pub fn scatter_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    b: Bounds,
+    pos: &[DVec3],
+    side: &[f64],
+    values: &[f64],
+    caption: &str,
+) -> PlotResult {
+    let (map, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(BAR_WIDTH));
+    let (lo, hi) = range(values.iter().copied());
+    let mut chart = axes(&map, b, caption)?;
+    let inside = |x: &DVec3| x.x >= b.xmin && x.x <= b.xmax && x.y >= b.ymin && x.y <= b.ymax;
+    chart
+        .draw_series(
+            pos.iter()
+                .zip(side)
+                .zip(values)
+                .filter(|((x, _), _)| inside(x))
+                .map(|((x, &s), &v)| {
+                    // 1.5× the particle's own size: sheared particles still cover the plane.
+                    let (hx, hy) = (0.75 * s, 0.75 * s);
+                    let corner = |sx: f64, sy: f64| {
+                        (
+                            (x.x + sx).clamp(b.xmin, b.xmax),
+                            (x.y + sy).clamp(b.ymin, b.ymax),
+                        )
+                    };
+                    Rectangle::new(
+                        [corner(-hx, -hy), corner(hx, hy)],
+                        colour(v, lo, hi).filled(),
+                    )
+                }),
+        )
+        .map_err(err)?;
+    colour_bar(&bar, lo, hi)
+}
+
+/// A gridded field as coloured cells, with optional field lines and arrows.
+pub fn map_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    spec: &GridSpec,
+    values: &[f64],
+    caption: &str,
+    overlay: &Overlay,
+) -> PlotResult {
+    let (map, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(BAR_WIDTH));
+    let (lo, hi) = range(values.iter().copied());
+    let mut chart = axes(&map, Bounds::of(spec), caption)?;
+    let dx = (spec.xmax - spec.xmin) / spec.nx as f64;
+    let dy = (spec.ymax - spec.ymin) / spec.ny as f64;
+    chart
+        .draw_series((0..spec.ny).flat_map(|j| {
+            (0..spec.nx).map(move |i| {
+                let (x0, y0) = (spec.xmin + i as f64 * dx, spec.ymin + j as f64 * dy);
+                Rectangle::new(
+                    [(x0, y0), (x0 + dx, y0 + dy)],
+                    colour(values[j * spec.nx + i], lo, hi).filled(),
+                )
+            })
+        }))
+        .map_err(err)?;
+    let line_style = RGBColor(255, 255, 255).mix(0.75).stroke_width(1);
+    for l in &overlay.lines {
+        chart
+            .draw_series(std::iter::once(PathElement::new(l.clone(), line_style)))
+            .map_err(err)?;
+    }
+    let arrow_style = RGBColor(230, 30, 30).stroke_width(1);
+    for &((x0, y0), (x1, y1)) in &overlay.arrows {
+        // Shaft plus a two-stroke head at a quarter of the length.
+        let (ux, uy) = (x1 - x0, y1 - y0);
+        let head = |s: f64| (x1 - 0.3 * ux + s * 0.18 * uy, y1 - 0.3 * uy - s * 0.18 * ux);
+        chart
+            .draw_series([
+                PathElement::new(vec![(x0, y0), (x1, y1)], arrow_style),
+                PathElement::new(vec![head(1.0), (x1, y1), head(-1.0)], arrow_style),
+            ])
+            .map_err(err)?;
+    }
+    colour_bar(&bar, lo, hi)
+}
+
+/// A vertical colour bar from `lo` to `hi`, drawn in pixels: the bar at the
+/// left of `area`, ticks and labels to its right.
+pub fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    lo: f64,
+    hi: f64,
+) -> PlotResult {
+    let (_, h) = area.dim_in_pixel();
+    let (top, bottom) = (42i32, h as i32 - 46);
+    let (x0, x1) = (6i32, 26i32);
+    let span = (bottom - top).max(1);
+    for k in 0..span {
+        let v = hi - (hi - lo) * (k as f64 + 0.5) / span as f64;
+        area.draw(&Rectangle::new(
+            [(x0, top + k), (x1, top + k + 1)],
+            colour(v, lo, hi).filled(),
+        ))
+        .map_err(err)?;
+    }
+    area.draw(&Rectangle::new(
+        [(x0, top), (x1, bottom)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(err)?;
+    for v in nice_ticks(lo, hi, 6) {
+        let y = bottom - (((v - lo) / (hi - lo)) * span as f64).round() as i32;
+        area.draw(&PathElement::new(
+            vec![(x1, y), (x1 + 4, y)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err)?;
+        let text = Text::new(format_value(v), (x1 + 7, y - 7), (FONT, 13));
+        area.draw(&text).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Round tick values inside [lo, hi], about `n` of them.
+fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let raw = (hi - lo) / n as f64;
+    if raw.is_nan() || raw <= 0.0 {
+        return vec![lo];
+    }
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f64 * step).collect()
+}
+
+/// Three significant digits, without trailing zeros.
+fn format_value(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        return format!("{v:.2e}");
+    }
+    let decimals = if a == 0.0 {
+        0
+    } else {
+        (2 - a.log10().floor() as i32).max(0) as usize
+    };
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Points (particles) against a curve (the exact solution).
+pub fn profile_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    points: &[(f64, f64)],
+    curve: &[(f64, f64)],
+    caption: &str,
+    labels: (&str, &str),
+    x_range: (f64, f64),
+) -> PlotResult {
+    let (lo, hi) = range(points.iter().map(|p| p.1).chain(curve.iter().map(|p| p.1)));
+    let pad = 0.08 * (hi - lo);
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x_range.0..x_range.1, (lo - pad)..(hi + pad))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(labels.0)
+        .y_desc(labels.1)
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    let exact = RGBColor(200, 30, 30);
+    chart
+        .draw_series(LineSeries::new(
+            curve.iter().copied(),
+            exact.stroke_width(2),
+        ))
+        .map_err(err)?
+        .label("exact")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], exact.stroke_width(2)));
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|&p| Circle::new(p, 1, RGBColor(20, 60, 160).filled())),
+        )
+        .map_err(err)?
+        .label("particles")
+        .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(20, 60, 160).filled()));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 13))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}
+
+/// Fills the root, writes the figure title and returns the area below it.
+pub fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, Shift>, String> {
+    root.fill(&WHITE).map_err(err)?;
+    let (top, rest) = root.split_vertically(36);
+    top.draw(&Text::new(
+        title.to_string(),
+        (12, 8),
+        (FONT, 20).into_font().style(FontStyle::Bold),
+    ))
+    .map_err(err)?;
+    Ok(rest)
+}
+
+pub fn present<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>) -> PlotResult {
+    root.present().map_err(err)
+}

@@ -1,0 +1,432 @@
+//! `engine plot RUN.mcap --frame N|last|all --type 0|1 --out DIR`: the seed's
+//! figures (its `plot.out`, appendix A):
+//!
+//! * type 0: particles coloured by ρ (left) and |B| (right), with colour bars;
+//! * type 1: the same fields mapped to a grid, with field lines (contours of A_z)
+//!   and velocity arrows;
+//! * `mhd_alfven`, type 0: B_z along ξ against the exact solution, and the B_z map.
+//!
+//! `--param plot.toml` accepts the seed's plot file: `[Mode] PlotType, WriteMode,
+//! ShowTime`, `[TargetFiles] FileStart, FileEnd` and per-problem sections
+//! (`[AlfvenWave]`, `[OrszagTang]`, `[BlastWave]`, …) with `OutDir, FileName,
+//! DataDir, PlotType, Xmin, Xmax, Ymin, Ymax, GridSize`. WriteMode 0 (pdf) and 1
+//! (eps) are written as SVG, and the command says so.
+
+mod fieldlines;
+mod figure;
+mod seed_toml;
+mod style;
+
+use crate::Failure;
+use crate::gridding::{GridSpec, grid_fields};
+use crate::recording::{FrameChoice, Recording};
+use clap::Args;
+use figure::{BAR_WIDTH, Bounds, Overlay};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use spmhd_engine::recording::{Column, Snapshot};
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug, Default)]
+pub struct PlotArgs {
+    /// The run's recording (RunName.mcap); with --param, DataDir's recording by default.
+    pub recording: Option<PathBuf>,
+    /// A seed-style plot parameter file (plot.toml).
+    #[arg(long, value_name = "FILE")]
+    pub param: Option<PathBuf>,
+    /// Snapshot: its index, `last` or `all` [default: last].
+    #[arg(long)]
+    pub frame: Option<FrameChoice>,
+    /// 0: particles; 1: gridded maps with field lines and velocity arrows [default: 1].
+    #[arg(long = "type", value_name = "0|1")]
+    pub plot_type: Option<u8>,
+    /// Output folder [default: plots].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Grid cells along y for the maps [default: 200].
+    #[arg(long, value_name = "N")]
+    pub grid: Option<usize>,
+    /// png or svg [default: png].
+    #[arg(long)]
+    pub format: Option<Format>,
+    /// Figure size in pixels, WxH [default: from the box's aspect ratio].
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<FigureSize>,
+}
+
+/// `--size WxH`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FigureSize(pub u32, pub u32);
+
+impl std::str::FromStr for FigureSize {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "'{s}' is not a figure size: use WxH in pixels, each 200 to 8000, e.g. 1400x700"
+            )
+        };
+        let (w, h) = s.split_once('x').ok_or_else(bad)?;
+        let (w, h): (u32, u32) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
+        if !(200..=8000).contains(&w) || !(200..=8000).contains(&h) {
+            return Err(bad());
+        }
+        Ok(FigureSize(w, h))
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
+pub enum Format {
+    Png,
+    Svg,
+}
+
+/// Everything one figure needs, resolved from the flags and plot.toml.
+#[derive(Clone, Debug)]
+pub struct PlotOptions {
+    pub plot_type: u8,
+    pub format: Format,
+    pub show_time: bool,
+    pub out_dir: PathBuf,
+    pub prefix: Option<String>,
+    pub grid_y: usize,
+    pub region: [Option<f64>; 4],
+    pub size: Option<FigureSize>,
+}
+
+pub fn run(a: &PlotArgs) -> Result<(), Failure> {
+    let seed = match &a.param {
+        Some(p) => Some(seed_toml::SeedPlotFile::read(p)?),
+        None => None,
+    };
+    let recording = match (&a.recording, &seed) {
+        (Some(r), _) => r.clone(),
+        (None, Some(s)) => s.recording_in_data_dir()?,
+        (None, None) => {
+            return Err(Failure::input(
+                "give the run's recording: engine plot RUN.mcap",
+            ));
+        }
+    };
+    let rec = Recording::open(&recording)?;
+    let section = seed.as_ref().map(|s| s.section_for(rec.problem()));
+    let opts = PlotOptions {
+        plot_type: a
+            .plot_type
+            .or(section.as_ref().and_then(|s| s.plot_type))
+            .unwrap_or(1),
+        format: a
+            .format
+            .or(seed.as_ref().and_then(|s| s.format()))
+            .unwrap_or(Format::Png),
+        show_time: seed.as_ref().is_none_or(|s| s.show_time),
+        out_dir: a
+            .out
+            .clone()
+            .or(section.as_ref().and_then(|s| s.out_dir.clone()))
+            .unwrap_or_else(|| PathBuf::from("plots")),
+        prefix: section.as_ref().and_then(|s| s.file_name.clone()),
+        grid_y: a
+            .grid
+            .or(section.as_ref().and_then(|s| s.grid_size))
+            .unwrap_or(200),
+        region: section.as_ref().map(|s| s.region).unwrap_or([None; 4]),
+        size: a.size,
+    };
+    if opts.plot_type > 1 {
+        return Err(Failure::input(format!(
+            "--type {}: plot types are 0 (particles) and 1 (gridded maps)",
+            opts.plot_type
+        )));
+    }
+    if opts.grid_y < 2 {
+        return Err(Failure::input("--grid: need at least 2 cells"));
+    }
+    if let Some(note) = seed.as_ref().and_then(|s| s.format_note()) {
+        eprintln!("{note}");
+    }
+    let frames = match (a.frame, &seed) {
+        (Some(f), _) => rec.frames(f)?,
+        (None, Some(s)) => s.frame_range(rec.frames(FrameChoice::All)?),
+        (None, None) => rec.frames(FrameChoice::Last)?,
+    };
+    std::fs::create_dir_all(&opts.out_dir)
+        .map_err(|e| Failure::run(format!("cannot create {}: {e}", opts.out_dir.display())))?;
+    for (index, snap) in &frames {
+        let path = render(&rec, snap, *index, &opts)?;
+        println!("frame {index} (t = {:.6}) -> {}", snap.time, path.display());
+    }
+    Ok(())
+}
+
+/// Draws one frame and returns the file written.
+pub fn render(
+    rec: &Recording,
+    snap: &Snapshot,
+    index: usize,
+    opts: &PlotOptions,
+) -> Result<PathBuf, Failure> {
+    style::init_fonts();
+    let run_name = rec.info["params"]["IO"]["RunName"]
+        .as_str()
+        .unwrap_or(rec.problem())
+        .to_string();
+    let prefix = opts.prefix.clone().unwrap_or(run_name);
+    let ext = match opts.format {
+        Format::Png => "png",
+        Format::Svg => "svg",
+    };
+    let path = opts
+        .out_dir
+        .join(format!("{prefix}_type{}_{index:04}.{ext}", opts.plot_type));
+    let fig = Figure::prepare(rec, snap, opts)?;
+    let size = opts.size.map(|s| (s.0, s.1)).unwrap_or_else(|| fig.size());
+    let result = match opts.format {
+        Format::Png => fig.draw(&BitMapBackend::new(&path, size).into_drawing_area()),
+        Format::Svg => fig.draw(&SVGBackend::new(&path, size).into_drawing_area()),
+    };
+    result.map_err(|e| Failure::run(format!("{}: {e}", path.display())))?;
+    Ok(path)
+}
+
+/// What a figure shows, computed before drawing.
+enum Content {
+    Particles {
+        pos: Vec<glam::DVec3>,
+        side: Vec<f64>,
+        rho: Vec<f64>,
+        bmag: Vec<f64>,
+    },
+    Maps {
+        spec: GridSpec,
+        rho: Vec<f64>,
+        bmag: Vec<f64>,
+        overlay: Overlay,
+    },
+    Alfven {
+        points: Vec<(f64, f64)>,
+        exact: Vec<(f64, f64)>,
+        spec: GridSpec,
+        bz: Vec<f64>,
+    },
+}
+
+struct Figure {
+    title: String,
+    bounds: Bounds,
+    content: Content,
+}
+
+fn region_spec(rec: &Recording, opts: &PlotOptions) -> GridSpec {
+    let d = rec.domain();
+    let mut spec = GridSpec::whole(&d, 2, 2);
+    let [x0, x1, y0, y1] = opts.region;
+    spec.xmin = x0.unwrap_or(spec.xmin);
+    spec.xmax = x1.unwrap_or(spec.xmax);
+    spec.ymin = y0.unwrap_or(spec.ymin);
+    spec.ymax = y1.unwrap_or(spec.ymax);
+    spec.ny = opts.grid_y;
+    spec.nx = ((opts.grid_y as f64) * (spec.xmax - spec.xmin) / (spec.ymax - spec.ymin))
+        .round()
+        .max(2.0) as usize;
+    spec
+}
+
+impl Figure {
+    fn prepare(rec: &Recording, snap: &Snapshot, opts: &PlotOptions) -> Result<Figure, Failure> {
+        let spec = region_spec(rec, opts);
+        let mut title = rec.problem().to_string();
+        if opts.show_time {
+            title.push_str(&format!("   t = {:.4}", snap.time));
+        }
+        let values = |f: &str| crate::gridding::particle_values(snap, f);
+        let content = if rec.problem() == "mhd_alfven" && opts.plot_type == 0 {
+            alfven_content(rec, snap, spec)?
+        } else if opts.plot_type == 0 {
+            let Some(Column::Vec3(pos)) = snap.column("pos") else {
+                return Err(Failure::input("the snapshot has no positions"));
+            };
+            let (Some(Column::F64(m)), rho) = (snap.column("mass"), values("rho")?) else {
+                return Err(Failure::input("the snapshot has no masses"));
+            };
+            // Side of the area each particle stands for: (m/ρ)^(1/2) in 2-D.
+            let side = m.iter().zip(&rho).map(|(m, r)| (m / r).sqrt()).collect();
+            Content::Particles {
+                pos: pos.clone(),
+                side,
+                rho,
+                bmag: values("bmag")?,
+            }
+        } else {
+            let names: Vec<String> = ["rho", "bmag", "Bx", "By", "vx", "vy"]
+                .map(String::from)
+                .to_vec();
+            let g = grid_fields(snap, &rec.domain(), rec.kernel(), spec, &names)?;
+            let get = |n: &str| g.field(n).unwrap().to_vec();
+            let a = fieldlines::flux_function(&spec, &get("Bx"), &get("By"));
+            let overlay = Overlay {
+                lines: fieldlines::contour_lines(&spec, &a, 16),
+                arrows: arrows(&spec, &get("vx"), &get("vy")),
+            };
+            Content::Maps {
+                spec,
+                rho: get("rho"),
+                bmag: get("bmag"),
+                overlay,
+            }
+        };
+        Ok(Figure {
+            title,
+            bounds: Bounds::of(&spec),
+            content,
+        })
+    }
+
+    /// Two panels, each a plot area of about 480 px on its long side plus axes and bar.
+    fn size(&self) -> (u32, u32) {
+        let (w, h) = self.bounds.area_pixels(480);
+        let panel_w = match self.content {
+            Content::Alfven { .. } => w.max(480),
+            _ => w,
+        } + BAR_WIDTH
+            + 80;
+        (2 * panel_w, h + 36 + 90)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let body = figure::titled(root, &self.title)?;
+        let (w, _) = body.dim_in_pixel();
+        let (left, right) = body.split_horizontally(w / 2);
+        match &self.content {
+            Content::Particles {
+                pos,
+                side,
+                rho,
+                bmag,
+            } => {
+                figure::scatter_panel(&left, self.bounds, pos, side, rho, style::label("rho"))?;
+                figure::scatter_panel(&right, self.bounds, pos, side, bmag, style::label("bmag"))?;
+            }
+            Content::Maps {
+                spec,
+                rho,
+                bmag,
+                overlay,
+            } => {
+                figure::map_panel(
+                    &left,
+                    spec,
+                    rho,
+                    "density ρ, field lines, velocity",
+                    overlay,
+                )?;
+                figure::map_panel(
+                    &right,
+                    spec,
+                    bmag,
+                    "|B|, field lines",
+                    &Overlay {
+                        lines: overlay.lines.clone(),
+                        arrows: Vec::new(),
+                    },
+                )?;
+            }
+            Content::Alfven {
+                points,
+                exact,
+                spec,
+                bz,
+            } => {
+                let (l, _) = left.split_horizontally(w / 2 - 10);
+                figure::profile_panel(
+                    &l,
+                    points,
+                    exact,
+                    "B_z along ξ",
+                    ("ξ = x cos θ + y sin θ (mod 1)", "B_z"),
+                    (0.0, 1.0),
+                )?;
+                figure::map_panel(&right, spec, bz, "B_z", &Overlay::default())?;
+            }
+        }
+        figure::present(root)
+    }
+}
+
+/// About 16 velocity arrows along the longer side; the longest spans 90% of their spacing.
+fn arrows(spec: &GridSpec, vx: &[f64], vy: &[f64]) -> Vec<((f64, f64), (f64, f64))> {
+    let step = (spec.nx.max(spec.ny) / 16).max(1);
+    let dx = (spec.xmax - spec.xmin) / spec.nx as f64;
+    let dy = (spec.ymax - spec.ymin) / spec.ny as f64;
+    let mut picks = Vec::new();
+    for j in (step / 2..spec.ny).step_by(step) {
+        for i in (step / 2..spec.nx).step_by(step) {
+            let k = j * spec.nx + i;
+            if vx[k].is_finite() && vy[k].is_finite() {
+                picks.push((
+                    spec.xmin + (i as f64 + 0.5) * dx,
+                    spec.ymin + (j as f64 + 0.5) * dy,
+                    vx[k],
+                    vy[k],
+                ));
+            }
+        }
+    }
+    let vmax = picks.iter().map(|p| p.2.hypot(p.3)).fold(0.0, f64::max);
+    if vmax <= 0.0 {
+        return Vec::new();
+    }
+    let scale = 0.9 * step as f64 * dx.min(dy) / vmax;
+    picks
+        .into_iter()
+        .map(|(x, y, u, v)| ((x, y), (x + scale * u, y + scale * v)))
+        .collect()
+}
+
+fn alfven_content(rec: &Recording, snap: &Snapshot, spec: GridSpec) -> Result<Content, Failure> {
+    let theta = rec
+        .param("Problem", "AngleDeg")
+        .unwrap_or(30.0)
+        .to_radians();
+    let amp = rec.param("Problem", "Amplitude").unwrap_or(0.1);
+    let b0 = rec.param("Problem", "InitialFieldStrength").unwrap_or(1.0);
+    let rho0 = rec.param("Problem", "Density").unwrap_or(1.0);
+    let speed = b0 / rho0.sqrt();
+    let (Some(Column::Vec3(pos)), Some(Column::Vec3(b))) = (snap.column("pos"), snap.column("B"))
+    else {
+        return Err(Failure::input("the snapshot has no positions or field"));
+    };
+    let stride = (pos.len() / 20_000).max(1);
+    let points: Vec<(f64, f64)> = pos
+        .iter()
+        .zip(b)
+        .step_by(stride)
+        .map(|(x, b)| ((x.x * theta.cos() + x.y * theta.sin()).rem_euclid(1.0), b.z))
+        .collect();
+    let k = 2.0 * std::f64::consts::PI;
+    let exact: Vec<(f64, f64)> = (0..=400)
+        .map(|i| {
+            let xi = i as f64 / 400.0;
+            (xi, amp * (k * (xi - speed * snap.time)).cos())
+        })
+        .collect();
+    let g = grid_fields(snap, &rec.domain(), rec.kernel(), spec, &["Bz".to_string()])?;
+    Ok(Content::Alfven {
+        points,
+        exact,
+        spec,
+        bz: g.values[0].clone(),
+    })
+}
+
+/// For tests: a PNG's width and height, from its header.
+pub fn png_size(path: &Path) -> Option<(u32, u32)> {
+    let b = std::fs::read(path).ok()?;
+    if b.len() < 24 || &b[1..4] != b"PNG" {
+        return None;
+    }
+    Some((
+        u32::from_be_bytes(b[16..20].try_into().ok()?),
+        u32::from_be_bytes(b[20..24].try_into().ok()?),
+    ))
+}
