@@ -66,6 +66,12 @@ pub struct PsiRate(pub f64);
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct DivergenceB(pub f64);
 
+/// Marks a boundary particle: it is a neighbour in every sum (so walls can be
+/// made of frozen layers of particles) but it never moves, its state never
+/// changes, and it counts neither in the time step nor in the diagnostics.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct Frozen;
+
 /// Everything a particle entity carries.
 #[derive(Bundle, Clone, Copy, Debug, Default)]
 pub struct ParticleBundle {

@@ -50,6 +50,7 @@ type MeasuredState = (
     &'static SmoothingLength,
     &'static DivergenceB,
     &'static Pressure,
+    Has<Frozen>,
 );
 
 /// Sums in row order (fixed for a given setup), so the figures do not depend
@@ -58,7 +59,10 @@ pub fn measure_energies(q: Query<MeasuredState>, mut report: ResMut<EnergyReport
     let mut r = EnergyReport::default();
     let mut n_mag = 0usize;
     let mut divb_sum = 0.0;
-    for (m, v, u, b, rho, h, divb, p) in &q {
+    for (m, v, u, b, rho, h, divb, p, frozen) in &q {
+        if frozen {
+            continue;
+        }
         if !(rho.0 > 0.0 && p.0 >= 0.0 && u.0 >= 0.0) {
             r.n_negative += 1;
         }

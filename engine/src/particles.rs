@@ -36,6 +36,8 @@ pub struct ParticleArrays {
     pub divb: Vec<f64>,
     /// Largest signal speed over the particle's pairs (for the time step).
     pub vsig: Vec<f64>,
+    /// Boundary particles ([`Frozen`]): neighbours only.
+    pub frozen: Vec<bool>,
     pub grid: CellGrid,
     pub pairs: PairList,
     /// sorted index of ECS query row r at the last gather.
@@ -62,6 +64,7 @@ type GatherData = (
     &'static MagneticField,
     &'static Psi,
     &'static SmoothingLength,
+    Has<Frozen>,
 );
 
 /// Cells at least this many kernel supports of the largest h wide, so a
@@ -79,6 +82,7 @@ struct Row {
     b: DVec3,
     psi: f64,
     h: f64,
+    frozen: bool,
 }
 
 /// Copies the state components into spatially sorted arrays and builds the grid.
@@ -90,7 +94,7 @@ pub fn gather_particles(
 ) {
     let rows: Vec<Row> = q
         .iter()
-        .map(|(entity, id, m, x, v, u, b, psi, h)| Row {
+        .map(|(entity, id, m, x, v, u, b, psi, h, frozen)| Row {
             entity,
             id: id.0,
             mass: m.0,
@@ -100,6 +104,7 @@ pub fn gather_particles(
             b: b.0,
             psi: psi.0,
             h: h.0,
+            frozen,
         })
         .collect();
     let n = rows.len();
@@ -121,6 +126,7 @@ pub fn gather_particles(
     fill(&mut a.b, &perm, &rows, |r| r.b);
     fill(&mut a.psi, &perm, &rows, |r| r.psi);
     fill(&mut a.h, &perm, &rows, |r| r.h);
+    fill(&mut a.frozen, &perm, &rows, |r| r.frozen);
     a.sorted_of_row.resize(n, 0);
     for (s, &r) in perm.iter().enumerate() {
         a.sorted_of_row[r as usize] = s as u32;

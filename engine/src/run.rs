@@ -1,7 +1,7 @@
 //! The run loop: set up, evaluate the initial rates, step to `TEnd`, write the
 //! recording, `Energy.dat` and `summary.json`.
 
-use crate::components::ParticleId;
+use crate::components::{Frozen, ParticleId};
 use crate::diagnostics::{EnergyReport, SummaryExtras};
 use crate::domain::Domain;
 use crate::hash::state_hash;
@@ -133,9 +133,22 @@ impl Simulation {
         clock.step += 1;
     }
 
+    /// Fluid particles (boundary particles not counted).
     pub fn n_particles(&mut self) -> usize {
         let world = self.app.world_mut();
-        world.query::<&ParticleId>().iter(world).count()
+        world
+            .query_filtered::<&ParticleId, Without<Frozen>>()
+            .iter(world)
+            .count()
+    }
+
+    /// Frozen boundary particles.
+    pub fn n_boundary(&mut self) -> usize {
+        let world = self.app.world_mut();
+        world
+            .query_filtered::<&ParticleId, With<Frozen>>()
+            .iter(world)
+            .count()
     }
 
     /// Runs to `Time.TEnd`, writing outputs if `output` is `Files`.
@@ -152,6 +165,7 @@ impl Simulation {
         let n_out = params.usize("IO", "OutputFileNumber");
         let every_steps = params.usize("IO", "dNstepOutput");
         let n = self.n_particles();
+        let n_boundary = self.n_boundary();
         let report0 = self.world().resource::<EnergyReport>().clone();
 
         let mut files = match output {
@@ -255,6 +269,7 @@ impl Simulation {
         put("problem", self.problem.clone().into());
         put("dim", domain.dim.into());
         put("n_particles", n.into());
+        put("n_boundary", n_boundary.into());
         put("steps", clock.step.into());
         put("t_end", clock.t.into());
         put("wall_seconds", wall0.elapsed().as_secs_f64().into());

@@ -96,13 +96,15 @@ fn cleaning_rates(a: &ParticleArrays, c_h: f64, sigma: f64, i: usize) -> (f64, D
         let dx = image_dx(xi, a.pos[j], a.grid.shift(a.pairs.images[kk]));
         let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
         let e = dx * (-1.0 / dx.length());
-        let mj = a.mass[j];
-        divb += mj * (a.b[j] - bi).dot(e) * wi;
-        grad_psi += (mj * (a.psi[j] - psii) * wi) * e;
-        let aj = wj / (a.omega[j] * a.rho[j] * a.rho[j]);
+        // Volume-weighted as in the force: m_i a_i and (m_j²/m_i) a_j.
+        let mi = a.mass[i];
+        divb += mi * (a.b[j] - bi).dot(e) * wi;
+        grad_psi += (mi * (a.psi[j] - psii) * wi) * e;
+        let ci = mi * wi * fac_i;
+        let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         // Interface ψ*: the symmetric ψ part and the jump term −(c_h/2)(B_j − B_i)·e.
-        let jump = 0.5 * c_h * (a.b[j] - bi).dot(e) * (wi * fac_i + aj);
-        grad_psi_sym += (mj * (psii * wi * fac_i + a.psi[j] * aj - jump)) * e;
+        let jump = 0.5 * c_h * (a.b[j] - bi).dot(e) * (ci + cj);
+        grad_psi_sym += (psii * ci + a.psi[j] * cj - jump) * e;
     }
     let norm = 1.0 / (a.omega[i] * rhoi);
     divb *= norm;

@@ -8,9 +8,11 @@
 //! | [`cleaning::GlmCleaningPlugin`] | Cleaning | `cleaning.rs` |
 //! | [`eos::ideal::IdealGasPlugin`] | Eos | `eos/ideal.rs` |
 //! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, ClosingKick, Timestep | `integrator/` |
+//! | [`gravity::ConstantGravityPlugin`] (added by problems that need it) | Sources, Diagnostics | `gravity/constant.rs` |
 
 pub mod cleaning;
 pub mod eos;
+pub mod gravity;
 pub mod gspmhd;
 pub mod integrator;
 

@@ -6,7 +6,9 @@ pub mod lattice;
 pub mod mhd_alfven;
 pub mod mhd_blast;
 pub mod mhd_box;
+pub mod mhd_kh;
 pub mod mhd_ot;
+pub mod mhd_rt;
 
 use spmhd_engine::params::{ParamSchema, ParamValue, declare_core_params};
 use spmhd_engine::prelude::*;
@@ -25,12 +27,19 @@ pub trait Problem: Sync {
     fn error_key(&self) -> Option<&'static str> {
         None
     }
+    /// Linear-theory growth rate Γ of the problem's instability for `params`
+    /// (amplitudes grow as e^{Γt}), for problems that are instabilities.
+    fn linear_growth_rate(&self, _params: &Params) -> Option<f64> {
+        None
+    }
 }
 
-static PROBLEMS: [&dyn Problem; 4] = [
+static PROBLEMS: [&dyn Problem; 6] = [
     &mhd_alfven::MhdAlfven,
     &mhd_ot::MhdOt,
     &mhd_blast::MhdBlast,
+    &mhd_kh::MhdKh,
+    &mhd_rt::MhdRt,
     &mhd_box::MhdBox,
 ];
 

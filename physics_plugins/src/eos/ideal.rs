@@ -1,6 +1,6 @@
 //! Ideal gas: P = (γ − 1) ρ u, c_s = √(γP/ρ) (`Hydro.Gamma`).
 
-use super::AdiabaticIndex;
+use super::{AdiabaticIndex, InitialPressure};
 use rayon::prelude::*;
 use spmhd_engine::prelude::*;
 
@@ -9,8 +9,12 @@ pub struct IdealGasPlugin;
 impl Plugin for IdealGasPlugin {
     fn build(&self, app: &mut App) {
         let gamma = app.world().resource::<Params>().f64("Hydro", "Gamma");
-        app.insert_resource(AdiabaticIndex(gamma))
-            .add_systems(Step, ideal_gas_eos.in_set(StepSet::Eos));
+        app.insert_resource(AdiabaticIndex(gamma)).add_systems(
+            Step,
+            (apply_initial_pressure, ideal_gas_eos)
+                .chain()
+                .in_set(StepSet::Eos),
+        );
         app.world_mut()
             .resource_mut::<RunMetadata>()
             .0
@@ -19,6 +23,29 @@ impl Plugin for IdealGasPlugin {
             .resource_mut::<RunMetadata>()
             .0
             .insert("eos".into(), "ideal".into());
+    }
+}
+
+/// On the first rate evaluation only: u from the asked pressure and the SPH density.
+fn apply_initial_pressure(
+    mut q: Query<(Entity, &InitialPressure, &mut InternalEnergy)>,
+    mut arr: ResMut<ParticleArrays>,
+    gamma: Res<AdiabaticIndex>,
+    clock: Res<SimClock>,
+) {
+    if clock.step != 0 || clock.dt != 0.0 || q.is_empty() {
+        return;
+    }
+    let index: std::collections::HashMap<Entity, usize> = arr
+        .entity
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| (e, i))
+        .collect();
+    for (e, p, mut u) in &mut q {
+        let i = index[&e];
+        u.0 = p.0 / ((gamma.0 - 1.0) * arr.rho[i]);
+        arr.u[i] = u.0;
     }
 }
 

@@ -1,7 +1,15 @@
 //! Density and smoothing length, solved together per particle by Newton
-//! iteration (`KernelEvaluationType = 1`; seed eq. 1.12, DESIGN §2):
-//! ρ_i = Σ_j m_j W(x_ij, h_i) and h_i = η (m_i/ρ_i)^(1/d), with the grad-h
-//! term Ω_i = 1 + (h_i/(d ρ_i)) Σ_j m_j ∂W/∂h (Springel & Hernquist 2002).
+//! iteration (`KernelEvaluationType = 1`; seed eq. 1.12, DESIGN §2), from the
+//! number density n_i = Σ_j W(x_ij, h_i): ρ_i = m_i n_i and h_i = η n_i^(−1/d),
+//! with the grad-h term Ω_i = 1 + (h_i/(d n_i)) Σ_j ∂W/∂h (Springel & Hernquist 2002).
+//!
+//! For equal masses ρ_i = m_i n_i is the seed's Σ_j m_j W_ij. Where masses
+//! differ (the Rayleigh–Taylor set-up: a regular lattice, m ∝ ρ(y)) the
+//! mass-weighted sum smears the mass jump at a contact over a kernel width and
+//! the pair forces across it do not balance a uniform pressure (measured:
+//! |a_y| up to 12 against g = 0.5 at the interface); with the number density the
+//! lattice density is exact and the contact stays sharp (the volume-element
+//! choice of Saitoh & Makino 2013 and Hopkins 2013 with unit weights).
 
 use rayon::prelude::*;
 use spmhd_engine::prelude::*;
@@ -30,20 +38,12 @@ fn solve_all<K: Kernel>(arr: &mut ParticleArrays, dim: usize, eta: f64) {
         .into_par_iter()
         .with_min_len(64)
         .map_init(Vec::new, |buf, i| {
-            solve_one(
-                &k,
-                dim,
-                eta,
-                mass[i],
-                h0[i],
-                |radius, buf: &mut Vec<(f64, f64)>| {
-                    buf.clear();
-                    grid.for_each_within(pos, pos[i], radius, |j, _, _, r2| {
-                        buf.push((r2.sqrt(), mass[j as usize]))
-                    });
-                },
-                buf,
-            )
+            let collect = |radius: f64, buf: &mut Vec<f64>| {
+                buf.clear();
+                grid.for_each_within(pos, pos[i], radius, |_, _, _, r2| buf.push(r2.sqrt()));
+            };
+            let (h, n, omega) = solve_one(&k, dim, eta, h0[i], collect, buf);
+            (h, mass[i] * n, omega)
         })
         .collect();
     for (i, (h, rho, omega)) in out.into_iter().enumerate() {
@@ -53,43 +53,42 @@ fn solve_all<K: Kernel>(arr: &mut ParticleArrays, dim: usize, eta: f64) {
     }
 }
 
-/// Solves one particle; `collect(radius, buf)` fills `buf` with (r, m_j) of all
-/// neighbours (the particle itself included) within `radius`.
+/// Solves one particle for (h, n, Ω); `collect(radius, buf)` fills `buf` with
+/// the distances of all neighbours (the particle itself included) within `radius`.
 fn solve_one<K: Kernel>(
     k: &KernelEval<K>,
     dim: usize,
     eta: f64,
-    mi: f64,
     h_guess: f64,
-    collect: impl Fn(f64, &mut Vec<(f64, f64)>),
-    buf: &mut Vec<(f64, f64)>,
+    collect: impl Fn(f64, &mut Vec<f64>),
+    buf: &mut Vec<f64>,
 ) -> (f64, f64, f64) {
     let d = dim as f64;
     let mut h = h_guess;
     let mut reach = SEARCH_MARGIN * k.support(h);
     collect(reach, buf);
-    let (mut rho, mut drho_dh) = (0.0, 0.0);
+    let (mut n, mut dn_dh) = (0.0, 0.0);
     for _ in 0..MAX_ITERATIONS {
         if k.support(h) > reach {
             reach = SEARCH_MARGIN * k.support(h);
             collect(reach, buf);
         }
-        rho = 0.0;
-        drho_dh = 0.0;
-        for &(r, mj) in buf.iter() {
+        n = 0.0;
+        dn_dh = 0.0;
+        for &r in buf.iter() {
             let (w, dwdh) = k.w_and_dw_dh(r, h);
-            rho += mj * w;
-            drho_dh += mj * dwdh;
+            n += w;
+            dn_dh += dwdh;
         }
-        let rho_h = mi * (eta / h).powi(dim as i32);
-        let f = rho - rho_h;
-        let fp = drho_dh + d * rho_h / h;
+        let n_h = (eta / h).powi(dim as i32);
+        let f = n - n_h;
+        let fp = dn_dh + d * n_h / h;
         // Newton step, kept within a factor of the current h; where the
         // derivative misbehaves, fall back to the fixed-point update.
         let mut h_new = if fp > 0.0 {
             h - f / fp
         } else {
-            eta * (mi / rho.max(1e-300)).powf(1.0 / d)
+            eta * (1.0 / n.max(1e-300)).powf(1.0 / d)
         };
         h_new = h_new.clamp(0.7 * h, 1.4 * h);
         if (h_new - h).abs() < TOLERANCE * h {
@@ -97,6 +96,6 @@ fn solve_one<K: Kernel>(
         }
         h = h_new;
     }
-    let omega = 1.0 + h / (d * rho) * drho_dh;
-    (h, rho, omega)
+    let omega = 1.0 + h / (d * n) * dn_dh;
+    (h, n, omega)
 }

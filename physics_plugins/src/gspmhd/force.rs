@@ -1,6 +1,10 @@
 //! The Godunov SPMHD rates of every particle (seed eq. 1.13, DESIGN §2). With
 //! e_ij = (x_j − x_i)/|x_j − x_i|, a_i = |∂W(h_i)/∂r|/(Ω_iρ_i²), g_ij = a_i + a_j and
-//! T*·e the interface traction of the pair Riemann problem ([`pair`](super::pair)):
+//! T*·e the interface traction of the pair Riemann problem ([`pair`](super::pair)).
+//! The formulas are written for equal masses; with unequal masses every pair
+//! weight m_j a_i becomes m_i a_i and m_j a_j becomes (m_j²/m_i) a_j, the form that
+//! goes with ρ_i = m_i n_i ([`density`](super::density)) and keeps the pair terms
+//! antisymmetric:
 //!
 //! * momentum: dv_i/dt = −Σ_j m_j g_ij T*_ij·e_ij − ξ B_i (∇·B)_i/ρ_i, with the
 //!   symmetric (∇·B)_i/ρ_i = Σ_j m_j (B_i·e_ij a_i + B_j·e_ij a_j) of the Børve term;
@@ -146,7 +150,7 @@ fn particle_rates(
     xi_borve: f64,
     i: usize,
 ) -> Rates {
-    let (xi, vi, bi, rhoi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i]);
+    let (xi, vi, bi, rhoi, mi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i], a.mass[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let p_tot_i = a.pressure[i] + 0.5 * bi.length_squared();
     let mut acc = DVec3::ZERO;
@@ -173,24 +177,26 @@ fn particle_rates(
         } else {
             -flux.traction
         };
-        let mj = a.mass[j];
-        acc -= (mj * (ai + aj)) * traction;
+        // Pair weights m_i a_i and (m_j²/m_i) a_j (m_j a_i, m_j a_j for equal masses).
+        let ci = mi * ai;
+        let cj = a.mass[j] * (a.mass[j] / mi) * aj;
+        acc -= (ci + cj) * traction;
 
         let (bj, vij) = (a.b[j], vi - a.vel[j]);
         let (bni, bnj, vn) = (bi.dot(e), bj.dot(e), vij.dot(e));
-        let bracket = bni * ai + bnj * aj;
-        divb_sym += mj * bracket;
-        db_upwind += (mj * bracket) * flux.upwind;
-        db_main -= (mj * bni * wi) * vij;
-        drho += mj * vn * wi;
+        let bracket = bni * ci + bnj * cj;
+        divb_sym += bracket;
+        db_upwind += bracket * flux.upwind;
+        db_main -= (mi * bni * wi) * vij;
+        drho += mi * vn * wi;
         vsig = vsig.max(cf[i] + cf[j] + 3.0 * vn.max(0.0));
 
         // Own stresses T·e = P_tot e − B_n B of each particle.
         let own_i = p_tot_i * e - bni * bi;
         let own_j = (a.pressure[j] + 0.5 * bj.length_squared()) * e - bnj * bj;
-        let h_ij = ai * (traction - own_i).dot(vij) + aj * (traction - own_j).dot(vij)
+        let h_ij = ci * (traction - own_i).dot(vij) + cj * (traction - own_j).dot(vij)
             - bracket * flux.upwind.dot(bi - bj);
-        heat += 0.5 * mj * h_ij;
+        heat += 0.5 * h_ij;
     }
     acc -= (xi_borve * divb_sym) * bi;
     let drho_dt = drho / a.omega[i];

@@ -82,7 +82,7 @@ impl HalfStepState {
     }
 }
 
-fn opening_kick(mut q: Query<Evolved>, clock: Res<SimClock>) {
+fn opening_kick(mut q: Query<Evolved, Without<Frozen>>, clock: Res<SimClock>) {
     let h = 0.5 * clock.dt;
     for (mut s, v, u, b, psi, a, du, db, dpsi) in &mut q {
         let now = HalfStepState {
@@ -110,7 +110,7 @@ type Drifted = (
 
 /// Moves particles with the half-step velocity and predicts the state at t + dt
 /// with the old rates, for the rate evaluation.
-fn drift(mut q: Query<Drifted>, clock: Res<SimClock>, domain: Res<Domain>) {
+fn drift(mut q: Query<Drifted, Without<Frozen>>, clock: Res<SimClock>, domain: Res<Domain>) {
     let dt = clock.dt;
     let h = 0.5 * dt;
     for (s, mut x, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
@@ -132,7 +132,12 @@ type Kicked = (
     &'static PsiRate,
 );
 
-fn closing_kick(mut q: Query<Kicked>, clock: Res<SimClock>) {
+fn closing_kick(mut q: Query<Kicked, Without<Frozen>>, clock: Res<SimClock>) {
+    // The first rate evaluation (dt = 0) must keep what it set up (e.g. u from
+    // an initial pressure) instead of restoring the half-step copy.
+    if clock.dt == 0.0 {
+        return;
+    }
     let h = 0.5 * clock.dt;
     for (s, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
         s.kicked(h, a, du, db, dpsi)

@@ -10,7 +10,7 @@ pub struct Cfl(pub f64);
 pub fn propose_timestep(arr: Res<ParticleArrays>, cfl: Res<Cfl>, mut limit: ResMut<TimestepLimit>) {
     let mut dt_signal = f64::INFINITY;
     let mut dt_acc = f64::INFINITY;
-    for i in 0..arr.len() {
+    for i in (0..arr.len()).filter(|&i| !arr.frozen[i]) {
         let h = arr.h[i];
         if arr.vsig[i] > 0.0 {
             dt_signal = dt_signal.min(h / arr.vsig[i]);

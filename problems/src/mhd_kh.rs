@@ -1,0 +1,151 @@
+//! MHD Kelvin–Helmholtz instability (seed §2.2.4).
+//!
+//! Unit box, periodic. A dense layer (ρ_h = 2, v_x = +1/2) for |y − 1/2| ≤ 1/4
+//! between light gas (ρ_l = 1, v_x = −1/2); P = 2.5, γ = 5/3, B = (B0, 0, 0);
+//! v_y = −A sin(kx)[e^{−(y−3/4)²/w²} + e^{−(y−1/4)²/w²}], A = 0.125, k = 4π, w = 0.1.
+//!
+//! Equal-mass particles: square lattices of spacing 1/N in the light gas and
+//! ≈ 1/(√2 N) in the dense layer, so the density jumps at the sheets
+//! (N = `NParticles`). u is set from the pressure and the SPH density
+//! ([`InitialPressure`]), so the sheets start in exact pressure balance.
+//!
+//! Linear theory (Chandrasekhar 1961; seed eq. 2.2):
+//! Γ = k √(Δv² ρ_hρ_l/(ρ_h+ρ_l)² − 2B0²/(ρ_h+ρ_l)), stable for B0 ≥ 0.577.
+
+use crate::Problem;
+use crate::lattice;
+use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Float, ParamValue::Int};
+use spmhd_engine::prelude::*;
+use spmhd_physics::eos::InitialPressure;
+use std::f64::consts::PI;
+
+pub struct MhdKh;
+
+const RHO_HIGH: f64 = 2.0;
+const RHO_LOW: f64 = 1.0;
+const SHEAR: f64 = 1.0;
+const K: f64 = 4.0 * PI;
+
+impl Problem for MhdKh {
+    fn name(&self) -> &'static str {
+        "mhd_kh"
+    }
+
+    fn summary(&self) -> &'static str {
+        "MHD Kelvin-Helmholtz instability, equal-mass particles, 2-D periodic (seed §2.2.4)"
+    }
+
+    fn declare_params(&self, s: &mut ParamSchema) {
+        s.set_default("Mode", "NParticles", Int(256))
+            .set_default("Time", "TEnd", Float(2.0))
+            .set_default("IO", "OutputFileNumber", Int(20))
+            .set_default("Hydro", "Gamma", Float(5.0 / 3.0));
+        s.declare(
+            ParamSpec::new(
+                "Problem",
+                "InitialFieldStrength",
+                Float(0.1),
+                "B0 along x; growth is suppressed for B0 >= 0.577.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new("Problem", "Pressure", Float(2.5), "Uniform pressure.")
+                .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "PerturbationAmplitude",
+                Float(0.125),
+                "A of the v_y perturbation.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "PerturbationWidth",
+                Float(0.1),
+                "w of the v_y perturbation.",
+            )
+            .check(Check::FloatAbove(0.0)),
+        );
+    }
+
+    fn add_to(&self, sim: &mut Simulation) {
+        sim.add_plugins(KhPlugin);
+    }
+
+    fn linear_growth_rate(&self, p: &Params) -> Option<f64> {
+        let b0 = p.f64("Problem", "InitialFieldStrength");
+        let (r1, r2) = (RHO_HIGH, RHO_LOW);
+        let s = SHEAR * SHEAR * r1 * r2 / ((r1 + r2) * (r1 + r2)) - 2.0 * b0 * b0 / (r1 + r2);
+        Some(if s > 0.0 { K * s.sqrt() } else { 0.0 })
+    }
+}
+
+struct KhPlugin;
+
+impl Plugin for KhPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(Setup, spawn.in_set(SetupSet::Spawn));
+    }
+}
+
+fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>) {
+    let n = params.usize("Mode", "NParticles").max(8);
+    *domain = Domain::periodic_box(2, DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0));
+    let mass = RHO_LOW / (n * n) as f64;
+    // Dense layer: √2 more particles along each axis, rows chosen for equal mass.
+    let nx_h = ((2f64).sqrt() * n as f64).round() as usize;
+    let ny_h = (((n * n) as f64) / nx_h as f64).round() as usize;
+    let n_light = n / 4;
+    let mut pos = Vec::new();
+    for (y0, y1, nx, ny) in [
+        (0.0, 0.25, n, n_light),
+        (0.25, 0.75, nx_h, ny_h),
+        (0.75, 1.0, n, n_light),
+    ] {
+        pos.extend(lattice::cartesian(
+            2,
+            [nx, ny, 1],
+            DVec3::new(0.0, y0, 0.0),
+            DVec3::new(1.0, y1, 0.0),
+        ));
+    }
+    let b0 = params.f64("Problem", "InitialFieldStrength");
+    let p0 = params.f64("Problem", "Pressure");
+    let (amp, w) = (
+        params.f64("Problem", "PerturbationAmplitude"),
+        params.f64("Problem", "PerturbationWidth"),
+    );
+    let gamma = params.f64("Hydro", "Gamma");
+    let eta = params.f64("Hydro", "KernelEta");
+    let particles: Vec<_> = pos
+        .into_iter()
+        .enumerate()
+        .map(|(id, x)| {
+            let dense = (x.y - 0.5).abs() <= 0.25;
+            let rho = if dense { RHO_HIGH } else { RHO_LOW };
+            let bump = |yc: f64| (-(x.y - yc) * (x.y - yc) / (w * w)).exp();
+            let vy = -amp * (K * x.x).sin() * (bump(0.75) + bump(0.25));
+            let vx = if dense { 0.5 * SHEAR } else { -0.5 * SHEAR };
+            let h = eta * (mass / rho).sqrt();
+            let u = p0 / ((gamma - 1.0) * rho);
+            (
+                ParticleBundle::new(
+                    id as u64,
+                    mass,
+                    x,
+                    DVec3::new(vx, vy, 0.0),
+                    u,
+                    DVec3::new(b0, 0.0, 0.0),
+                    h,
+                ),
+                InitialPressure(p0),
+            )
+        })
+        .collect();
+    commands.spawn_batch(particles);
+}
