@@ -58,3 +58,33 @@ pub fn densities(sim: &mut Simulation) -> Vec<f64> {
     let mut q = world.query::<&Density>();
     q.iter(world).map(|d| d.0).collect()
 }
+
+/// Steps `problem` to TEnd in memory and returns (t, E_kin_y) after every step
+/// (t = 0 first) and the simulation.
+pub fn kinetic_y_series(problem: &str, sets: &[&str]) -> (Vec<(f64, f64)>, Simulation) {
+    let mut sim = initialised(problem, sets);
+    let t_end = sim.world().resource::<Params>().f64("Time", "TEnd");
+    let mut series = vec![(0.0, sim.world().resource::<EnergyReport>().e_kin_y)];
+    loop {
+        let t = sim.world().resource::<SimClock>().t;
+        if t >= t_end {
+            break;
+        }
+        let dt = sim.world().resource::<TimestepLimit>().get().min(t_end - t);
+        sim.step(dt);
+        let r = sim.world().resource::<EnergyReport>();
+        assert!(
+            r.is_finite(),
+            "{problem}: state became non-finite at t = {t}"
+        );
+        series.push((t + dt, r.e_kin_y));
+    }
+    (series, sim)
+}
+
+/// Largest |v| of the fluid (non-frozen) particles.
+pub fn max_speed(sim: &mut Simulation) -> f64 {
+    let world = sim.world_mut();
+    let mut q = world.query_filtered::<&Velocity, Without<Frozen>>();
+    q.iter(world).map(|v| v.0.length()).fold(0.0, f64::max)
+}

@@ -56,6 +56,10 @@ pub enum Command {
     Export(commands::export::ExportArgs),
     /// Draw the seed's figures of a recorded run (PNG or SVG).
     Plot(crate::plot::PlotArgs),
+    /// Fit an instability's growth rate and compare with linear theory.
+    Growth(commands::growth::GrowthArgs),
+    /// Run a list of field strengths B0 and tabulate and plot their growth.
+    Scan(commands::scan::ScanArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -65,6 +69,8 @@ pub fn main() -> ExitCode {
         Some(Command::Bench(a)) => commands::bench::run(&a),
         Some(Command::Export(a)) => commands::export::run(&a),
         Some(Command::Plot(a)) => crate::plot::run(&a),
+        Some(Command::Growth(a)) => commands::growth::run(&a),
+        Some(Command::Scan(a)) => commands::scan::run(&a),
         None => commands::run::run(&cli.run),
     };
     match result {

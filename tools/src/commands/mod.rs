@@ -1,4 +1,6 @@
 pub mod bench;
 pub mod convergence;
 pub mod export;
+pub mod growth;
 pub mod run;
+pub mod scan;

@@ -15,7 +15,7 @@
 mod fieldlines;
 mod figure;
 mod seed_toml;
-mod style;
+pub mod style;
 
 use crate::Failure;
 use crate::gridding::{GridSpec, grid_fields};

@@ -1,0 +1,101 @@
+//! Kelvin–Helmholtz and Rayleigh–Taylor at low resolution: growth below the
+//! critical field, none above it (seed §2.2.4–2.2.5; B_crit ≈ 0.577 for KH,
+//! 0.0997 for RT), and a hydrostatic atmosphere that stays at rest.
+
+use spmhd_tests::{kinetic_y_series, max_speed};
+
+/// E_kin_y(0), the largest E_kin_y after `t_from`, and E_kin_y at the end.
+fn summary(series: &[(f64, f64)], t_from: f64) -> (f64, f64, f64) {
+    let e0 = series[0].1;
+    let late = series
+        .iter()
+        .filter(|p| p.0 >= t_from)
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
+    (e0, late, series.last().unwrap().1)
+}
+
+#[test]
+fn kelvin_helmholtz_grows_without_field_and_not_above_b_crit() {
+    // After the first 0.3 (the initial perturbation is no eigenmode) B0 = 0 must
+    // have grown; B0 = 0.8 must have decayed below its start by t = 1.
+    let (grow, _) = kinetic_y_series(
+        "mhd_kh",
+        &[
+            "Mode.NParticles=48",
+            "Time.TEnd=1",
+            "Problem.InitialFieldStrength=0",
+        ],
+    );
+    let (e0, late, _) = summary(&grow, 0.3);
+    assert!(
+        late > 1.5 * e0,
+        "B0 = 0: max E_kin_y after t = 0.3 is {:.2} E_kin_y(0)",
+        late / e0
+    );
+    let (stable, _) = kinetic_y_series(
+        "mhd_kh",
+        &[
+            "Mode.NParticles=48",
+            "Time.TEnd=1",
+            "Problem.InitialFieldStrength=0.8",
+        ],
+    );
+    let (e0, late, end) = summary(&stable, 0.3);
+    assert!(
+        end < e0,
+        "B0 = 0.8: E_kin_y(1) = {:.2} E_kin_y(0)",
+        end / e0
+    );
+    assert!(
+        late < e0,
+        "B0 = 0.8: E_kin_y after t = 0.3 reached {:.2} E_kin_y(0)",
+        late / e0
+    );
+}
+
+#[test]
+fn rayleigh_taylor_atmosphere_stays_at_rest() {
+    let (_, mut sim) = kinetic_y_series(
+        "mhd_rt",
+        &[
+            "Mode.NParticles=64",
+            "Time.TEnd=1",
+            "Problem.PerturbationVelocity=0",
+        ],
+    );
+    let v = max_speed(&mut sim);
+    assert!(v <= 1e-3, "max |v| at t = 1 is {v:.3e}");
+}
+
+#[test]
+fn rayleigh_taylor_grows_without_field_and_not_above_b_crit() {
+    let (grow, _) = kinetic_y_series(
+        "mhd_rt",
+        &[
+            "Mode.NParticles=64",
+            "Time.TEnd=3",
+            "Problem.InitialFieldStrength=0",
+        ],
+    );
+    let (e0, _, end) = summary(&grow, 0.0);
+    assert!(
+        end > 2.0 * e0,
+        "B0 = 0: E_kin_y(3) = {:.2} E_kin_y(0)",
+        end / e0
+    );
+    let (stable, _) = kinetic_y_series(
+        "mhd_rt",
+        &[
+            "Mode.NParticles=64",
+            "Time.TEnd=3",
+            "Problem.InitialFieldStrength=0.3",
+        ],
+    );
+    let (e0, late, _) = summary(&stable, 1e-9);
+    assert!(
+        late <= e0,
+        "B0 = 0.3: E_kin_y reached {:.2} E_kin_y(0)",
+        late / e0
+    );
+}

@@ -1,0 +1,261 @@
+//! `engine scan --problem mhd_kh --b0 0,0.1,...`: runs a list of field strengths
+//! B0 (`Problem.InitialFieldStrength`), fits each run's growth rate, and writes a
+//! table (B0, Γ fitted, Γ of the Athena++ history of the same B0 where one
+//! exists, Γ linear theory) and one PNG of E_kin_y(t) for all B0, overlaid with
+//! the Athena++ histories (dashed). `--reuse` analyses runs already made.
+
+use super::growth::{Window, analyse, fit_growth};
+use crate::Failure;
+use crate::cli::{RunArgs, with_threads};
+use crate::commands::run::{find_problem, resolve_params};
+use crate::plot::style;
+use crate::progress::Bar;
+use clap::Args;
+use plotters::prelude::*;
+use spmhd_engine::params::ParamValue;
+use spmhd_engine::run::Output;
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug)]
+pub struct ScanArgs {
+    /// mhd_kh or mhd_rt (any problem with Problem.InitialFieldStrength).
+    #[arg(long)]
+    pub problem: String,
+    /// Field strengths, comma separated.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub b0: Vec<f64>,
+    #[arg(long, value_name = "FILE")]
+    pub param: Option<PathBuf>,
+    #[arg(long = "set", value_name = "Section.Key=VALUE")]
+    pub set: Vec<String>,
+    /// Fit window T0:T1.
+    #[arg(long, default_value = "0.1:0.5")]
+    pub window: Window,
+    /// Folder of Athena++ reference histories (kh/kh_B0.1.hst, rt/rt_B0.05.hst, ...).
+    #[arg(long, default_value = "../shared/reference/athena")]
+    pub reference: PathBuf,
+    /// Where the runs, the table and the plot go [default: runs/scan_PROBLEM].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Analyse runs whose summary.json already exists instead of running them again.
+    #[arg(long)]
+    pub reuse: bool,
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// "0.0", "0.05", "0.1": how the reference files name B0.
+fn b0_label(b0: f64) -> String {
+    let s = format!("{b0}");
+    if s.contains('.') { s } else { format!("{s}.0") }
+}
+
+/// (t, 2-KE) of an Athena++ history file (columns: time, dt, mass, 3 momenta, 1-KE, 2-KE, ...).
+pub fn athena_history(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let (mut t, mut e) = (Vec::new(), Vec::new());
+    for l in text.lines().filter(|l| !l.starts_with('#')) {
+        let v: Vec<f64> = l
+            .split_whitespace()
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        if v.len() >= 8 {
+            t.push(v[0]);
+            e.push(v[7]);
+        }
+    }
+    (!t.is_empty()).then_some((t, e))
+}
+
+struct Row {
+    b0: f64,
+    fitted: Option<f64>,
+    athena: Option<f64>,
+    theory: Option<f64>,
+    growth_max: f64,
+    run: (Vec<f64>, Vec<f64>),
+    reference: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+pub fn run(a: &ScanArgs) -> Result<(), Failure> {
+    let problem = find_problem(&a.problem)?;
+    let base = resolve_params(
+        problem,
+        &RunArgs {
+            param: a.param.clone(),
+            set: a.set.clone(),
+            ..Default::default()
+        },
+    )?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/scan_{}", a.problem)));
+    let short = a.problem.trim_start_matches("mhd_");
+    let mut rows = Vec::new();
+    for &b0 in &a.b0 {
+        let dir = out.join(format!("B0_{}", b0_label(b0)));
+        let params = base
+            .clone()
+            .with("Problem", "InitialFieldStrength", ParamValue::Float(b0))?
+            .with("IO", "OutDir", ParamValue::Str(dir.display().to_string()))?;
+        if !(a.reuse && dir.join("summary.json").exists()) {
+            let quiet = a.quiet;
+            with_threads(a.threads, move || {
+                spmhd_problems::simulation(problem, params).run(Output::Files, &mut Bar::new(quiet))
+            })??;
+        }
+        let g = analyse(&dir, a.window)?;
+        let reference = athena_history(
+            &a.reference
+                .join(short)
+                .join(format!("{short}_B{}.hst", b0_label(b0))),
+        );
+        let athena = reference
+            .as_ref()
+            .and_then(|(t, e)| fit_growth(t, e, a.window))
+            .map(|f| f.0);
+        let e0 = g.e_kin_y.first().copied().unwrap_or(f64::NAN);
+        let growth_max = g.e_kin_y.iter().cloned().fold(0.0, f64::max) / e0;
+        rows.push(Row {
+            b0,
+            fitted: g.fitted,
+            athena,
+            theory: g.theory,
+            growth_max,
+            run: (g.t, g.e_kin_y),
+            reference,
+        });
+    }
+    let fmt = |v: Option<f64>| v.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
+    println!(
+        "# {} B0 scan, Γ fitted to E_kin_y ∝ exp(2Γt) over t = {}..{}",
+        a.problem, a.window.0, a.window.1
+    );
+    println!(
+        "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16}",
+        "B0", "Γ_fit", "Γ_athena", "Γ_theory", "fit/athena", "max E_ky/E_ky0"
+    );
+    let mut csv = String::from(
+        "B0,gamma_fit,gamma_athena,gamma_theory,fit_over_athena,max_ekiny_over_initial\n",
+    );
+    for r in &rows {
+        let ratio = match (r.fitted, r.athena) {
+            (Some(f), Some(at)) => Some(f / at),
+            _ => None,
+        };
+        println!(
+            "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16.3}",
+            r.b0,
+            fmt(r.fitted),
+            fmt(r.athena),
+            fmt(r.theory),
+            fmt(ratio),
+            r.growth_max
+        );
+        let c = |v: Option<f64>| v.map(|v| format!("{v:.6}")).unwrap_or_default();
+        csv.push_str(&format!(
+            "{},{},{},{},{},{:.6}\n",
+            r.b0,
+            c(r.fitted),
+            c(r.athena),
+            c(r.theory),
+            c(ratio),
+            r.growth_max
+        ));
+    }
+    std::fs::create_dir_all(&out)
+        .map_err(|e| Failure::run(format!("cannot create {}: {e}", out.display())))?;
+    let table = out.join("growth.csv");
+    std::fs::write(&table, csv)
+        .map_err(|e| Failure::run(format!("cannot write {}: {e}", table.display())))?;
+    let png = out.join(format!("{}_ekiny.png", a.problem));
+    overlay(&png, &a.problem, &rows)
+        .map_err(|e| Failure::run(format!("{}: {e}", png.display())))?;
+    if rows.iter().all(|r| r.reference.is_none()) {
+        eprintln!(
+            "note: no Athena++ history found under {}",
+            a.reference.display()
+        );
+    }
+    println!("# table: {}   plot: {}", table.display(), png.display());
+    Ok(())
+}
+
+fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
+    style::init_fonts();
+    let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
+    let t_max = rows
+        .iter()
+        .flat_map(|r| r.run.0.last().copied())
+        .fold(0.0, f64::max);
+    let positive = |v: &&f64| **v > 0.0;
+    let all = rows.iter().flat_map(|r| {
+        r.run
+            .1
+            .iter()
+            .chain(r.reference.iter().flat_map(|x| x.1.iter()))
+    });
+    let (lo, hi) = all
+        .filter(positive)
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{problem}: E_kin,y(t) — solid: this engine, dashed: Athena++"),
+            (style::FONT, 20),
+        )
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..t_max.max(1e-9), (lo * 0.8..hi * 1.25).log_scale())
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("t")
+        .y_desc("E_kin,y = Σ ½ m v_y²")
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style((style::FONT, 14))
+        .axis_desc_style((style::FONT, 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for (k, r) in rows.iter().enumerate() {
+        let c = Palette99::pick(k).to_rgba();
+        let pts = r
+            .run
+            .0
+            .iter()
+            .zip(&r.run.1)
+            .filter(|p| *p.1 > 0.0)
+            .map(|(t, e)| (*t, *e));
+        chart
+            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(format!("B0 = {}", r.b0))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        if let Some((t, e)) = &r.reference {
+            let pts: Vec<(f64, f64)> = t
+                .iter()
+                .zip(e)
+                .filter(|p| *p.0 <= t_max && *p.1 > 0.0)
+                .map(|(t, e)| (*t, *e))
+                .collect();
+            chart
+                .draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1)))
+                .map_err(|e| err(&e))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((style::FONT, 14))
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
