@@ -27,7 +27,7 @@ impl std::str::FromStr for Window {
         let bad = || format!("'{s}' is not a window: use T0:T1 with T0 < T1, e.g. 0.1:0.5");
         let (a, b) = s.split_once(':').ok_or_else(bad)?;
         let (a, b): (f64, f64) = (a.parse().map_err(|_| bad())?, b.parse().map_err(|_| bad())?);
-        if !(a < b) || a < 0.0 {
+        if a.is_nan() || b.is_nan() || a >= b || a < 0.0 {
             return Err(bad());
         }
         Ok(Window(a, b))
