@@ -13,6 +13,7 @@ pub mod params;
 pub mod particles;
 pub mod plugin;
 pub mod recording;
+pub mod restart;
 pub mod run;
 pub mod schedule;
 pub mod time;
@@ -29,8 +30,9 @@ pub mod prelude {
     pub use crate::params::{Check, ParamSchema, ParamSpec, ParamValue, Params};
     pub use crate::particles::ParticleArrays;
     pub use crate::plugin::{KernelEta, RunMetadata};
+    pub use crate::restart::{RestartValues, RestoreFrom};
     pub use crate::run::{Output, Progress, RunError, RunSummary, SetupError, Silent, Simulation};
-    pub use crate::schedule::{Finalize, Setup, SetupSet, Step, StepSet};
+    pub use crate::schedule::{Finalize, Measure, Setup, SetupSet, Step, StepSet};
     pub use crate::time::{SimClock, TimestepLimit, WorkCounters};
     pub use crate::with_kernel;
     pub use bevy_app::{App, Plugin};

@@ -6,7 +6,8 @@ use crate::domain::Domain;
 use crate::kernels::{KernelChoice, KernelKind};
 use crate::params::Params;
 use crate::particles::{ParticleArrays, build_pair_list, gather_particles, scatter_particles};
-use crate::schedule::{Finalize, Setup, SetupSet, Step, StepSet};
+use crate::restart::{RestartValues, RestoreFrom, restore_particles};
+use crate::schedule::{Finalize, Measure, Setup, SetupSet, Step, StepSet};
 use crate::time::{SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
@@ -31,7 +32,22 @@ impl Plugin for CorePlugin {
         app.init_schedule(Setup)
             .init_schedule(Step)
             .init_schedule(Finalize)
-            .configure_sets(Setup, (SetupSet::Spawn, SetupSet::Prepare).chain())
+            .init_schedule(Measure)
+            .configure_sets(
+                Setup,
+                (SetupSet::Spawn, SetupSet::Restore, SetupSet::Prepare).chain(),
+            )
+            .configure_sets(
+                Setup,
+                SetupSet::Spawn.run_if(not(resource_exists::<RestoreFrom>)),
+            )
+            .add_systems(
+                Setup,
+                restore_particles
+                    .in_set(SetupSet::Restore)
+                    .run_if(resource_exists::<RestoreFrom>),
+            )
+            .init_resource::<RestartValues>()
             .insert_resource(KernelChoice(kernel))
             .insert_resource(KernelEta(params.f64("Hydro", "KernelEta")))
             .init_resource::<Domain>()
@@ -46,7 +62,7 @@ impl Plugin for CorePlugin {
             .add_systems(Step, gather_particles.in_set(StepSet::Gather))
             .add_systems(Step, build_pair_list.in_set(StepSet::PairList))
             .add_systems(Step, scatter_particles.in_set(StepSet::Scatter))
-            .add_systems(Step, measure_energies.in_set(StepSet::Diagnostics));
+            .add_systems(Measure, measure_energies);
         for pair in StepSet::ORDER.windows(2) {
             app.configure_sets(Step, pair[1].after(pair[0]));
         }

@@ -8,12 +8,15 @@ use crate::hash::state_hash;
 use crate::params::Params;
 use crate::plugin::{CorePlugin, RunMetadata};
 use crate::recording::{EnergyLog, Recording, collect_snapshot};
-use crate::schedule::{Finalize, Setup, Step};
+use crate::restart::{RestartValues, RestoreFrom, RunState};
+use crate::schedule::{Finalize, Measure, Setup, Step};
 use crate::time::{SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugins};
 use bevy_ecs::prelude::*;
+use glam::DVec3;
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Why a run stopped early.
@@ -51,7 +54,10 @@ impl Progress for Silent {}
 /// Where a run's files go; `None` runs in memory (benchmarks, tests).
 #[derive(Clone, Debug)]
 pub enum Output {
-    Files,
+    /// Into `IO.OutDir`; an existing recording is replaced only if `overwrite`.
+    Files {
+        overwrite: bool,
+    },
     None,
 }
 
@@ -60,6 +66,8 @@ pub enum Output {
 pub struct RunSummary {
     pub json: serde_json::Map<String, serde_json::Value>,
     pub out_dir: Option<PathBuf>,
+    /// The run was stopped by SIGINT/SIGTERM before TEnd.
+    pub interrupted: bool,
 }
 
 impl RunSummary {
@@ -68,11 +76,20 @@ impl RunSummary {
     }
 }
 
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Asks the running run loop to stop after the current step, write its state
+/// and close its files (signal handlers call this).
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
 /// A configured run: the bevy `App` with the core plugin, to which the
 /// physics plugins and one problem plugin are added.
 pub struct Simulation {
     pub app: App,
     problem: String,
+    state: RunState,
 }
 
 impl Simulation {
@@ -83,7 +100,14 @@ impl Simulation {
         Simulation {
             app,
             problem: problem.to_string(),
+            state: RunState::default(),
         }
+    }
+
+    /// A run that continues from a recorded state instead of setting up.
+    pub fn resume_from(&mut self, from: RestoreFrom) -> &mut Self {
+        self.app.insert_resource(from);
+        self
     }
 
     pub fn add_plugins<M>(&mut self, plugins: impl Plugins<M>) -> &mut Self {
@@ -99,7 +123,8 @@ impl Simulation {
         self.app.world_mut()
     }
 
-    /// Runs the problem's setup and the first rate evaluation (a step with dt = 0).
+    /// Runs the problem's setup and the first rate evaluation (a step with
+    /// dt = 0), or restores a recorded state.
     pub fn initialise(&mut self) -> Result<(), RunError> {
         self.app.finish();
         self.app.cleanup();
@@ -117,13 +142,38 @@ impl Simulation {
                 self.problem
             )));
         }
-        let mut clock = world.resource_mut::<SimClock>();
-        clock.dt = 0.0;
-        world.run_schedule(Step);
+        if let Some(from) = world.get_resource::<RestoreFrom>().cloned() {
+            let mut clock = world.resource_mut::<SimClock>();
+            (clock.t, clock.step, clock.dt) =
+                (from.snapshot.time, from.snapshot.step, from.snapshot.dt);
+            world
+                .resource_mut::<TimestepLimit>()
+                .propose(from.state.dt_next, "the recorded state");
+            world.resource_mut::<WorkCounters>().particle_updates = from.state.particle_updates;
+            world.run_schedule(Measure);
+            self.state = from.state;
+        } else {
+            world.resource_mut::<SimClock>().dt = 0.0;
+            world.run_schedule(Step);
+            world.run_schedule(Measure);
+            let report = world.resource::<EnergyReport>();
+            let dt = world.resource::<TimestepLimit>().get();
+            self.state = RunState {
+                e_tot0: report.e_tot(),
+                momentum0: report.momentum.to_array(),
+                dt_first: dt,
+                dt_min: f64::INFINITY,
+                dt_next: dt,
+                n_negative: report.n_negative,
+                particle_updates: 0,
+                next_out: 1,
+                values: Default::default(),
+            };
+        }
         Ok(())
     }
 
-    /// Advances by one step of length `dt`.
+    /// Advances by one step of length `dt` and measures the new state.
     pub fn step(&mut self, dt: f64) {
         let world = self.app.world_mut();
         world.resource_mut::<SimClock>().dt = dt;
@@ -131,6 +181,7 @@ impl Simulation {
         let mut clock = world.resource_mut::<SimClock>();
         clock.t += dt;
         clock.step += 1;
+        world.run_schedule(Measure);
     }
 
     /// Fluid particles (boundary particles not counted).
@@ -151,6 +202,17 @@ impl Simulation {
             .count()
     }
 
+    /// The run loop's state now (stored with every snapshot).
+    fn run_state(&self) -> RunState {
+        let world = self.world();
+        RunState {
+            dt_next: world.resource::<TimestepLimit>().get(),
+            particle_updates: world.resource::<WorkCounters>().particle_updates,
+            values: world.resource::<RestartValues>().0.clone(),
+            ..self.state.clone()
+        }
+    }
+
     /// Runs to `Time.TEnd`, writing outputs if `output` is `Files`.
     pub fn run(
         &mut self,
@@ -159,30 +221,32 @@ impl Simulation {
     ) -> Result<RunSummary, RunError> {
         let wall0 = Instant::now();
         let cpu0 = cpu_seconds();
-        self.initialise()?;
         let params = self.world().resource::<Params>().clone();
+        if let Output::Files { overwrite: false } = output {
+            OutputFiles::refuse_overwrite(&params)?;
+        }
+        self.initialise()?;
         let t_end = params.f64("Time", "TEnd");
         let n_out = params.usize("IO", "OutputFileNumber");
         let every_steps = params.usize("IO", "dNstepOutput");
         let n = self.n_particles();
         let n_boundary = self.n_boundary();
-        let report0 = self.world().resource::<EnergyReport>().clone();
+        let resumed = self.world().contains_resource::<RestoreFrom>();
 
         let mut files = match output {
-            Output::Files => Some(OutputFiles::create(self, &params, &report0)?),
+            Output::Files { .. } => Some(OutputFiles::create(self, &params)?),
             Output::None => None,
         };
         if let Some(f) = files.as_mut() {
             f.record(self)?;
-            f.snapshot(self)?;
+            if !resumed {
+                f.snapshot(self)?;
+            }
         }
 
         progress.begin(t_end);
-        let dt_first = self.world().resource::<TimestepLimit>().get();
-        let mut dt_min = f64::INFINITY;
-        let mut n_negative = report0.n_negative;
-        let mut next_out = 1usize;
         let t_out = |k: usize| t_end * k as f64 / n_out as f64;
+        let mut interrupted = false;
         loop {
             let (t, step) = {
                 let c = self.world().resource::<SimClock>();
@@ -191,9 +255,16 @@ impl Simulation {
             if t >= t_end * (1.0 - 1e-12) {
                 break;
             }
+            if STOP.swap(false, Ordering::SeqCst) {
+                interrupted = true;
+                if let Some(f) = files.as_mut() {
+                    f.snapshot(self)?;
+                }
+                break;
+            }
             let limit = *self.world().resource::<TimestepLimit>();
             let mut dt = limit.get();
-            if !(dt.is_finite() && dt > 0.0) || dt < 1e-12 * dt_first {
+            if !(dt.is_finite() && dt > 0.0) || dt < 1e-12 * self.state.dt_first {
                 let msg = format!(
                     "time step collapsed at step {step}, t = {t:.6e}: dt = {dt:.3e} (limited by {}); \
                      outputs so far are kept — try Hydro.FacSrcTermDivB = 1 or a smaller Hydro.CFL",
@@ -205,10 +276,10 @@ impl Simulation {
             let target = if every_steps > 1 {
                 t_end
             } else {
-                t_out(next_out).min(t_end)
+                t_out(self.state.next_out).min(t_end)
             };
             // The smallest step the physics asked for (not the landing steps).
-            dt_min = dt_min.min(dt);
+            self.state.dt_min = self.state.dt_min.min(dt);
             let mut landed = false;
             let remaining = target - t;
             if dt >= remaining * (1.0 - 1e-12) {
@@ -231,7 +302,10 @@ impl Simulation {
                 );
                 return Err(self.abort(files, msg));
             }
-            n_negative += report.n_negative;
+            self.state.n_negative += report.n_negative;
+            if landed && every_steps <= 1 {
+                self.state.next_out += 1;
+            }
             progress.advance(clock.step, clock.t, dt);
             if let Some(f) = files.as_mut() {
                 f.record(self)?;
@@ -240,28 +314,23 @@ impl Simulation {
                         || clock.t >= t_end * (1.0 - 1e-12)
                 } else {
                     landed
-                        && target < t_end * (1.0 + 1e-12)
-                        && (target == t_out(next_out) || target == t_end)
                 };
                 if due {
                     f.snapshot(self)?;
                 }
             }
-            if landed && every_steps <= 1 {
-                next_out += 1;
-            }
         }
         progress.end();
 
         self.world_mut().run_schedule(Finalize);
+        let state = self.run_state();
         let world = self.app.world_mut();
         let report = world.resource::<EnergyReport>().clone();
         let clock = *world.resource::<SimClock>();
-        let work = *world.resource::<WorkCounters>();
         let domain = world.resource::<Domain>().clone();
         let extras = world.resource::<SummaryExtras>().clone();
         let hash = state_hash(world);
-        let e0 = report0.e_tot();
+        let e0 = state.e_tot0;
         let mut json = serde_json::Map::new();
         let mut put = |k: &str, v: serde_json::Value| {
             json.insert(k.to_string(), v);
@@ -274,27 +343,40 @@ impl Simulation {
         put("t_end", clock.t.into());
         put("wall_seconds", wall0.elapsed().as_secs_f64().into());
         put("cpu_seconds", (cpu_seconds() - cpu0).into());
-        put("particle_updates", work.particle_updates.into());
+        put("particle_updates", state.particle_updates.into());
         put(
             "energy_rel_error",
             ((report.e_tot() - e0).abs() / e0.abs()).into(),
         );
         put(
             "momentum_abs_error",
-            (report.momentum - report0.momentum).length().into(),
+            (report.momentum - DVec3::from_array(state.momentum0))
+                .length()
+                .into(),
         );
         put("divb_mean", report.divb_mean.into());
         put("divb_max", report.divb_max.into());
-        put("dt_first", dt_first.into());
-        put("dt_min_over_dt_first", (dt_min / dt_first).into());
-        put("n_negative", n_negative.into());
+        put("dt_first", state.dt_first.into());
+        put(
+            "dt_min_over_dt_first",
+            (state.dt_min / state.dt_first).into(),
+        );
+        put("n_negative", state.n_negative.into());
         put("final_state_hash", hash.into());
         put("threads", rayon::current_num_threads().into());
+        put("interrupted", interrupted.into());
+        if resumed {
+            put("resumed", true.into());
+        }
         for (k, v) in extras.0 {
             json.insert(k, v);
         }
         let out_dir = files.as_ref().map(|f| f.dir.clone());
-        let summary = RunSummary { json, out_dir };
+        let summary = RunSummary {
+            json,
+            out_dir,
+            interrupted,
+        };
         if let Some(f) = files {
             f.finish(&summary)?;
         }
@@ -327,14 +409,28 @@ fn io(path: &Path, e: std::io::Error) -> RunError {
 }
 
 impl OutputFiles {
-    fn create(
-        sim: &Simulation,
-        params: &Params,
-        report0: &EnergyReport,
-    ) -> Result<OutputFiles, RunError> {
+    fn paths(params: &Params) -> (PathBuf, PathBuf) {
         let dir = PathBuf::from(params.str("IO", "OutDir"));
+        let mcap = dir.join(format!("{}.mcap", params.str("IO", "RunName")));
+        (dir, mcap)
+    }
+
+    /// A recording is never replaced silently.
+    fn refuse_overwrite(params: &Params) -> Result<(), RunError> {
+        let (_, mcap) = Self::paths(params);
+        if mcap.exists() {
+            return Err(RunError::Setup(format!(
+                "{} exists: refusing to overwrite a recording (use --overwrite, or another IO.OutDir or IO.RunName)",
+                mcap.display()
+            )));
+        }
+        Ok(())
+    }
+
+    fn create(sim: &Simulation, params: &Params) -> Result<OutputFiles, RunError> {
+        let (dir, mcap_path) = Self::paths(params);
         std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        let mcap_path = dir.join(format!("{}.mcap", params.str("IO", "RunName")));
+        let report0 = sim.world().resource::<EnergyReport>().clone();
         let world = sim.world();
         let domain = world.resource::<Domain>();
         let mut info = serde_json::json!({
@@ -352,7 +448,7 @@ impl OutputFiles {
         }
         let recording = Recording::create(&mcap_path, &info).map_err(|e| io(&mcap_path, e))?;
         let energy_path = dir.join("Energy.dat");
-        let energy = EnergyLog::create(&energy_path, report0).map_err(|e| io(&energy_path, e))?;
+        let energy = EnergyLog::create(&energy_path, &report0).map_err(|e| io(&energy_path, e))?;
         Ok(OutputFiles {
             dir,
             recording,
@@ -383,7 +479,9 @@ impl OutputFiles {
     }
 
     fn snapshot(&mut self, sim: &mut Simulation) -> Result<(), RunError> {
-        let snap = collect_snapshot(sim.world_mut());
+        let state = serde_json::to_value(sim.run_state()).expect("run state serialises");
+        let mut snap = collect_snapshot(sim.world_mut());
+        snap.restart = state;
         self.recording
             .snapshot(&snap)
             .map_err(|e| io(&self.dir, e))?;

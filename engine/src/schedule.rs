@@ -20,7 +20,10 @@
 //! | `Scatter` | arrays complete | components: ρ, h, P, c_s, rates, ∇·B |
 //! | `ClosingKick` | components with new rates | the state at t + dt |
 //! | `Timestep` | state at t + dt | `TimestepLimit` proposals |
-//! | `Diagnostics` | state at t + dt | `EnergyReport` and problem diagnostics |
+//!
+//! After every step (and whenever the run loop needs figures, e.g. on resume)
+//! the [`Measure`] schedule fills the `EnergyReport`: the core's
+//! `measure_energies` first, then plugins' extra terms `.after(measure_energies)`.
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::ScheduleLabel;
@@ -29,17 +32,23 @@ use bevy_ecs::schedule::ScheduleLabel;
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Setup;
 
-/// Sets of the `Setup` schedule: problems spawn, then plugins attach their
-/// per-particle state.
+/// Sets of the `Setup` schedule: problems spawn (skipped when a run resumes
+/// from a recording, whose particles are restored instead), then plugins attach
+/// their per-particle state.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SetupSet {
     Spawn,
+    Restore,
     Prepare,
 }
 
 /// One time step.
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Step;
+
+/// Global diagnostics of the current state (`EnergyReport`).
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Measure;
 
 /// Runs once after the last step: problems add their figures to the summary.
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
@@ -60,11 +69,10 @@ pub enum StepSet {
     Scatter,
     ClosingKick,
     Timestep,
-    Diagnostics,
 }
 
 impl StepSet {
-    pub const ORDER: [StepSet; 14] = [
+    pub const ORDER: [StepSet; 13] = [
         StepSet::OpeningKick,
         StepSet::Drift,
         StepSet::Gather,
@@ -78,6 +86,5 @@ impl StepSet {
         StepSet::Scatter,
         StepSet::ClosingKick,
         StepSet::Timestep,
-        StepSet::Diagnostics,
     ];
 }

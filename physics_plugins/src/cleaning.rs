@@ -47,11 +47,12 @@ impl Plugin for GlmCleaningPlugin {
         app.insert_resource(GlmCleaning { sigma })
             .init_resource::<CleanedEnergy>()
             .add_systems(Step, clean_divergence.in_set(StepSet::Cleaning))
+            .add_systems(Measure, report_cleaned_energy.after(measure_energies))
             .add_systems(
-                Step,
-                report_cleaned_energy
-                    .in_set(StepSet::Diagnostics)
-                    .after(measure_energies),
+                Setup,
+                restore_cleaned_energy
+                    .in_set(SetupSet::Prepare)
+                    .run_if(resource_exists::<RestoreFrom>),
             );
     }
 }
@@ -81,8 +82,19 @@ pub fn clean_divergence(
     cleaned.rate = rate;
 }
 
-fn report_cleaned_energy(cleaned: Res<CleanedEnergy>, mut report: ResMut<EnergyReport>) {
+fn report_cleaned_energy(
+    cleaned: Res<CleanedEnergy>,
+    mut report: ResMut<EnergyReport>,
+    mut keep: ResMut<RestartValues>,
+) {
     report.extra.push(("E_cleaned", cleaned.removed));
+    keep.0.insert("cleaning.removed".into(), cleaned.removed);
+    keep.0.insert("cleaning.rate".into(), cleaned.rate);
+}
+
+fn restore_cleaned_energy(from: Res<RestoreFrom>, mut cleaned: ResMut<CleanedEnergy>) {
+    cleaned.removed = from.value("cleaning.removed").unwrap_or(0.0);
+    cleaned.rate = from.value("cleaning.rate").unwrap_or(0.0);
 }
 
 fn cleaning_rates(a: &ParticleArrays, c_h: f64, sigma: f64, i: usize) -> (f64, DVec3, f64) {

@@ -9,6 +9,7 @@ pub mod mhd_box;
 pub mod mhd_kh;
 pub mod mhd_ot;
 pub mod mhd_rt;
+pub mod user_ic;
 
 use spmhd_engine::params::{ParamSchema, ParamValue, declare_core_params};
 use spmhd_engine::prelude::*;
@@ -34,13 +35,14 @@ pub trait Problem: Sync {
     }
 }
 
-static PROBLEMS: [&dyn Problem; 6] = [
+static PROBLEMS: [&dyn Problem; 7] = [
     &mhd_alfven::MhdAlfven,
     &mhd_ot::MhdOt,
     &mhd_blast::MhdBlast,
     &mhd_kh::MhdKh,
     &mhd_rt::MhdRt,
     &mhd_box::MhdBox,
+    &user_ic::UserIc,
 ];
 
 pub fn all() -> &'static [&'static dyn Problem] {

@@ -44,6 +44,18 @@ pub struct RunArgs {
     /// Print the complete effective param.toml of the problem and exit.
     #[arg(long)]
     pub print_params: bool,
+    /// Replace an existing recording in IO.OutDir (refused otherwise).
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Continue a run from a snapshot of its recording (see --frame).
+    #[arg(long, value_name = "RUN.mcap", conflicts_with = "problem")]
+    pub resume: Option<PathBuf>,
+    /// Start from the particles of an .npz (problem user_ic; box in [Domain]).
+    #[arg(long, value_name = "FILE.npz", conflicts_with_all = ["problem", "resume"])]
+    pub ic: Option<PathBuf>,
+    /// With --resume: the snapshot to continue from, its index or `last`.
+    #[arg(long, value_name = "N|last", requires = "resume")]
+    pub frame: Option<crate::recording::FrameChoice>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -60,10 +72,14 @@ pub enum Command {
     Growth(commands::growth::GrowthArgs),
     /// Run a list of field strengths B0 and tabulate and plot their growth.
     Scan(commands::scan::ScanArgs),
+    /// List the frames and diagnostics of a recording.
+    Replay(commands::replay::ReplayArgs),
 }
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // SIGINT/SIGTERM: finish the step, write the state and close the files.
+    let _ = ctrlc::set_handler(spmhd_engine::run::request_stop);
     let result = match cli.command {
         Some(Command::Convergence(a)) => commands::convergence::run(&a),
         Some(Command::Bench(a)) => commands::bench::run(&a),
@@ -71,6 +87,7 @@ pub fn main() -> ExitCode {
         Some(Command::Plot(a)) => crate::plot::run(&a),
         Some(Command::Growth(a)) => commands::growth::run(&a),
         Some(Command::Scan(a)) => commands::scan::run(&a),
+        Some(Command::Replay(a)) => commands::replay::run(&a),
         None => commands::run::run(&cli.run),
     };
     match result {

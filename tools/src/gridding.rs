@@ -204,6 +204,7 @@ mod tests {
                 ("h".into(), Column::F64(vec![1.2 * d; n * n])),
                 ("P".into(), Column::F64(p)),
             ],
+            restart: serde_json::Value::Null,
         };
         (
             s,

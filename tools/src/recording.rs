@@ -99,6 +99,16 @@ impl Recording {
         Ok(self.data.ends_with(mcap::MAGIC))
     }
 
+    /// Rows of `/diagnostics` (one per step).
+    pub fn diagnostics_count(&self) -> Result<usize, Failure> {
+        let mut n = 0;
+        self.for_each_message(|topic, _| {
+            n += usize::from(topic == spmhd_engine::recording::TOPIC_DIAGNOSTICS);
+            Ok(true)
+        })?;
+        Ok(n)
+    }
+
     /// Every snapshot, decoded.
     pub fn snapshots(&self) -> Result<Vec<Snapshot>, Failure> {
         let mut out = Vec::new();

@@ -5,7 +5,8 @@
 //! ```text
 //! u32 H                        length of the JSON header
 //! H bytes                      JSON: {"format": "spmhd.snapshot.v1", "time", "step", "dt", "n",
-//!                                     "fields": [{"name", "dtype", "shape", "offset"}]}
+//!                                     "fields": [{"name", "dtype", "shape", "offset"}],
+//!                                     "restart": {the run loop's state, see restart::RunState}}
 //! zero padding to a multiple of 8
 //! arrays                       field k starts at base + offset_k, base = align8(4 + H);
 //!                              dtype "<f8" (float64) or "<u8" (uint64), C order
@@ -41,6 +42,8 @@ pub struct Snapshot {
     pub step: u64,
     pub dt: f64,
     pub columns: Vec<(String, Column)>,
+    /// The run loop's state for resuming (`RunState` as JSON), or null.
+    pub restart: serde_json::Value,
 }
 
 impl Snapshot {
@@ -69,7 +72,7 @@ impl Snapshot {
         }
         let header = serde_json::json!({
             "format": SNAPSHOT_ENCODING, "time": self.time, "step": self.step, "dt": self.dt,
-            "n": n, "fields": fields,
+            "n": n, "fields": fields, "restart": self.restart,
         })
         .to_string();
         let base = (4 + header.len()).div_ceil(8) * 8;
@@ -165,6 +168,10 @@ impl Snapshot {
             step: header.get("step").and_then(|v| v.as_u64()).unwrap_or(0),
             dt: num("dt")?,
             columns,
+            restart: header
+                .get("restart")
+                .cloned()
+                .unwrap_or(serde_json::Value::Null),
         })
     }
 }
@@ -183,7 +190,13 @@ pub fn collect_snapshot(world: &mut World) -> Snapshot {
             &SoundSpeed,
             &DivergenceB,
         ),
-        (&Acceleration, &EnergyRate, &InductionRate, &PsiRate),
+        (
+            &Acceleration,
+            &EnergyRate,
+            &InductionRate,
+            &PsiRate,
+            Has<Frozen>,
+        ),
     )>();
     let mut rows: Vec<_> = q.iter(world).collect();
     rows.sort_by_key(|r| r.0.0);
@@ -209,12 +222,17 @@ pub fn collect_snapshot(world: &mut World) -> Snapshot {
         ("dudt".into(), f(&|i| rows[i].4.1.0)),
         ("dBdt".into(), v(&|i| rows[i].4.2.0)),
         ("dpsidt".into(), f(&|i| rows[i].4.3.0)),
+        (
+            "frozen".into(),
+            Column::U64(rows.iter().map(|r| r.4.4 as u64).collect()),
+        ),
     ];
     Snapshot {
         time: clock.t,
         step: clock.step,
         dt: clock.dt,
         columns,
+        restart: serde_json::Value::Null,
     }
 }
 
@@ -236,6 +254,8 @@ mod tests {
                     Column::Vec3(vec![DVec3::X, DVec3::Y, DVec3::new(0.1, -0.2, 3e-300)]),
                 ),
             ],
+            // Floats in the JSON header must survive exactly (resume is bitwise).
+            restart: serde_json::json!({"dt_next": 1.0e-3 / 3.0, "t": 0.1 + 0.2}),
         };
         let bytes = s.encode();
         assert_eq!(Snapshot::decode(&bytes).unwrap(), s);

@@ -18,12 +18,7 @@ impl Plugin for ConstantGravityPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(ConstantGravity(self.g))
             .add_systems(Step, accelerate.in_set(StepSet::Sources))
-            .add_systems(
-                Step,
-                report_potential_energy
-                    .in_set(StepSet::Diagnostics)
-                    .after(measure_energies),
-            );
+            .add_systems(Measure, report_potential_energy.after(measure_energies));
         app.world_mut().resource_mut::<RunMetadata>().0.insert(
             "gravity".into(),
             serde_json::json!({"constant": self.g.to_array()}),

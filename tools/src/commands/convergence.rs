@@ -32,6 +32,9 @@ pub struct ConvergenceArgs {
     pub threads: Option<usize>,
     #[arg(long)]
     pub quiet: bool,
+    /// Replace recordings left by an earlier series in the same folder.
+    #[arg(long)]
+    pub overwrite: bool,
 }
 
 /// One row of the table.
@@ -105,10 +108,10 @@ pub fn run(a: &ConvergenceArgs) -> Result<(), Failure> {
         "NParticles", "particles", "error", "order", "steps", "cpu_s", "updates/cpu_s"
     );
     for (n, params) in runs {
-        let quiet = a.quiet;
+        let (quiet, overwrite) = (a.quiet, a.overwrite);
         let s = with_threads(a.threads, move || {
             let mut sim = spmhd_problems::simulation(problem, params);
-            sim.run(Output::Files, &mut Bar::new(quiet))
+            sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
         })??;
         let error = s.f64(key).unwrap_or(f64::NAN);
         let order = rows

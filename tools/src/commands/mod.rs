@@ -2,5 +2,6 @@ pub mod bench;
 pub mod convergence;
 pub mod export;
 pub mod growth;
+pub mod replay;
 pub mod run;
 pub mod scan;

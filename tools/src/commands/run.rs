@@ -3,8 +3,10 @@
 use crate::Failure;
 use crate::cli::{RunArgs, with_threads};
 use crate::progress::Bar;
-use spmhd_engine::params::Params;
-use spmhd_engine::run::Output;
+use crate::recording::{FrameChoice, Recording};
+use spmhd_engine::params::{ParamValue, Params};
+use spmhd_engine::restart::{RestoreFrom, RunState};
+use spmhd_engine::run::{Output, RunSummary};
 use spmhd_problems::Problem;
 
 /// Looks a problem up by name; unknown names get the nearest and the list.
@@ -37,26 +39,106 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         return Ok(());
     }
-    let name = args.problem.as_deref().ok_or_else(|| {
-        Failure::input("no problem given: use --problem NAME (see --list-problems)")
-    })?;
+    if let Some(recording) = &args.resume {
+        return resume(args, recording);
+    }
+    let name = match (&args.problem, &args.ic) {
+        (Some(p), _) => p.as_str(),
+        (None, Some(_)) => "user_ic",
+        (None, None) => {
+            return Err(Failure::input(
+                "no problem given: use --problem NAME (see --list-problems)",
+            ));
+        }
+    };
     let problem = find_problem(name)?;
-    let params = resolve_params(problem, args)?;
+    let mut params = resolve_params(problem, args)?;
+    if let Some(ic) = &args.ic {
+        params = params.with("Mode", "ICFFile", ParamValue::Str(ic.display().to_string()))?;
+    }
     if args.print_params {
         print!("{}", params.to_toml());
         return Ok(());
     }
-    let quiet = args.quiet;
+    let (quiet, overwrite) = (args.quiet, args.overwrite);
     let summary = with_threads(args.threads, move || {
         let mut sim = spmhd_problems::simulation(problem, params);
-        sim.run(Output::Files, &mut Bar::new(quiet))
+        sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
     })??;
+    report(name, &summary, quiet)
+}
+
+/// `--resume RUN.mcap [--frame N|last]`: the recorded parameters (and any
+/// `--param`/`--set` on top), the recorded particles and run state, a new
+/// recording in `OutDir/resume_from_FFFF` unless IO.OutDir is set.
+fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
+    let rec = Recording::open(recording)?;
+    let problem = find_problem(rec.problem())?;
+    let choice = args.frame.unwrap_or(FrameChoice::Last);
+    if choice == FrameChoice::All {
+        return Err(Failure::input(
+            "--frame all: resume from one frame (a number or 'last')",
+        ));
+    }
+    let (index, snapshot) = rec.frames(choice)?.into_iter().next().expect("one frame");
+    let state: RunState = serde_json::from_value(snapshot.restart.clone()).map_err(|_| {
+        Failure::input(format!(
+            "frame {index} of '{}' carries no restart state",
+            recording.display()
+        ))
+    })?;
+    let schema = spmhd_problems::schema_for(problem);
+    let mut params = schema.defaults();
+    let text = rec.info["param_toml"].as_str().unwrap_or_default();
+    schema.apply_toml(&mut params, text, &recording.display().to_string())?;
+    let recorded_dir = params.str("IO", "OutDir").to_string();
+    if let Some(file) = &args.param {
+        let text = std::fs::read_to_string(file).map_err(|e| {
+            Failure::input(format!(
+                "cannot read parameter file '{}': {e}",
+                file.display()
+            ))
+        })?;
+        schema.apply_toml(&mut params, &text, &file.display().to_string())?;
+    }
+    for o in &args.set {
+        schema.apply_override(&mut params, o)?;
+    }
+    if params.str("IO", "OutDir") == recorded_dir {
+        let dir = std::path::Path::new(&recorded_dir).join(format!("resume_from_{index:04}"));
+        params = params.with("IO", "OutDir", ParamValue::Str(dir.display().to_string()))?;
+    }
+    let from = RestoreFrom {
+        snapshot,
+        state,
+        domain: rec.domain(),
+    };
+    let (quiet, overwrite) = (args.quiet, args.overwrite);
+    let name = problem.name();
+    let summary = with_threads(args.threads, move || {
+        let mut sim = spmhd_problems::simulation(problem, params);
+        sim.resume_from(from);
+        sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
+    })??;
+    report(name, &summary, quiet)
+}
+
+fn report(name: &str, summary: &RunSummary, quiet: bool) -> Result<(), Failure> {
+    let dir = summary
+        .out_dir
+        .as_ref()
+        .map(|d| d.display().to_string())
+        .unwrap_or_default();
+    if summary.interrupted {
+        return Err(Failure {
+            message: format!(
+                "{name}: interrupted at t = {:.6}; the recording and summary.json in {dir} are complete up to there (resume with --resume)",
+                summary.f64("t_end").unwrap_or(0.0)
+            ),
+            status: 130,
+        });
+    }
     if !quiet {
-        let dir = summary
-            .out_dir
-            .as_ref()
-            .map(|d| d.display().to_string())
-            .unwrap_or_default();
         eprintln!(
             "{}: {} particles, {} steps to t = {:.6}; energy error {:.2e}; outputs in {dir}",
             name,

@@ -40,6 +40,9 @@ pub struct ScanArgs {
     /// Analyse runs whose summary.json already exists instead of running them again.
     #[arg(long)]
     pub reuse: bool,
+    /// Run again where a folder already holds a recording.
+    #[arg(long)]
+    pub overwrite: bool,
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
     #[arg(long)]
@@ -102,9 +105,10 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
             .with("Problem", "InitialFieldStrength", ParamValue::Float(b0))?
             .with("IO", "OutDir", ParamValue::Str(dir.display().to_string()))?;
         if !(a.reuse && dir.join("summary.json").exists()) {
-            let quiet = a.quiet;
+            let (quiet, overwrite) = (a.quiet, a.overwrite);
             with_threads(a.threads, move || {
-                spmhd_problems::simulation(problem, params).run(Output::Files, &mut Bar::new(quiet))
+                spmhd_problems::simulation(problem, params)
+                    .run(Output::Files { overwrite }, &mut Bar::new(quiet))
             })??;
         }
         let g = analyse(&dir, a.window)?;

@@ -289,13 +289,15 @@ pub fn profile_panel<DB: DrawingBackend>(
         .map_err(err)?
         .label("particles")
         .legend(|(x, y)| Circle::new((x + 10, y), 3, RGBColor(20, 60, 160).filled()));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 13))
-        .draw()
-        .map_err(err)?;
+    if !curve.is_empty() {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 13))
+            .draw()
+            .map_err(err)?;
+    }
     Ok(())
 }
 

@@ -37,7 +37,8 @@ pub struct PlotArgs {
     /// Snapshot: its index, `last` or `all` [default: last].
     #[arg(long)]
     pub frame: Option<FrameChoice>,
-    /// 0: particles; 1: gridded maps with field lines and velocity arrows [default: 1].
+    /// 0: particles; 1: gridded maps with field lines and velocity arrows;
+    /// 2: ρ, P, v_x, B_y of the particles against x (shock tubes) [default: 1].
     #[arg(long = "type", value_name = "0|1")]
     pub plot_type: Option<u8>,
     /// Output folder [default: plots].
@@ -133,9 +134,9 @@ pub fn run(a: &PlotArgs) -> Result<(), Failure> {
         region: section.as_ref().map(|s| s.region).unwrap_or([None; 4]),
         size: a.size,
     };
-    if opts.plot_type > 1 {
+    if opts.plot_type > 2 {
         return Err(Failure::input(format!(
-            "--type {}: plot types are 0 (particles) and 1 (gridded maps)",
+            "--type {}: plot types are 0 (particles), 1 (gridded maps) and 2 (profiles along x)",
             opts.plot_type
         )));
     }
@@ -209,6 +210,11 @@ enum Content {
         spec: GridSpec,
         bz: Vec<f64>,
     },
+    /// Particle values against x, four panels.
+    Profiles {
+        panels: Vec<(&'static str, Vec<(f64, f64)>)>,
+        x_range: (f64, f64),
+    },
 }
 
 struct Figure {
@@ -240,7 +246,25 @@ impl Figure {
             title.push_str(&format!("   t = {:.4}", snap.time));
         }
         let values = |f: &str| crate::gridding::particle_values(snap, f);
-        let content = if rec.problem() == "mhd_alfven" && opts.plot_type == 0 {
+        let content = if opts.plot_type == 2 {
+            let Some(Column::Vec3(pos)) = snap.column("pos") else {
+                return Err(Failure::input("the snapshot has no positions"));
+            };
+            let mut panels = Vec::new();
+            for (field, label) in [
+                ("rho", "density ρ"),
+                ("P", "pressure P"),
+                ("vx", "v_x"),
+                ("By", "B_y"),
+            ] {
+                let v = values(field)?;
+                panels.push((label, pos.iter().zip(v).map(|(x, v)| (x.x, v)).collect()));
+            }
+            Content::Profiles {
+                panels,
+                x_range: (spec.xmin, spec.xmax),
+            }
+        } else if rec.problem() == "mhd_alfven" && opts.plot_type == 0 {
             alfven_content(rec, snap, spec)?
         } else if opts.plot_type == 0 {
             let Some(Column::Vec3(pos)) = snap.column("pos") else {
@@ -284,6 +308,9 @@ impl Figure {
 
     /// Two panels, each a plot area of about 480 px on its long side plus axes and bar.
     fn size(&self) -> (u32, u32) {
+        if let Content::Profiles { .. } = self.content {
+            return (1200, 800);
+        }
         let (w, h) = self.bounds.area_pixels(480);
         let panel_w = match self.content {
             Content::Alfven { .. } => w.max(480),
@@ -298,6 +325,12 @@ impl Figure {
         let (w, _) = body.dim_in_pixel();
         let (left, right) = body.split_horizontally(w / 2);
         match &self.content {
+            Content::Profiles { panels, x_range } => {
+                let cells = body.split_evenly((2, 2));
+                for (cell, (label, points)) in cells.iter().zip(panels) {
+                    figure::profile_panel(cell, points, &[], label, ("x", label), *x_range)?;
+                }
+            }
             Content::Particles {
                 pos,
                 side,

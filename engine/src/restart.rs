@@ -1,0 +1,147 @@
+//! What a snapshot carries besides the particles so that a run resumed from it
+//! continues bitwise as the uninterrupted run would ([`RunState`]), and the
+//! restoring of a recorded state ([`RestoreFrom`]).
+//!
+//! A recorded state is taken after a completed step: positions, velocities,
+//! u, B, ψ, h and the last rates of every particle, plus the next time step
+//! the physics asked for. Resuming restores exactly that and does not
+//! re-evaluate the rates, so the next step is the same step.
+
+use crate::components::*;
+use crate::domain::Domain;
+use crate::recording::{Column, Snapshot};
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The run loop's own state, stored in every snapshot's header.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct RunState {
+    /// Total energy and momentum at t = 0 (for the summary's errors).
+    pub e_tot0: f64,
+    pub momentum0: [f64; 3],
+    /// The first and the smallest time step the physics asked for.
+    pub dt_first: f64,
+    pub dt_min: f64,
+    /// The time step the physics asks for next.
+    pub dt_next: f64,
+    /// Particle-steps with a negative pressure or density so far.
+    pub n_negative: u64,
+    /// Force evaluations so far.
+    pub particle_updates: u64,
+    /// Index of the next time-based output.
+    pub next_out: usize,
+    /// Scalar state of plugins ([`RestartValues`]).
+    #[serde(default)]
+    pub values: BTreeMap<String, f64>,
+}
+
+/// Scalars plugins keep across a restart (e.g. the energy removed by cleaning),
+/// written in `Measure` and read back from [`RestoreFrom::values`] in `Setup`.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct RestartValues(pub BTreeMap<String, f64>);
+
+/// Present when a run resumes from a recorded snapshot instead of setting up.
+#[derive(Resource, Clone, Debug)]
+pub struct RestoreFrom {
+    pub snapshot: Snapshot,
+    pub state: RunState,
+    pub domain: Domain,
+}
+
+impl RestoreFrom {
+    pub fn value(&self, key: &str) -> Option<f64> {
+        self.state.values.get(key).copied()
+    }
+}
+
+fn f64s<'a>(s: &'a Snapshot, name: &str) -> Result<&'a [f64], String> {
+    match s.column(name) {
+        Some(Column::F64(v)) => Ok(v),
+        _ => Err(format!("the snapshot lacks the column '{name}'")),
+    }
+}
+
+fn vec3s<'a>(s: &'a Snapshot, name: &str) -> Result<&'a [DVec3], String> {
+    match s.column(name) {
+        Some(Column::Vec3(v)) => Ok(v),
+        _ => Err(format!("the snapshot lacks the column '{name}'")),
+    }
+}
+
+/// Every particle of a snapshot as the bundle it was recorded from.
+pub fn particles_of(s: &Snapshot) -> Result<Vec<(ParticleBundle, bool)>, String> {
+    let Some(Column::U64(id)) = s.column("id") else {
+        return Err("the snapshot lacks the column 'id'".into());
+    };
+    let frozen = match s.column("frozen") {
+        Some(Column::U64(f)) => f.clone(),
+        _ => vec![0; id.len()],
+    };
+    let (mass, u, psi, h, rho, p, cs, divb, dudt, dpsi) = (
+        f64s(s, "mass")?,
+        f64s(s, "u")?,
+        f64s(s, "psi")?,
+        f64s(s, "h")?,
+        f64s(s, "rho")?,
+        f64s(s, "P")?,
+        f64s(s, "cs")?,
+        f64s(s, "divB")?,
+        f64s(s, "dudt")?,
+        f64s(s, "dpsidt")?,
+    );
+    let (pos, vel, b, acc, dbdt) = (
+        vec3s(s, "pos")?,
+        vec3s(s, "vel")?,
+        vec3s(s, "B")?,
+        vec3s(s, "acc")?,
+        vec3s(s, "dBdt")?,
+    );
+    Ok((0..id.len())
+        .map(|i| {
+            let bundle = ParticleBundle {
+                id: ParticleId(id[i]),
+                mass: Mass(mass[i]),
+                position: Position(pos[i]),
+                velocity: Velocity(vel[i]),
+                internal_energy: InternalEnergy(u[i]),
+                magnetic_field: MagneticField(b[i]),
+                psi: Psi(psi[i]),
+                smoothing_length: SmoothingLength(h[i]),
+                density: Density(rho[i]),
+                pressure: Pressure(p[i]),
+                sound_speed: SoundSpeed(cs[i]),
+                acceleration: Acceleration(acc[i]),
+                energy_rate: EnergyRate(dudt[i]),
+                induction_rate: InductionRate(dbdt[i]),
+                psi_rate: PsiRate(dpsi[i]),
+                divergence_b: DivergenceB(divb[i]),
+            };
+            (bundle, frozen[i] != 0)
+        })
+        .collect())
+}
+
+/// Spawns the recorded particles in id order (the order of the original spawn,
+/// so the ECS tables and every summation order come out the same).
+pub fn restore_particles(
+    mut commands: Commands,
+    from: Res<RestoreFrom>,
+    mut domain: ResMut<Domain>,
+) {
+    *domain = from.domain.clone();
+    let Ok(particles) = particles_of(&from.snapshot) else {
+        commands.insert_resource(crate::run::SetupError(
+            "the recording's snapshot is incomplete".into(),
+        ));
+        return;
+    };
+    for (bundle, frozen) in particles {
+        if frozen {
+            commands.spawn((bundle, Frozen));
+        } else {
+            commands.spawn(bundle);
+        }
+    }
+}

@@ -1,0 +1,374 @@
+//! Recordings survive the run: SIGKILL keeps every finished snapshot, SIGINT
+//! closes the file cleanly, a run resumed from a snapshot ends bitwise where the
+//! uninterrupted one does, user initial conditions are checked, and nothing is
+//! overwritten silently.
+
+use ndarray::{Array1, Array2};
+use ndarray_npy::NpzWriter;
+use spmhd_tools::recording::Recording;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+fn engine(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_engine"))
+        .args(args)
+        .output()
+        .expect("engine runs")
+}
+
+fn scratch() -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let d = std::env::temp_dir().join(format!(
+        "spmhd_rec_{}_{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::SeqCst)
+    ));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn frames(path: &Path) -> (usize, bool) {
+    match Recording::open(path) {
+        Ok(r) => (r.snapshots().map(|s| s.len()).unwrap_or(0), r.complete),
+        Err(_) => (0, false),
+    }
+}
+
+/// Starts a long Alfvén run and waits until its recording holds `k` snapshots.
+fn start_and_wait(dir: &Path, k: usize) -> std::process::Child {
+    let set = format!("IO.OutDir={}", dir.display());
+    let child = Command::new(env!("CARGO_BIN_EXE_engine"))
+        .args([
+            "--problem",
+            "mhd_alfven",
+            "--set",
+            "Mode.NParticles=24",
+            "--set",
+            "Time.TEnd=50",
+            "--set",
+            "IO.OutputFileNumber=2000",
+        ])
+        .args(["--set", &set, "--quiet", "--threads", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let rec = dir.join("mhd_alfven.mcap");
+    let t0 = Instant::now();
+    while frames(&rec).0 < k {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no {k} snapshots after 2 minutes"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    child
+}
+
+#[test]
+fn sigkill_keeps_every_written_snapshot() {
+    let dir = scratch();
+    let mut child = start_and_wait(&dir, 3);
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let rec = dir.join("mhd_alfven.mcap");
+    let (n, complete) = frames(&rec);
+    assert!(n >= 3 && !complete, "{n} frames, complete = {complete}");
+    let r = engine(&["replay", &rec.display().to_string(), "--json"]);
+    assert!(r.status.success());
+    let doc: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(doc["complete"], false);
+    assert!(doc["frames"].as_array().unwrap().len() >= 3);
+    assert_eq!(doc["frames"][1]["particles"], 24 * 48);
+}
+
+#[test]
+fn sigint_finishes_the_files_and_says_so() {
+    let dir = scratch();
+    let child = start_and_wait(&dir, 2);
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("interrupted at t ="));
+    assert_eq!(summary(&dir)["interrupted"], true);
+    assert!(
+        frames(&dir.join("mhd_alfven.mcap")).1,
+        "the recording is closed properly"
+    );
+}
+
+#[test]
+fn resume_from_the_middle_is_bitwise_the_uninterrupted_run() {
+    let dir = scratch();
+    let full = dir.join("full");
+    let set = format!("IO.OutDir={}", full.display());
+    let base = [
+        "--problem",
+        "mhd_alfven",
+        "--set",
+        "Mode.NParticles=32",
+        "--set",
+        "Time.TEnd=0.3",
+        "--set",
+        "IO.OutputFileNumber=6",
+    ];
+    let mut args = base.to_vec();
+    args.extend(["--set", &set, "--quiet", "--threads", "1"]);
+    assert!(engine(&args).status.success());
+    let want = summary(&full)["final_state_hash"].clone();
+    let rec = full.join("mhd_alfven.mcap").display().to_string();
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("resumed_{threads}"));
+        let set = format!("IO.OutDir={}", out.display());
+        let r = engine(&[
+            "--resume",
+            &rec,
+            "--frame",
+            "3",
+            "--set",
+            &set,
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let s = summary(&out);
+        assert_eq!(
+            s["final_state_hash"], want,
+            "resumed on {threads} thread(s)"
+        );
+        assert_eq!(s["resumed"], true);
+    }
+    let r = engine(&["--resume", &rec, "--frame", "99", "--quiet"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&r.stderr).contains("--frame 99: the recording has frames 0..6")
+    );
+}
+
+#[test]
+fn recordings_are_never_overwritten_silently() {
+    let dir = scratch();
+    let set = format!("IO.OutDir={}", dir.display());
+    let args = [
+        "--problem",
+        "mhd_alfven",
+        "--set",
+        "Mode.NParticles=8",
+        "--set",
+        "Time.TEnd=0.01",
+        "--set",
+        &set,
+        "--quiet",
+    ];
+    assert!(engine(&args).status.success());
+    let rec = dir.join("mhd_alfven.mcap");
+    let before = std::fs::read(&rec).unwrap();
+    let again = engine(&args);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&again.stderr)
+            .contains("exists: refusing to overwrite a recording (use --overwrite")
+    );
+    assert_eq!(std::fs::read(&rec).unwrap(), before, "nothing overwritten");
+    let mut forced = args.to_vec();
+    forced.push("--overwrite");
+    assert!(engine(&forced).status.success());
+}
+
+#[test]
+fn broken_recordings_are_refused_with_one_line() {
+    let dir = scratch();
+    let junk = dir.join("junk.mcap");
+    std::fs::write(&junk, b"\x89MCAP0\r\n this is not a recording at all").unwrap();
+    let text = dir.join("text.mcap");
+    std::fs::write(&text, "hello").unwrap();
+    let tiny = dir.join("tiny.mcap");
+    std::fs::write(&tiny, [0x89u8, b'M', b'C']).unwrap();
+    for (file, needle) in [
+        (&junk, "not a readable MCAP"),
+        (&text, "not a readable MCAP"),
+        (&tiny, "not a readable MCAP"),
+    ] {
+        for cmd in [
+            vec!["replay"],
+            vec!["plot"],
+            vec!["export", "--out", "/tmp/never.npz"],
+        ] {
+            let mut args = cmd.clone();
+            args.insert(1, file.to_str().unwrap());
+            let o = engine(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(needle) && err.lines().count() == 1,
+                "{args:?}: {err}"
+            );
+        }
+        let o = engine(&["--resume", file.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+    }
+}
+
+/// A Brio–Wu-like tube written the way the README's Python example does.
+fn write_tube(path: &Path, nx: usize, edit: impl FnOnce(&mut Tube)) {
+    let ny = 6;
+    let (lx, ly) = (2.0, 0.03);
+    let n = nx * ny;
+    let mut t = Tube {
+        pos: Array2::zeros((n, 3)),
+        vel: Array2::zeros((n, 3)),
+        mass: Array1::zeros(n),
+        p: Array1::zeros(n),
+        b: Array2::zeros((n, 3)),
+        skip: None,
+    };
+    for k in 0..n {
+        let (x, y) = (
+            ((k % nx) as f64 + 0.5) * lx / nx as f64,
+            ((k / nx) as f64 + 0.5) * ly / ny as f64,
+        );
+        let left = x > 0.5 && x < 1.5;
+        t.pos[[k, 0]] = x;
+        t.pos[[k, 1]] = y;
+        t.mass[k] = if left { 1.0 } else { 0.125 } * lx * ly / n as f64;
+        t.p[k] = if left { 1.0 } else { 0.1 };
+        t.b[[k, 0]] = 0.75;
+        t.b[[k, 1]] = if left { 1.0 } else { -1.0 };
+    }
+    edit(&mut t);
+    let mut npz = NpzWriter::new(std::fs::File::create(path).unwrap());
+    for (name, a) in [("pos", &t.pos), ("vel", &t.vel), ("B", &t.b)] {
+        if t.skip != Some(name) {
+            npz.add_array(name, a).unwrap();
+        }
+    }
+    for (name, a) in [("mass", &t.mass), ("P", &t.p)] {
+        if t.skip != Some(name) {
+            npz.add_array(name, a).unwrap();
+        }
+    }
+    npz.finish().unwrap();
+}
+
+struct Tube {
+    pos: Array2<f64>,
+    vel: Array2<f64>,
+    mass: Array1<f64>,
+    p: Array1<f64>,
+    b: Array2<f64>,
+    skip: Option<&'static str>,
+}
+
+fn tube_params(dir: &Path) -> PathBuf {
+    let p = dir.join("tube.toml");
+    std::fs::write(
+        &p,
+        format!(
+            "[Domain]\nDim = 2\nXMax = 2.0\nYMax = 0.03\n[Hydro]\nGamma = 2.0\n[Time]\nTEnd = 0.02\n[IO]\nOutDir = \"{}\"\nOutputFileNumber = 1\n",
+            dir.join("out").display()
+        ),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn user_initial_conditions_run_and_bad_ones_are_named() {
+    let dir = scratch();
+    let params = tube_params(&dir).display().to_string();
+    let good = dir.join("good.npz");
+    write_tube(&good, 200, |_| {});
+    let o = engine(&[
+        "--ic",
+        good.to_str().unwrap(),
+        "--param",
+        &params,
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&dir.join("out"));
+    assert_eq!(s["problem"], "user_ic");
+    assert_eq!(s["n_particles"], 1200);
+    assert_eq!(s["n_negative"], 0);
+    std::fs::remove_dir_all(dir.join("out")).unwrap();
+    type Edit = Box<dyn FnOnce(&mut Tube)>;
+    let cases: Vec<(&str, Edit, &str)> = vec![
+        (
+            "missing",
+            Box::new(|t: &mut Tube| t.skip = Some("vel")),
+            "missing array 'vel'",
+        ),
+        (
+            "noenergy",
+            Box::new(|t: &mut Tube| t.skip = Some("P")),
+            "missing array 'u' or 'P'",
+        ),
+        (
+            "shape",
+            Box::new(|t: &mut Tube| t.b = Array2::zeros((1200, 2))),
+            "array 'B' has shape [1200, 2]; expected [1200, 3]",
+        ),
+        (
+            "nan",
+            Box::new(|t: &mut Tube| t.mass[7] = f64::NAN),
+            "array 'mass' has a non-finite value (element 7)",
+        ),
+        (
+            "negmass",
+            Box::new(|t: &mut Tube| t.mass[3] = -1.0),
+            "mass[3] = -1 must be > 0",
+        ),
+        (
+            "negp",
+            Box::new(|t: &mut Tube| t.p[5] = -0.5),
+            "P[5] = -0.5 must be ≥ 0",
+        ),
+        (
+            "outside",
+            Box::new(|t: &mut Tube| t.pos[[9, 0]] = 2.5),
+            "particle 9 at (2.5, ",
+        ),
+    ];
+    for (name, edit, needle) in cases {
+        let f = dir.join(format!("{name}.npz"));
+        write_tube(&f, 200, edit);
+        let o = engine(&["--ic", f.to_str().unwrap(), "--param", &params, "--quiet"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(needle) && err.lines().count() == 1,
+            "{name}: {err}"
+        );
+        assert!(!dir.join("out").exists(), "{name}: output folder created");
+    }
+    let o = engine(&["--ic", "/nonexistent/ic.npz", "--param", &params, "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("cannot read initial conditions '/nonexistent/ic.npz'")
+    );
+    let text = dir.join("text.npz");
+    std::fs::write(&text, "not a zip").unwrap();
+    let o = engine(&[
+        "--ic",
+        text.to_str().unwrap(),
+        "--param",
+        &params,
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not an .npz archive"));
+}
