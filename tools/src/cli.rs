@@ -77,6 +77,11 @@ pub enum Command {
 }
 
 pub fn main() -> ExitCode {
+    // Die quietly on a closed pipe (`engine replay RUN.mcap | head`), as Unix tools do.
+    // SAFETY: setting a signal disposition at start-up, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     // SIGINT/SIGTERM: finish the step, write the state and close the files.
     let _ = ctrlc::set_handler(spmhd_engine::run::request_stop);
