@@ -372,3 +372,69 @@ fn user_initial_conditions_run_and_bad_ones_are_named() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is not an .npz archive"));
 }
+
+#[test]
+fn foxglove_point_cloud_mirrors_every_snapshot() {
+    use foxglove::Decode;
+    let dir = scratch();
+    let set = format!("IO.OutDir={}", dir.display());
+    let out = engine(
+        &[
+            "--problem",
+            "mhd_alfven",
+            "--set",
+            "Mode.NParticles=12",
+            "--set",
+            "Time.TEnd=0.1",
+        ]
+        .into_iter()
+        .chain(["--set", "IO.OutputFileNumber=3", "--set", &set, "--quiet"])
+        .collect::<Vec<_>>(),
+    );
+    assert!(out.status.success());
+    let path = dir.join("mhd_alfven.mcap");
+    let bytes = std::fs::read(&path).unwrap();
+    let mut clouds = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic == spmhd_engine::recording::TOPIC_POINT_CLOUD {
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("the point-cloud channel has a schema");
+            assert_eq!(
+                (schema.name.as_str(), schema.encoding.as_str()),
+                ("foxglove.PointCloud", "protobuf")
+            );
+            assert_eq!(m.channel.message_encoding, "protobuf");
+            clouds.push((
+                m.log_time,
+                foxglove::schemas::PointCloud::decode(&m.data[..]).unwrap(),
+            ));
+        }
+    }
+    let snaps = Recording::open(&path).unwrap().snapshots().unwrap();
+    assert_eq!(clouds.len(), snaps.len());
+    for ((log_time, cloud), snap) in clouds.iter().zip(&snaps) {
+        assert_eq!(cloud.timestamp.unwrap().total_nanos(), *log_time);
+        let Some(spmhd_engine::recording::Column::Vec3(pos)) = snap.column("pos") else {
+            panic!()
+        };
+        let Some(spmhd_engine::recording::Column::F64(rho)) = snap.column("rho") else {
+            panic!()
+        };
+        assert_eq!(cloud.data.len(), 48 * pos.len());
+        for (i, p) in pos.iter().enumerate() {
+            let f = |k: usize| {
+                f64::from_le_bytes(
+                    cloud.data[48 * i + 8 * k..48 * i + 8 * k + 8]
+                        .try_into()
+                        .unwrap(),
+                )
+            };
+            assert_eq!([f(0), f(1), f(2), f(3)], [p.x, p.y, p.z, rho[i]]);
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -3,11 +3,14 @@
 //! * `/run/info` (json, once): problem, dimension, box, boundaries, kernel,
 //!   engine version and the complete effective `param.toml` text;
 //! * `/snapshot` ([`SNAPSHOT_ENCODING`](super::SNAPSHOT_ENCODING)): every particle field;
-//! * `/diagnostics` (json, every step): the `Energy.dat` columns, dt and step.
+//! * `/diagnostics` (json, every step): the `Energy.dat` columns, dt and step;
+//! * `/particles` (protobuf `foxglove.PointCloud`, with every snapshot): x, y, z,
+//!   rho, bmag, P per particle, for the Foxglove app.
 //!
 //! Log times are simulation time in units of 1e-9 code time units. The file is
 //! flushed chunk by chunk after every snapshot, so a killed run keeps them.
 
+use super::point_cloud::{self, TOPIC_POINT_CLOUD};
 use super::snapshot::{SNAPSHOT_ENCODING, Snapshot};
 use mcap::records::MessageHeader;
 use std::collections::BTreeMap;
@@ -23,6 +26,7 @@ pub struct Recording {
     w: mcap::Writer<BufWriter<File>>,
     ch_snapshot: u16,
     ch_diag: u16,
+    ch_points: u16,
     seq: u32,
 }
 
@@ -52,10 +56,21 @@ impl Recording {
         let ch_diag = w
             .add_channel(0, TOPIC_DIAGNOSTICS, "json", &none)
             .map_err(mcap_err)?;
+        let (name, encoding, data) = point_cloud::schema();
+        let points_schema = w.add_schema(&name, &encoding, &data).map_err(mcap_err)?;
+        let ch_points = w
+            .add_channel(
+                points_schema,
+                TOPIC_POINT_CLOUD,
+                &point_cloud::message_encoding(),
+                &none,
+            )
+            .map_err(mcap_err)?;
         let mut rec = Recording {
             w,
             ch_snapshot,
             ch_diag,
+            ch_points,
             seq: 0,
         };
         rec.write(ch_info, 0.0, info.to_string().as_bytes())?;
@@ -79,6 +94,9 @@ impl Recording {
     /// Writes a snapshot and closes the chunk so it survives a crash.
     pub fn snapshot(&mut self, s: &Snapshot) -> std::io::Result<()> {
         self.write(self.ch_snapshot, s.time, &s.encode())?;
+        if let Some(points) = point_cloud::encode(s, log_time(s.time)) {
+            self.write(self.ch_points, s.time, &points)?;
+        }
         self.w.flush().map_err(mcap_err)
     }
 
