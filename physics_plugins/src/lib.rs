@@ -16,7 +16,7 @@ pub mod gravity;
 pub mod gspmhd;
 pub mod integrator;
 
-use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Float};
+use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float};
 use spmhd_engine::prelude::*;
 
 /// The keys these plugins read (all in `[Hydro]`).
@@ -40,6 +40,12 @@ pub fn declare_params(schema: &mut ParamSchema) {
             )
             .check(Check::FloatAtLeast(0.0)),
         )
+        .declare(ParamSpec::new(
+            "Hydro",
+            "LowMachCorrection",
+            Bool(false),
+            "Scale each pair's normal-velocity jump by its Mach number min(1, |v_i - v_j|/c) in the Riemann problem (Thornber et al. 2008): far less dissipation of slow shear and buoyant flows (KH, RT), shocks unchanged.",
+        ))
         .declare(
             ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")
                 .check(Check::FloatAboveAtMost(0.0, 1.0)),

@@ -14,7 +14,9 @@
 
 use crate::Problem;
 use crate::lattice;
-use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Float, ParamValue::Int};
+use spmhd_engine::params::{
+    Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
+};
 use spmhd_engine::prelude::*;
 use spmhd_physics::eos::InitialPressure;
 use std::f64::consts::PI;
@@ -39,7 +41,9 @@ impl Problem for MhdKh {
         s.set_default("Mode", "NParticles", Int(256))
             .set_default("Time", "TEnd", Float(2.0))
             .set_default("IO", "OutputFileNumber", Int(20))
-            .set_default("Hydro", "Gamma", Float(5.0 / 3.0));
+            .set_default("Hydro", "Gamma", Float(5.0 / 3.0))
+            // Slow buoyant / shear flow: without it the pair Riemann problems damp the mode at the sound speed.
+            .set_default("Hydro", "LowMachCorrection", Bool(true));
         s.declare(
             ParamSpec::new(
                 "Problem",

@@ -17,7 +17,9 @@
 
 use crate::Problem;
 use crate::lattice;
-use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Float, ParamValue::Int};
+use spmhd_engine::params::{
+    Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
+};
 use spmhd_engine::prelude::*;
 use spmhd_physics::gravity::ConstantGravityPlugin;
 use std::f64::consts::PI;
@@ -40,7 +42,9 @@ impl Problem for MhdRt {
         s.set_default("Mode", "NParticles", Int(160))
             .set_default("Time", "TEnd", Float(5.0))
             .set_default("IO", "OutputFileNumber", Int(25))
-            .set_default("Hydro", "Gamma", Float(1.4));
+            .set_default("Hydro", "Gamma", Float(1.4))
+            // Slow buoyant / shear flow: without it the pair Riemann problems damp the mode at the sound speed.
+            .set_default("Hydro", "LowMachCorrection", Bool(true));
         s.declare(
             ParamSpec::new(
                 "Problem",

@@ -43,6 +43,11 @@ use spmhd_engine::prelude::*;
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct BorveSourceTerm(pub f64);
 
+/// `Hydro.LowMachCorrection`: scale the pairs' normal-velocity jumps by their
+/// Mach number ([`pair_flux`]).
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct LowMachCorrection(pub bool);
+
 #[derive(Clone, Copy, Default)]
 struct Rates {
     acc: DVec3,
@@ -67,12 +72,13 @@ pub fn compute_forces(
     field: Res<PrimitiveField>,
     gamma: Res<AdiabaticIndex>,
     borve: Res<BorveSourceTerm>,
+    low_mach: Res<LowMachCorrection>,
     mut fluxes: ResMut<PairFluxes>,
     mut work: ResMut<WorkCounters>,
 ) {
     let g = gamma.0;
     let cf = fast_speeds(&arr, g);
-    solve_pairs(&arr, &field, g, &mut fluxes);
+    solve_pairs(&arr, &field, g, low_mach.0, &mut fluxes);
     let a = &*arr;
     let rates: Vec<Rates> = (0..a.len())
         .into_par_iter()
@@ -90,7 +96,13 @@ pub fn compute_forces(
 
 /// Solves the Riemann problem of every pair once, from its owner, with the
 /// states reconstructed to the midpoint; orientation e = owner → partner.
-fn solve_pairs(a: &ParticleArrays, field: &PrimitiveField, gamma: f64, out: &mut PairFluxes) {
+fn solve_pairs(
+    a: &ParticleArrays,
+    field: &PrimitiveField,
+    gamma: f64,
+    low_mach: bool,
+    out: &mut PairFluxes,
+) {
     let n = a.len();
     let pairs = &a.pairs;
     let chunks: Vec<Vec<PairFlux>> = (0..n.div_ceil(CHUNK))
@@ -111,7 +123,7 @@ fn solve_pairs(a: &ParticleArrays, field: &PrimitiveField, gamma: f64, out: &mut
                     let (qj, gj) = (&field.state[j], &field.grad[j]);
                     let mid_i = reconstruct(qi, gi, qj, half);
                     let mid_j = reconstruct(qj, gj, qi, -half);
-                    v.push(pair_flux(&mid_i, &mid_j, e, gamma));
+                    v.push(pair_flux(&mid_i, &mid_j, e, gamma, low_mach));
                 }
             }
             v

@@ -16,11 +16,11 @@ pub struct GodunovSpmhdPlugin;
 
 impl Plugin for GodunovSpmhdPlugin {
     fn build(&self, app: &mut App) {
-        let xi = app
-            .world()
-            .resource::<Params>()
-            .f64("Hydro", "FacSrcTermDivB");
+        let params = app.world().resource::<Params>();
+        let xi = params.f64("Hydro", "FacSrcTermDivB");
+        let low_mach = params.bool("Hydro", "LowMachCorrection");
         app.insert_resource(force::BorveSourceTerm(xi))
+            .insert_resource(force::LowMachCorrection(low_mach))
             .init_resource::<gradients::PrimitiveField>()
             .init_resource::<force::PairFluxes>()
             .add_systems(Step, density::compute_density.in_set(StepSet::Density))

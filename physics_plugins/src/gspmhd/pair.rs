@@ -62,19 +62,42 @@ fn lagrangian_side(q: &Primitive, vn: f64, bn: f64, bt: DVec3, gamma: f64) -> La
     }
 }
 
+/// Mach number of a pair, min(1, |v_L − v_R|/c) with c the smaller fast speed
+/// of the two sides: the factor by which the low-Mach correction scales the
+/// normal-velocity jump. After Thornber et al. (2008, JCP 227, 4873), who scale
+/// the reconstructed jump by the local Mach number; the relative velocity keeps
+/// it Galilean invariant, as a Lagrangian scheme needs.
+#[inline(always)]
+fn pair_mach(l: &Primitive, r: &Primitive, gamma: f64) -> f64 {
+    let c = fast_speed_max(gamma, l.p, l.rho, l.b.length_squared()).min(fast_speed_max(
+        gamma,
+        r.p,
+        r.rho,
+        r.b.length_squared(),
+    ));
+    ((l.v - r.v).length() / c).min(1.0)
+}
+
 /// Solves the pair problem between reconstructed states `l` and `r`, e from L to R.
+/// With `low_mach`, the normal velocities enter the longitudinal problem with
+/// their jump scaled by [`pair_mach`]: the interface pressure's dissipative part
+/// ρc Δv∥ becomes ~ρ |Δv| Δv∥, so slow shear and buoyant flows (KH, RT) are not
+/// damped at the sound speed while shocks (|Δv| ≳ c) are solved as before.
 #[inline]
-pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64) -> PairFlux {
+pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, low_mach: bool) -> PairFlux {
     let bn_l = l.b.dot(e);
     let bn_r = r.b.dot(e);
     // B∥ is continuous across the pair: take the mean of the two sides.
     let bn = 0.5 * (bn_l + bn_r);
     let bt_l = l.b - bn_l * e;
     let bt_r = r.b - bn_r * e;
-    let vn_l = l.v.dot(e);
-    let vn_r = r.v.dot(e);
-    let vt_l = l.v - vn_l * e;
-    let vt_r = r.v - vn_r * e;
+    let (mut vn_l, mut vn_r) = (l.v.dot(e), r.v.dot(e));
+    if low_mach {
+        let (mean, z) = (0.5 * (vn_l + vn_r), pair_mach(l, r, gamma));
+        (vn_l, vn_r) = (mean + z * (vn_l - mean), mean + z * (vn_r - mean));
+    }
+    let vt_l = l.v - l.v.dot(e) * e;
+    let vt_r = r.v - r.v.dot(e) * e;
 
     let star = riemann::solve(
         &lagrangian_side(l, vn_l, bn, bt_l, gamma),
@@ -103,7 +126,7 @@ mod tests {
         let e = DVec3::X;
         let l = state(1.0, 1.0, DVec3::new(0.0, 1.0, 0.0), DVec3::ZERO);
         let r = state(1.0, 1.0, DVec3::new(0.0, -1.0, 0.5), DVec3::ZERO);
-        let f = pair_flux(&l, &r, e, G);
+        let f = pair_flux(&l, &r, e, G, false);
         assert!((f.traction - DVec3::X).length() < 1e-14, "{:?}", f.traction);
         assert_eq!(f.upwind, DVec3::ZERO);
     }
@@ -114,7 +137,7 @@ mod tests {
         let b = DVec3::new(0.0, 0.0, 0.7);
         let l = state(1.0, 1.0, e, b);
         let r = state(1.0, 1.0, -e, b);
-        let f = pair_flux(&l, &r, e, G);
+        let f = pair_flux(&l, &r, e, G, false);
         let p_tot = 1.0 + 0.5 * 0.49;
         let along = f.traction.dot(e);
         assert!(along > 1.5 * p_tot, "compression must raise P_tot: {along}");
@@ -129,7 +152,7 @@ mod tests {
         for dv in [-5.0, -1.0, 1.0, 5.0] {
             let l = state(1.0, 0.01, DVec3::new(dv, 0.5, 0.0), b);
             let r = state(0.3, 0.002, DVec3::new(-dv, -0.5, 0.0), b * 1.1);
-            let f = pair_flux(&l, &r, e, G);
+            let f = pair_flux(&l, &r, e, G, false);
             let bn = 0.5 * (l.b.x + r.b.x);
             let p_star = f.traction.dot(e) + 0.5 * bn * bn;
             assert!(p_star >= 0.0 && f.traction.is_finite() && f.upwind.is_finite());
@@ -151,10 +174,48 @@ mod tests {
             DVec3::new(0.4, 0.8, 0.1),
         );
         let e = DVec3::new(0.8, -0.6, 0.0);
-        let a = pair_flux(&l, &r, e, G);
-        let b = pair_flux(&r, &l, -e, G);
+        let a = pair_flux(&l, &r, e, G, false);
+        let b = pair_flux(&r, &l, -e, G, false);
         assert!((a.traction + b.traction).length() < 1e-14);
         assert!((a.upwind - b.upwind).length() < 1e-14);
+    }
+
+    #[test]
+    fn low_mach_correction_scales_slow_dissipation_and_leaves_shocks_alone() {
+        let e = DVec3::X;
+        let b = DVec3::ZERO;
+        let p_star = |dv: f64, low_mach: bool| {
+            let l = state(1.0, 1.0, DVec3::new(dv, 0.2, 0.0), b);
+            let r = state(1.0, 1.0, DVec3::new(-dv, 0.2, 0.0), b);
+            pair_flux(&l, &r, e, G, low_mach).traction.x
+        };
+        let cs = G.sqrt();
+        // Slow compression: the excess over P = 1 shrinks by z = 2 dv / c_s (to the
+        // nonlinearity of the two-shock wave speeds).
+        let dv = 0.01;
+        let ratio = (p_star(dv, true) - 1.0) / (p_star(dv, false) - 1.0);
+        assert!((ratio - 2.0 * dv / cs).abs() < 0.02 * ratio, "{ratio}");
+        // Colliding at more than the sound speed: the same strong shock as before.
+        assert_eq!(p_star(1.0, true), p_star(1.0, false));
+        // Orientation symmetry survives the correction.
+        let l = state(
+            1.2,
+            0.8,
+            DVec3::new(0.1, -0.2, 0.3),
+            DVec3::new(0.5, 1.0, -0.2),
+        );
+        let r = state(
+            0.7,
+            1.1,
+            DVec3::new(-0.3, 0.1, 0.0),
+            DVec3::new(0.4, 0.8, 0.1),
+        );
+        let n = DVec3::new(0.8, -0.6, 0.0);
+        let (a, c) = (
+            pair_flux(&l, &r, n, G, true),
+            pair_flux(&r, &l, -n, G, true),
+        );
+        assert!((a.traction + c.traction).length() < 1e-14);
     }
 
     #[test]

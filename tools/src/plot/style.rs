@@ -40,6 +40,10 @@ pub fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
+    if hi == 0.0 && lo == 0.0 {
+        // An identically zero field (|B| of a hydro run): a plain 0..1 bar, not ±1e-13.
+        return (0.0, 1.0);
+    }
     if hi - lo <= 1e-12 * lo.abs().max(1e-300) {
         let pad = 0.05 * lo.abs().max(1e-12);
         return (lo - pad, hi + pad);
@@ -57,5 +61,18 @@ pub fn label(field: &str) -> &'static str {
         "vmag" => "|v|",
         "logrho" => "log₁₀ ρ",
         _ => "value",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::range;
+
+    #[test]
+    fn colour_ranges_of_flat_fields_are_readable() {
+        assert_eq!(range([0.0, 0.0].into_iter()), (0.0, 1.0));
+        let (lo, hi) = range([2.0, 2.0].into_iter());
+        assert!(lo < 2.0 && hi > 2.0 && (hi - lo - 0.2).abs() < 1e-12);
+        assert_eq!(range([1.0, f64::NAN, 3.0].into_iter()), (1.0, 3.0));
     }
 }
