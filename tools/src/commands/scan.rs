@@ -31,6 +31,9 @@ pub struct ScanArgs {
     /// Fit window T0:T1.
     #[arg(long, default_value = "0.1:0.5")]
     pub window: Window,
+    /// Times at which to compare E_kin_y with the Athena++ history (ratio columns), comma separated.
+    #[arg(long, value_delimiter = ',', value_name = "T")]
+    pub at: Vec<f64>,
     /// Folder of Athena++ reference histories (kh/kh_B0.1.hst, rt/rt_B0.05.hst, ...).
     #[arg(long, default_value = "../shared/reference/athena")]
     pub reference: PathBuf,
@@ -70,6 +73,33 @@ pub fn athena_history(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
         }
     }
     (!t.is_empty()).then_some((t, e))
+}
+
+/// e(t) at `at` by linear interpolation; None outside the series.
+fn value_at(t: &[f64], e: &[f64], at: f64) -> Option<f64> {
+    let k = t.partition_point(|&x| x < at);
+    if k == t.len() || (k == 0 && t[0] > at) {
+        return None;
+    }
+    if k == 0 || t[k] == at {
+        return Some(e[k]);
+    }
+    let w = (at - t[k - 1]) / (t[k] - t[k - 1]);
+    Some(e[k - 1] + w * (e[k] - e[k - 1]))
+}
+
+/// Ours over Athena++'s E_kin_y at each time of `at`.
+fn ratios_at(
+    run: &(Vec<f64>, Vec<f64>),
+    reference: &Option<(Vec<f64>, Vec<f64>)>,
+    at: &[f64],
+) -> Vec<Option<f64>> {
+    at.iter()
+        .map(|&tt| {
+            let (rt, re) = reference.as_ref()?;
+            Some(value_at(&run.0, &run.1, tt)? / value_at(rt, re, tt)?)
+        })
+        .collect()
 }
 
 struct Row {
@@ -138,20 +168,30 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
         "# {} B0 scan, Γ fitted to E_kin_y ∝ exp(2Γt) over t = {}..{}",
         a.problem, a.window.0, a.window.1
     );
+    let at_head: String =
+        a.at.iter()
+            .map(|t| format!(" {:>12}", format!("E_ky/ath@{t}")))
+            .collect();
     println!(
-        "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16}",
+        "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16}{at_head}",
         "B0", "Γ_fit", "Γ_athena", "Γ_theory", "fit/athena", "max E_ky/E_ky0"
     );
-    let mut csv = String::from(
-        "B0,gamma_fit,gamma_athena,gamma_theory,fit_over_athena,max_ekiny_over_initial\n",
+    let at_csv: String =
+        a.at.iter()
+            .map(|t| format!(",ekiny_over_athena_at_{t}"))
+            .collect();
+    let mut csv = format!(
+        "B0,gamma_fit,gamma_athena,gamma_theory,fit_over_athena,max_ekiny_over_initial{at_csv}\n"
     );
     for r in &rows {
         let ratio = match (r.fitted, r.athena) {
             (Some(f), Some(at)) => Some(f / at),
             _ => None,
         };
+        let at = ratios_at(&r.run, &r.reference, &a.at);
+        let at_cols: String = at.iter().map(|v| format!(" {:>12}", fmt(*v))).collect();
         println!(
-            "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16.3}",
+            "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16.3}{at_cols}",
             r.b0,
             fmt(r.fitted),
             fmt(r.athena),
@@ -160,8 +200,9 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
             r.growth_max
         );
         let c = |v: Option<f64>| v.map(|v| format!("{v:.6}")).unwrap_or_default();
+        let at_csv: String = at.iter().map(|v| format!(",{}", c(*v))).collect();
         csv.push_str(&format!(
-            "{},{},{},{},{},{:.6}\n",
+            "{},{},{},{},{},{:.6}{at_csv}\n",
             r.b0,
             c(r.fitted),
             c(r.athena),
@@ -262,4 +303,19 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
         .draw()
         .map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::value_at;
+
+    #[test]
+    fn interpolates_inside_and_refuses_outside() {
+        let (t, e) = ([0.0, 1.0, 2.0], [1.0, 3.0, 7.0]);
+        assert_eq!(value_at(&t, &e, 0.5), Some(2.0));
+        assert_eq!(value_at(&t, &e, 2.0), Some(7.0));
+        assert_eq!(value_at(&t, &e, 0.0), Some(1.0));
+        assert_eq!(value_at(&t, &e, 2.5), None);
+        assert_eq!(value_at(&t, &e, -0.5), None);
+    }
 }
