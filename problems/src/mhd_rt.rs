@@ -17,6 +17,7 @@
 
 use crate::Problem;
 use crate::lattice;
+use spmhd_engine::kernels::KernelKind;
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
 };
@@ -27,7 +28,14 @@ use std::f64::consts::PI;
 pub struct MhdRt;
 
 const LX: f64 = 0.25;
-const WALL_ROWS: usize = 8;
+/// Frozen rows at each wall: at least 8, and enough to fill the kernel support
+/// of the first fluid rows with a 25% margin for h growing near the walls.
+fn wall_rows(params: &Params) -> usize {
+    let radius = KernelKind::from_number(params.i64("Hydro", "SelectKernelType"))
+        .map_or(3.0, |k| k.radius());
+    let eta = params.f64("Hydro", "KernelEta");
+    ((1.25 * radius * eta).ceil() as usize + 1).max(8)
+}
 
 impl Problem for MhdRt {
     fn name(&self) -> &'static str {
@@ -44,7 +52,10 @@ impl Problem for MhdRt {
             .set_default("IO", "OutputFileNumber", Int(25))
             .set_default("Hydro", "Gamma", Float(1.4))
             // Slow buoyant / shear flow: without it the pair Riemann problems damp the mode at the sound speed.
-            .set_default("Hydro", "LowMachCorrection", Bool(true));
+            .set_default("Hydro", "LowMachCorrection", Bool(true))
+            // More neighbours (Gaussian, ~90): a quieter interface. Measured at N = 160, B0 = 0:
+            // E_kin_y(t = 3) / Athena++ 0.35, 0.42, 0.67 for eta = 1.2, 1.5, 1.8.
+            .set_default("Hydro", "KernelEta", Float(1.8));
         s.declare(
             ParamSpec::new(
                 "Problem",
@@ -187,7 +198,7 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
     let eta = params.f64("Hydro", "KernelEta");
     let fluid = lattice::cartesian(2, [nx, ny, 1], DVec3::ZERO, DVec3::new(LX, 1.0, 0.0));
     let wall_rows =
-        (0..WALL_ROWS).flat_map(|j| [-(j as f64 + 0.5) * d, 1.0 + (j as f64 + 0.5) * d]);
+        (0..wall_rows(&params)).flat_map(|j| [-(j as f64 + 0.5) * d, 1.0 + (j as f64 + 0.5) * d]);
     let walls: Vec<DVec3> = wall_rows
         .flat_map(|y| (0..nx).map(move |i| DVec3::new((i as f64 + 0.5) * LX / nx as f64, y, 0.0)))
         .collect();
