@@ -3,6 +3,8 @@
 //! 0.0997 for RT), and a hydrostatic atmosphere that stays at rest.
 
 use spmhd_tests::{kinetic_y_series, max_speed};
+use spmhd_tools::commands::growth::{Window, fit_growth};
+use spmhd_tools::commands::scan::athena_history;
 
 /// E_kin_y(0), the largest E_kin_y after `t_from`, and E_kin_y at the end.
 fn summary(series: &[(f64, f64)], t_from: f64) -> (f64, f64, f64) {
@@ -83,6 +85,19 @@ fn rayleigh_taylor_grows_without_field_and_not_above_b_crit() {
         end > 2.0 * e0,
         "B0 = 0: E_kin_y(3) = {:.2} E_kin_y(0)",
         end / e0
+    );
+    // The rate over t = 0.5–1.5 against Athena++'s on the same set-up (64 × 256
+    // cells; ours 16 × 64 particles). Measured 1.02 against 1.044; the seed's
+    // scheme (η = 1.2, no low-Mach correction) gives 0.27 here.
+    let window = Window(0.5, 1.5);
+    let (t, e): (Vec<f64>, Vec<f64>) = grow.iter().copied().unzip();
+    let ours = fit_growth(&t, &e, window).unwrap().0;
+    let hst = concat!(env!("CARGO_MANIFEST_DIR"), "/data/athena/rt_B0.0.hst");
+    let (ta, ea) = athena_history(std::path::Path::new(hst)).expect("the Athena++ history");
+    let athena = fit_growth(&ta, &ea, window).unwrap().0;
+    assert!(
+        (ours / athena - 1.0).abs() < 0.15,
+        "B0 = 0: Γ = {ours:.3} over t = 0.5–1.5, Athena++ {athena:.3}"
     );
     let (stable, _) = kinetic_y_series(
         "mhd_rt",
