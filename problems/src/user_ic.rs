@@ -81,24 +81,12 @@ impl Plugin for UserIcPlugin {
 /// The box described by `[Domain]`, or why it is not one.
 pub fn domain_of(p: &Params) -> Result<Domain, String> {
     let dim = p.usize("Domain", "Dim");
-    let lo = DVec3::new(
-        p.f64("Domain", "XMin"),
-        p.f64("Domain", "YMin"),
-        if dim == 3 {
-            p.f64("Domain", "ZMin")
-        } else {
-            0.0
-        },
-    );
-    let hi = DVec3::new(
-        p.f64("Domain", "XMax"),
-        p.f64("Domain", "YMax"),
-        if dim == 3 {
-            p.f64("Domain", "ZMax")
-        } else {
-            0.0
-        },
-    );
+    // The corner XMin, YMin(, ZMin) or XMax, ...; z = 0 in 2-D.
+    let corner = |end: &str| {
+        let c = |axis: &str| p.f64("Domain", &format!("{axis}{end}"));
+        DVec3::new(c("X"), c("Y"), if dim == 3 { c("Z") } else { 0.0 })
+    };
+    let (lo, hi) = (corner("Min"), corner("Max"));
     for (a, name) in ["X", "Y", "Z"].iter().enumerate().take(dim) {
         if hi[a].is_nan() || lo[a].is_nan() || hi[a] <= lo[a] {
             return Err(format!(

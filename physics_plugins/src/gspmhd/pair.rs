@@ -91,13 +91,15 @@ pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, low_mach: b
     let bn = 0.5 * (bn_l + bn_r);
     let bt_l = l.b - bn_l * e;
     let bt_r = r.b - bn_r * e;
-    let (mut vn_l, mut vn_r) = (l.v.dot(e), r.v.dot(e));
-    if low_mach {
+    let (vn_l, vn_r) = (l.v.dot(e), r.v.dot(e));
+    let vt_l = l.v - vn_l * e;
+    let vt_r = r.v - vn_r * e;
+    let (vn_l, vn_r) = if low_mach {
         let (mean, z) = (0.5 * (vn_l + vn_r), pair_mach(l, r, gamma));
-        (vn_l, vn_r) = (mean + z * (vn_l - mean), mean + z * (vn_r - mean));
-    }
-    let vt_l = l.v - l.v.dot(e) * e;
-    let vt_r = r.v - r.v.dot(e) * e;
+        (mean + z * (vn_l - mean), mean + z * (vn_r - mean))
+    } else {
+        (vn_l, vn_r)
+    };
 
     let star = riemann::solve(
         &lagrangian_side(l, vn_l, bn, bt_l, gamma),
@@ -174,10 +176,13 @@ mod tests {
             DVec3::new(0.4, 0.8, 0.1),
         );
         let e = DVec3::new(0.8, -0.6, 0.0);
-        let a = pair_flux(&l, &r, e, G, false);
-        let b = pair_flux(&r, &l, -e, G, false);
-        assert!((a.traction + b.traction).length() < 1e-14);
-        assert!((a.upwind - b.upwind).length() < 1e-14);
+        // With and without the low-Mach correction.
+        for low_mach in [false, true] {
+            let a = pair_flux(&l, &r, e, G, low_mach);
+            let b = pair_flux(&r, &l, -e, G, low_mach);
+            assert!((a.traction + b.traction).length() < 1e-14);
+            assert!((a.upwind - b.upwind).length() < 1e-14);
+        }
     }
 
     #[test]
@@ -197,25 +202,6 @@ mod tests {
         assert!((ratio - 2.0 * dv / cs).abs() < 0.02 * ratio, "{ratio}");
         // Colliding at more than the sound speed: the same strong shock as before.
         assert_eq!(p_star(1.0, true), p_star(1.0, false));
-        // Orientation symmetry survives the correction.
-        let l = state(
-            1.2,
-            0.8,
-            DVec3::new(0.1, -0.2, 0.3),
-            DVec3::new(0.5, 1.0, -0.2),
-        );
-        let r = state(
-            0.7,
-            1.1,
-            DVec3::new(-0.3, 0.1, 0.0),
-            DVec3::new(0.4, 0.8, 0.1),
-        );
-        let n = DVec3::new(0.8, -0.6, 0.0);
-        let (a, c) = (
-            pair_flux(&l, &r, n, G, true),
-            pair_flux(&r, &l, -n, G, true),
-        );
-        assert!((a.traction + c.traction).length() < 1e-14);
     }
 
     #[test]
