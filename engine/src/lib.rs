@@ -13,6 +13,7 @@ pub mod params;
 pub mod particles;
 pub mod plugin;
 pub mod recording;
+pub mod relaxation;
 pub mod restart;
 pub mod run;
 pub mod schedule;

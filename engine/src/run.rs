@@ -8,6 +8,7 @@ use crate::hash::state_hash;
 use crate::params::Params;
 use crate::plugin::{CorePlugin, RunMetadata};
 use crate::recording::{EnergyLog, Recording, collect_snapshot};
+use crate::relaxation::relax_positions;
 use crate::restart::{RestartValues, RestoreFrom, RunState};
 use crate::schedule::{Finalize, Measure, Setup, Step};
 use crate::time::{SimClock, TimestepLimit, WorkCounters};
@@ -155,6 +156,11 @@ impl Simulation {
         } else {
             world.resource_mut::<SimClock>().dt = 0.0;
             world.run_schedule(Step);
+            let relax = world.resource::<Params>().usize("Mode", "RelaxationSteps");
+            if relax > 0 {
+                relax_positions(world, relax);
+                world.run_schedule(Step);
+            }
             world.run_schedule(Measure);
             let report = world.resource::<EnergyReport>();
             let dt = world.resource::<TimestepLimit>().get();

@@ -9,6 +9,10 @@ pub struct SimClock {
     pub t: f64,
     pub dt: f64,
     pub step: u64,
+    /// True during the relaxation of the initial positions
+    /// ([`relaxation`](crate::relaxation)): step 0 is repeated with v = 0, and
+    /// systems that impose the set-up's state on the first evaluation do so again.
+    pub relaxing: bool,
 }
 
 /// The smallest time step any system asked for during the last step; the run

@@ -6,17 +6,24 @@
 //!
 //! with (∇·B)_i and (∇ψ)_i in the difference form and c_h the largest fast
 //! magnetosonic speed. The interface value is the solution of the (B∥, ψ)
-//! Riemann problem (Dedner et al. 2002, eq. 42): ψ* = ψ̄ − (c_h/2)(B_j − B_i)·e_ij,
-//! with ψ̄ taken in the energy-conjugate symmetric form (ψ_i a_i + ψ_j a_j)/(a_i + a_j).
-//! The jump term diffuses ∇·B itself; on the 64² Orszag–Tang vortex it lowers
-//! the mean h|∇·B|/|B| from 1.4e-2 to 5.9e-3 and leaves the Alfvén wave's error
-//! unchanged (5.4e-3 → 5.2e-3 at N = 32). The cleaning term moves magnetic energy into ψ (and the
+//! Riemann problem (Dedner et al. 2002, eq. 42): ψ* = ψ̄ − (c_h/2)[B·e],
+//! with ψ̄ taken in the energy-conjugate symmetric form (ψ_i a_i + ψ_j a_j)/(a_i + a_j)
+//! and [B·e] the jump of the states the pair's Riemann problem reconstructed to
+//! the midpoint ([`PairFlux::bn_jump`]). The jump term diffuses ∇·B itself.
+//! Why the reconstructed jump and not B_j − B_i: summed over all pair
+//! orientations the raw jump is a resistivity ~ c_h h (c_h the fastest signal
+//! speed anywhere) acting on all of B, not only on its divergent part; it
+//! reconnected the field lines bent by the 40 × 80 Rayleigh–Taylor spike at B0 = 0.1
+//! (E_kin_y grew to 4.1× its start where field tension stops the growth; 1.0× with
+//! the term off). The reconstructed jump is second order in smooth flow and
+//! stays first order at discontinuities. The cleaning term moves magnetic energy into ψ (and the
 //! damping removes it); that energy is not returned to the gas. It is booked as
 //! `E_cleaned`, the running integral of −Σ m B·(dB/dt)_clean/ρ, which enters
 //! E_tot and has its own `Energy.dat` column, so E_tot stays conserved.
 
 use crate::eos::AdiabaticIndex;
-use crate::gspmhd::pair::fast_speeds;
+use crate::gspmhd::force::PairFluxes;
+use crate::gspmhd::pair::{PairFlux, fast_speeds};
 use rayon::prelude::*;
 use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::neighbours::image_dx;
@@ -61,6 +68,7 @@ pub fn clean_divergence(
     mut arr: ResMut<ParticleArrays>,
     gamma: Res<AdiabaticIndex>,
     glm: Res<GlmCleaning>,
+    fluxes: Res<PairFluxes>,
     clock: Res<SimClock>,
     mut cleaned: ResMut<CleanedEnergy>,
 ) {
@@ -69,7 +77,7 @@ pub fn clean_divergence(
     let out: Vec<(f64, DVec3, f64)> = (0..a.len())
         .into_par_iter()
         .with_min_len(64)
-        .map(|i| cleaning_rates(a, c_h, glm.sigma, i))
+        .map(|i| cleaning_rates(a, &fluxes, c_h, glm.sigma, i))
         .collect();
     let mut rate = 0.0;
     for (i, (divb, db, dpsi)) in out.into_iter().enumerate() {
@@ -97,7 +105,13 @@ fn restore_cleaned_energy(from: Res<RestoreFrom>, mut cleaned: ResMut<CleanedEne
     cleaned.rate = from.value("cleaning.rate").unwrap_or(0.0);
 }
 
-fn cleaning_rates(a: &ParticleArrays, c_h: f64, sigma: f64, i: usize) -> (f64, DVec3, f64) {
+fn cleaning_rates(
+    a: &ParticleArrays,
+    fluxes: &PairFluxes,
+    c_h: f64,
+    sigma: f64,
+    i: usize,
+) -> (f64, DVec3, f64) {
     let (xi, bi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.psi[i], a.rho[i], a.h[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let mut divb = 0.0;
@@ -114,8 +128,9 @@ fn cleaning_rates(a: &ParticleArrays, c_h: f64, sigma: f64, i: usize) -> (f64, D
         grad_psi += (mi * (a.psi[j] - psii) * wi) * e;
         let ci = mi * wi * fac_i;
         let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
-        // Interface ψ*: the symmetric ψ part and the jump term −(c_h/2)(B_j − B_i)·e.
-        let jump = 0.5 * c_h * (a.b[j] - bi).dot(e) * (ci + cj);
+        // Interface ψ*: the symmetric ψ part and the jump term −(c_h/2)[B·e].
+        let flux: &PairFlux = fluxes.of_entry(kk);
+        let jump = 0.5 * c_h * flux.bn_jump * (ci + cj);
         grad_psi_sym += (psii * ci + a.psi[j] * cj - jump) * e;
     }
     let norm = 1.0 / (a.omega[i] * rhoi);

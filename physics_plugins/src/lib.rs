@@ -5,7 +5,7 @@
 //! | plugin | sets | file |
 //! |---|---|---|
 //! | [`gspmhd::GodunovSpmhdPlugin`] | Density, Gradients, Force | `gspmhd/` |
-//! | [`cleaning::GlmCleaningPlugin`] | Cleaning | `cleaning.rs` |
+//! | [`cleaning::GlmCleaningPlugin`] (reads the pair fluxes of `gspmhd`) | Cleaning | `cleaning.rs` |
 //! | [`eos::ideal::IdealGasPlugin`] | Eos | `eos/ideal.rs` |
 //! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, ClosingKick, Timestep | `integrator/` |
 //! | [`gravity::ConstantGravityPlugin`] (added by problems that need it) | Sources, Diagnostics | `gravity/constant.rs` |

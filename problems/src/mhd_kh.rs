@@ -42,6 +42,8 @@ impl Problem for MhdKh {
             .set_default("Time", "TEnd", Float(2.0))
             .set_default("IO", "OutputFileNumber", Int(20))
             .set_default("Hydro", "Gamma", Float(5.0 / 3.0))
+            // The lattices meet at the sheets: relax the join before t = 0 (see `relaxation`).
+            .set_default("Mode", "RelaxationSteps", Int(300))
             // Slow buoyant / shear flow: without it the pair Riemann problems damp the mode at the sound speed.
             .set_default("Hydro", "LowMachCorrection", Bool(true));
         s.declare(

@@ -57,6 +57,32 @@ fn kelvin_helmholtz_grows_without_field_and_not_above_b_crit() {
 }
 
 #[test]
+fn relaxation_removes_the_start_up_noise_of_the_kh_sheets() {
+    // No seeded mode and no field: all E_kin_y is noise from the lattice join.
+    let noise = |relax: &str| {
+        let (series, _) = kinetic_y_series(
+            "mhd_kh",
+            &[
+                "Mode.NParticles=32",
+                "Time.TEnd=0.1",
+                "Problem.InitialFieldStrength=0",
+                "Problem.PerturbationAmplitude=0",
+                relax,
+            ],
+        );
+        summary(&series, 0.0).1
+    };
+    let (raw, relaxed) = (
+        noise("Mode.RelaxationSteps=0"),
+        noise("Mode.RelaxationSteps=300"),
+    );
+    assert!(
+        relaxed < 0.3 * raw,
+        "max E_kin_y to t = 0.1: {relaxed:.3e} relaxed, {raw:.3e} not"
+    );
+}
+
+#[test]
 fn rayleigh_taylor_atmosphere_stays_at_rest() {
     let (_, mut sim) = kinetic_y_series(
         "mhd_rt",
@@ -99,18 +125,23 @@ fn rayleigh_taylor_grows_without_field_and_not_above_b_crit() {
         (ours / athena - 1.0).abs() < 0.15,
         "B0 = 0: Γ = {ours:.3} over t = 0.5–1.5, Athena++ {athena:.3}"
     );
-    let (stable, _) = kinetic_y_series(
-        "mhd_rt",
-        &[
-            "Mode.NParticles=64",
-            "Time.TEnd=3",
-            "Problem.InitialFieldStrength=0.3",
-        ],
-    );
-    let (e0, late, _) = summary(&stable, 1e-9);
-    assert!(
-        late <= e0,
-        "B0 = 0.3: E_kin_y reached {:.2} E_kin_y(0)",
-        late / e0
-    );
+    for (b0, t_end) in [("0.3", "3"), ("0.1", "2.5")] {
+        // B0 = 0.1 is just above B_crit: field-line tension alone holds it, as long
+        // as the scheme does not reconnect the bent field (the cleaning's raw-jump
+        // ψ* did: 3.3 E_kin_y(0) by t = 2.5; measured 0.9987 now, the first step's).
+        let (stable, _) = kinetic_y_series(
+            "mhd_rt",
+            &[
+                "Mode.NParticles=64",
+                &format!("Time.TEnd={t_end}"),
+                &format!("Problem.InitialFieldStrength={b0}"),
+            ],
+        );
+        let (e0, late, _) = summary(&stable, 1e-9);
+        assert!(
+            late <= e0,
+            "B0 = {b0}: E_kin_y reached {:.2} E_kin_y(0)",
+            late / e0
+        );
+    }
 }

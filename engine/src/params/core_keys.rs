@@ -18,6 +18,15 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
             .check(Check::IntAtLeast(4)),
         )
         .declare(
+            ParamSpec::new(
+                "Mode",
+                "RelaxationSteps",
+                Int(0),
+                "Quenched steps (v = 0, the set-up's pressure re-imposed) that relax the initial positions before t = 0; 0 = none.",
+            )
+            .check(Check::IntAtLeast(0)),
+        )
+        .declare(
             ParamSpec::new("IO", "OutDir", Str("runs/run".into()), "Directory for the run's outputs (created if missing).")
                 .check(Check::NonEmptyStr),
         )

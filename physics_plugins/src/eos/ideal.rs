@@ -26,14 +26,15 @@ impl Plugin for IdealGasPlugin {
     }
 }
 
-/// On the first rate evaluation only: u from the asked pressure and the SPH density.
+/// On the first rate evaluation (and every relaxation step before it): u from
+/// the asked pressure and the SPH density.
 fn apply_initial_pressure(
     mut q: Query<(Entity, &InitialPressure, &mut InternalEnergy)>,
     mut arr: ResMut<ParticleArrays>,
     gamma: Res<AdiabaticIndex>,
     clock: Res<SimClock>,
 ) {
-    if clock.step != 0 || clock.dt != 0.0 || q.is_empty() {
+    if clock.step != 0 || (clock.dt != 0.0 && !clock.relaxing) || q.is_empty() {
         return;
     }
     let index: std::collections::HashMap<Entity, usize> = arr

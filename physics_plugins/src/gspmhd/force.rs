@@ -64,6 +64,14 @@ pub struct PairFluxes {
     slot: Vec<u32>,
 }
 
+impl PairFluxes {
+    /// The fluxes of pair-list entry `k`, in the orientation of its owner.
+    #[inline(always)]
+    pub fn of_entry(&self, k: usize) -> &PairFlux {
+        &self.flux[self.slot[k] as usize]
+    }
+}
+
 /// Particles per parallel work item of the pair solve.
 const CHUNK: usize = 256;
 
@@ -183,7 +191,7 @@ fn particle_rates(
         }
         let dx = image_dx(xi, a.pos[j], a.grid.shift(code));
         let e = dx * (-1.0 / dx.length());
-        let flux = &fluxes.flux[fluxes.slot[kk] as usize];
+        let flux = fluxes.of_entry(kk);
         let traction = if PairList::owns(i, j, code) {
             flux.traction
         } else {

@@ -15,6 +15,9 @@ pub struct PairFlux {
     pub traction: DVec3,
     /// sgn(B∥)(B⊥R − B⊥L)/(√ρL + √ρR); independent of the orientation.
     pub upwind: DVec3,
+    /// (B_R − B_L)·e of the reconstructed states, the jump that the (B∥, ψ)
+    /// Riemann problem of the cleaning upwinds; independent of the orientation.
+    pub bn_jump: f64,
 }
 
 /// Fast magnetosonic speed along a direction with normal field `bn`:
@@ -110,6 +113,7 @@ pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, low_mach: b
     PairFlux {
         traction: p_eff * e - bn * t.b,
         upwind: t.upwind,
+        bn_jump: bn_r - bn_l,
     }
 }
 
@@ -182,6 +186,7 @@ mod tests {
             let b = pair_flux(&r, &l, -e, G, low_mach);
             assert!((a.traction + b.traction).length() < 1e-14);
             assert!((a.upwind - b.upwind).length() < 1e-14);
+            assert!((a.bn_jump - b.bn_jump).abs() < 1e-14);
         }
     }
 
