@@ -46,6 +46,12 @@ pub fn declare_params(schema: &mut ParamSchema) {
             Bool(false),
             "Scale each pair's normal-velocity jump by its Mach number min(1, |v_i - v_j|/c) in the Riemann problem (Thornber et al. 2008): far less dissipation of slow shear and buoyant flows (KH, RT), shocks unchanged.",
         ))
+        .declare(ParamSpec::new(
+            "Hydro",
+            "BalsaraSwitch",
+            Bool(false),
+            "Scale each pair's normal-velocity jump by the larger Balsara factor |div v|/(|div v| + |curl v|) of the two: no dissipation of pure shear (KH), shocks unchanged.",
+        ))
         .declare(
             ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")
                 .check(Check::FloatAboveAtMost(0.0, 1.0)),

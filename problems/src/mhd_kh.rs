@@ -45,7 +45,9 @@ impl Problem for MhdKh {
             // The lattices meet at the sheets: relax the join before t = 0 (see `relaxation`).
             .set_default("Mode", "RelaxationSteps", Int(300))
             // Slow buoyant / shear flow: without it the pair Riemann problems damp the mode at the sound speed.
-            .set_default("Hydro", "LowMachCorrection", Bool(true));
+            .set_default("Hydro", "LowMachCorrection", Bool(true))
+            // Oblique pairs across the sheets see a normal-velocity jump: no shear viscosity from it.
+            .set_default("Hydro", "BalsaraSwitch", Bool(true));
         s.declare(
             ParamSpec::new(
                 "Problem",

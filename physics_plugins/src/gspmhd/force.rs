@@ -32,8 +32,9 @@
 //! momentum is conserved to round-off when ξ = 0.
 
 use super::gradients::PrimitiveField;
-use super::pair::{PairFlux, fast_speeds, pair_flux};
+use super::pair::{JumpScale, PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::reconstruct;
+use super::shear_switch::balsara_factors;
 use crate::eos::AdiabaticIndex;
 use rayon::prelude::*;
 use spmhd_engine::neighbours::{PairList, image_dx};
@@ -43,10 +44,15 @@ use spmhd_engine::prelude::*;
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct BorveSourceTerm(pub f64);
 
-/// `Hydro.LowMachCorrection`: scale the pairs' normal-velocity jumps by their
-/// Mach number ([`pair_flux`]).
+/// Which scalings of the pairs' normal-velocity jumps are on:
+/// `Hydro.LowMachCorrection` (by the pair's Mach number, [`pair_flux`]) and
+/// `Hydro.BalsaraSwitch` (by the larger Balsara factor of the two,
+/// [`shear_switch`](super::shear_switch)).
 #[derive(Resource, Clone, Copy, Debug)]
-pub struct LowMachCorrection(pub bool);
+pub struct JumpScaling {
+    pub low_mach: bool,
+    pub balsara: bool,
+}
 
 #[derive(Clone, Copy, Default)]
 struct Rates {
@@ -80,13 +86,21 @@ pub fn compute_forces(
     field: Res<PrimitiveField>,
     gamma: Res<AdiabaticIndex>,
     borve: Res<BorveSourceTerm>,
-    low_mach: Res<LowMachCorrection>,
+    scaling: Res<JumpScaling>,
     mut fluxes: ResMut<PairFluxes>,
     mut work: ResMut<WorkCounters>,
 ) {
     let g = gamma.0;
     let cf = fast_speeds(&arr, g);
-    solve_pairs(&arr, &field, g, low_mach.0, &mut fluxes);
+    let shear = scaling.balsara.then(|| balsara_factors(&arr, &field));
+    solve_pairs(
+        &arr,
+        &field,
+        g,
+        scaling.low_mach,
+        shear.as_deref(),
+        &mut fluxes,
+    );
     let a = &*arr;
     let rates: Vec<Rates> = (0..a.len())
         .into_par_iter()
@@ -104,11 +118,13 @@ pub fn compute_forces(
 
 /// Solves the Riemann problem of every pair once, from its owner, with the
 /// states reconstructed to the midpoint; orientation e = owner → partner.
+/// `shear`: the particles' Balsara factors, if the switch is on.
 fn solve_pairs(
     a: &ParticleArrays,
     field: &PrimitiveField,
     gamma: f64,
     low_mach: bool,
+    shear: Option<&[f64]>,
     out: &mut PairFluxes,
 ) {
     let n = a.len();
@@ -131,7 +147,11 @@ fn solve_pairs(
                     let (qj, gj) = (&field.state[j], &field.grad[j]);
                     let mid_i = reconstruct(qi, gi, qj, half);
                     let mid_j = reconstruct(qj, gj, qi, -half);
-                    v.push(pair_flux(&mid_i, &mid_j, e, gamma, low_mach));
+                    let scale = JumpScale {
+                        low_mach,
+                        shear: shear.map_or(1.0, |f| f[i].max(f[j])),
+                    };
+                    v.push(pair_flux(&mid_i, &mid_j, e, gamma, scale));
                 }
             }
             v

@@ -9,6 +9,7 @@ pub mod gradients;
 pub mod pair;
 pub mod reconstruction;
 pub mod riemann;
+pub mod shear_switch;
 
 use spmhd_engine::prelude::*;
 
@@ -19,8 +20,9 @@ impl Plugin for GodunovSpmhdPlugin {
         let params = app.world().resource::<Params>();
         let xi = params.f64("Hydro", "FacSrcTermDivB");
         let low_mach = params.bool("Hydro", "LowMachCorrection");
+        let balsara = params.bool("Hydro", "BalsaraSwitch");
         app.insert_resource(force::BorveSourceTerm(xi))
-            .insert_resource(force::LowMachCorrection(low_mach))
+            .insert_resource(force::JumpScaling { low_mach, balsara })
             .init_resource::<gradients::PrimitiveField>()
             .init_resource::<force::PairFluxes>()
             .add_systems(Step, density::compute_density.in_set(StepSet::Density))

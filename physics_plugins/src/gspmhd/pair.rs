@@ -81,13 +81,31 @@ fn pair_mach(l: &Primitive, r: &Primitive, gamma: f64) -> f64 {
     ((l.v - r.v).length() / c).min(1.0)
 }
 
+/// How a pair's normal-velocity jump is scaled before the longitudinal problem.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JumpScale {
+    /// Multiply by [`pair_mach`] (`Hydro.LowMachCorrection`).
+    pub low_mach: bool,
+    /// A further factor in [0, 1], the pair's shear switch (1 = none).
+    pub shear: f64,
+}
+
+impl JumpScale {
+    /// The seed's scheme: jumps as reconstructed.
+    pub const NONE: JumpScale = JumpScale {
+        low_mach: false,
+        shear: 1.0,
+    };
+}
+
 /// Solves the pair problem between reconstructed states `l` and `r`, e from L to R.
-/// With `low_mach`, the normal velocities enter the longitudinal problem with
+/// With `scale.low_mach`, the normal velocities enter the longitudinal problem with
 /// their jump scaled by [`pair_mach`]: the interface pressure's dissipative part
 /// ρc Δv∥ becomes ~ρ |Δv| Δv∥, so slow shear and buoyant flows (KH, RT) are not
 /// damped at the sound speed while shocks (|Δv| ≳ c) are solved as before.
+/// `scale.shear` multiplies the jump further (the Balsara switch of the pair).
 #[inline]
-pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, low_mach: bool) -> PairFlux {
+pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, scale: JumpScale) -> PairFlux {
     let bn_l = l.b.dot(e);
     let bn_r = r.b.dot(e);
     // B∥ is continuous across the pair: take the mean of the two sides.
@@ -97,8 +115,13 @@ pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, low_mach: b
     let (vn_l, vn_r) = (l.v.dot(e), r.v.dot(e));
     let vt_l = l.v - vn_l * e;
     let vt_r = r.v - vn_r * e;
-    let (vn_l, vn_r) = if low_mach {
-        let (mean, z) = (0.5 * (vn_l + vn_r), pair_mach(l, r, gamma));
+    let z = if scale.low_mach {
+        pair_mach(l, r, gamma) * scale.shear
+    } else {
+        scale.shear
+    };
+    let (vn_l, vn_r) = if z < 1.0 {
+        let mean = 0.5 * (vn_l + vn_r);
         (mean + z * (vn_l - mean), mean + z * (vn_r - mean))
     } else {
         (vn_l, vn_r)
@@ -132,7 +155,7 @@ mod tests {
         let e = DVec3::X;
         let l = state(1.0, 1.0, DVec3::new(0.0, 1.0, 0.0), DVec3::ZERO);
         let r = state(1.0, 1.0, DVec3::new(0.0, -1.0, 0.5), DVec3::ZERO);
-        let f = pair_flux(&l, &r, e, G, false);
+        let f = pair_flux(&l, &r, e, G, JumpScale::NONE);
         assert!((f.traction - DVec3::X).length() < 1e-14, "{:?}", f.traction);
         assert_eq!(f.upwind, DVec3::ZERO);
     }
@@ -143,7 +166,7 @@ mod tests {
         let b = DVec3::new(0.0, 0.0, 0.7);
         let l = state(1.0, 1.0, e, b);
         let r = state(1.0, 1.0, -e, b);
-        let f = pair_flux(&l, &r, e, G, false);
+        let f = pair_flux(&l, &r, e, G, JumpScale::NONE);
         let p_tot = 1.0 + 0.5 * 0.49;
         let along = f.traction.dot(e);
         assert!(along > 1.5 * p_tot, "compression must raise P_tot: {along}");
@@ -158,7 +181,7 @@ mod tests {
         for dv in [-5.0, -1.0, 1.0, 5.0] {
             let l = state(1.0, 0.01, DVec3::new(dv, 0.5, 0.0), b);
             let r = state(0.3, 0.002, DVec3::new(-dv, -0.5, 0.0), b * 1.1);
-            let f = pair_flux(&l, &r, e, G, false);
+            let f = pair_flux(&l, &r, e, G, JumpScale::NONE);
             let bn = 0.5 * (l.b.x + r.b.x);
             let p_star = f.traction.dot(e) + 0.5 * bn * bn;
             assert!(p_star >= 0.0 && f.traction.is_finite() && f.upwind.is_finite());
@@ -182,8 +205,12 @@ mod tests {
         let e = DVec3::new(0.8, -0.6, 0.0);
         // With and without the low-Mach correction.
         for low_mach in [false, true] {
-            let a = pair_flux(&l, &r, e, G, low_mach);
-            let b = pair_flux(&r, &l, -e, G, low_mach);
+            let scale = JumpScale {
+                low_mach,
+                shear: 0.7,
+            };
+            let a = pair_flux(&l, &r, e, G, scale);
+            let b = pair_flux(&r, &l, -e, G, scale);
             assert!((a.traction + b.traction).length() < 1e-14);
             assert!((a.upwind - b.upwind).length() < 1e-14);
             assert!((a.bn_jump - b.bn_jump).abs() < 1e-14);
@@ -197,7 +224,11 @@ mod tests {
         let p_star = |dv: f64, low_mach: bool| {
             let l = state(1.0, 1.0, DVec3::new(dv, 0.2, 0.0), b);
             let r = state(1.0, 1.0, DVec3::new(-dv, 0.2, 0.0), b);
-            pair_flux(&l, &r, e, G, low_mach).traction.x
+            let scale = JumpScale {
+                low_mach,
+                shear: 1.0,
+            };
+            pair_flux(&l, &r, e, G, scale).traction.x
         };
         let cs = G.sqrt();
         // Slow compression: the excess over P = 1 shrinks by z = 2 dv / c_s (to the
