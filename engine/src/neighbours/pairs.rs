@@ -44,26 +44,40 @@ impl PairList {
         i < j || (i == j && code > CellGrid::NO_SHIFT)
     }
 
+    /// The entry of the pair (j → i) for every entry (i → j), in one sequential
+    /// sweep: each particle's neighbours are sorted by (index, image code), so
+    /// taking i in increasing order, the entries of j's list that point back to
+    /// i come next in j's list (all lower indices have been matched already).
     fn find_reverse(&self) -> Vec<u32> {
         let n = self.offsets.len() - 1;
-        let per_particle: Vec<Vec<u32>> = (0..n)
-            .into_par_iter()
-            .with_min_len(CHUNK)
-            .map(|i| {
-                self.range(i)
-                    .map(|k| {
-                        let j = self.neighbours[k] as usize;
-                        let back = CellGrid::reverse_code(self.images[k]);
-                        self.range(j)
-                            .find(|&kk| {
-                                self.neighbours[kk] as usize == i && self.images[kk] == back
-                            })
-                            .expect("the pair list is symmetric") as u32
-                    })
-                    .collect()
-            })
-            .collect();
-        per_particle.concat()
+        let mut cursor: Vec<u32> = self.offsets[..n].to_vec();
+        let mut reverse = vec![0u32; self.neighbours.len()];
+        for i in 0..n {
+            let r = self.range(i);
+            let mut k = r.start;
+            while k < r.end {
+                let j = self.neighbours[k] as usize;
+                // The entries i → j (one per periodic image; usually one).
+                let group = (k..r.end)
+                    .take_while(|&q| self.neighbours[q] as usize == j)
+                    .count();
+                let back = cursor[j] as usize;
+                for (rev, &code) in reverse[k..k + group]
+                    .iter_mut()
+                    .zip(&self.images[k..k + group])
+                {
+                    let want = CellGrid::reverse_code(code);
+                    let found = (back..back + group)
+                        .find(|&b| self.images[b] == want)
+                        .expect("the pair list is symmetric");
+                    debug_assert_eq!(self.neighbours[found] as usize, i);
+                    *rev = found as u32;
+                }
+                cursor[j] += group as u32;
+                k += group;
+            }
+        }
+        reverse
     }
 
     /// Builds the list from sorted positions and smoothing lengths.
@@ -76,17 +90,17 @@ impl PairList {
         let radius = K::RADIUS;
         let n = pos.len();
         let h_max = h.iter().cloned().fold(0.0, f64::max);
-        type Chunk = (Vec<u32>, Vec<u32>, Vec<u16>, Vec<f64>, Vec<f64>);
+        // Per chunk: neighbour counts, then (j, image, r) of every entry, each
+        // particle's entries sorted by (j, image) for the reverse search.
+        type Chunk = (Vec<u32>, Vec<(u32, u16, f64)>);
         let chunks: Vec<Chunk> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let range = c * CHUNK..((c + 1) * CHUNK).min(n);
                 let mut counts = Vec::with_capacity(range.len());
-                let mut nb = Vec::new();
-                let mut im = Vec::new();
-                let (mut gi, mut gj) = (Vec::new(), Vec::new());
+                let mut entries: Vec<(u32, u16, f64)> = Vec::new();
                 for i in range {
-                    let before = nb.len();
+                    let before = entries.len();
                     let hi = h[i];
                     grid.for_each_within(
                         pos,
@@ -96,20 +110,16 @@ impl PairList {
                             if j as usize == i && code == CellGrid::NO_SHIFT {
                                 return;
                             }
-                            let hj = h[j as usize];
-                            let s = radius * hi.max(hj);
+                            let s = radius * hi.max(h[j as usize]);
                             if r2 < s * s {
-                                let r = r2.sqrt();
-                                nb.push(j);
-                                im.push(code);
-                                gi.push(-kernel.dw_dr(r, hi));
-                                gj.push(-kernel.dw_dr(r, hj));
+                                entries.push((j, code, r2.sqrt()));
                             }
                         },
                     );
-                    counts.push((nb.len() - before) as u32);
+                    entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
+                    counts.push((entries.len() - before) as u32);
                 }
-                (counts, nb, im, gi, gj)
+                (counts, entries)
             })
             .collect();
         let total: usize = chunks.iter().map(|c| c.1.len()).sum();
@@ -117,23 +127,64 @@ impl PairList {
             offsets: Vec::with_capacity(n + 1),
             neighbours: Vec::with_capacity(total),
             images: Vec::with_capacity(total),
-            grad_i: Vec::with_capacity(total),
-            grad_j: Vec::with_capacity(total),
+            grad_i: Vec::new(),
+            grad_j: Vec::new(),
             reverse: Vec::new(),
         };
+        let mut dist = Vec::with_capacity(total);
         list.offsets.push(0);
         let mut acc = 0u32;
-        for (counts, nb, im, gi, gj) in chunks {
+        for (counts, entries) in chunks {
             for c in counts {
                 acc += c;
                 list.offsets.push(acc);
             }
-            list.neighbours.extend_from_slice(&nb);
-            list.images.extend_from_slice(&im);
-            list.grad_i.extend_from_slice(&gi);
-            list.grad_j.extend_from_slice(&gj);
+            for (j, code, r) in entries {
+                list.neighbours.push(j);
+                list.images.push(code);
+                dist.push(r);
+            }
         }
         list.reverse = list.find_reverse();
+        // Kernel gradients once per pair, by its owner; the reverse entry swaps them
+        // (r_ij is the same bitwise from both sides).
+        let owned: Vec<Vec<(f64, f64)>> = (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|i| {
+                list.range(i)
+                    .map(|k| {
+                        let j = list.neighbours[k] as usize;
+                        if PairList::owns(i, j, list.images[k]) {
+                            (-kernel.dw_dr(dist[k], h[i]), -kernel.dw_dr(dist[k], h[j]))
+                        } else {
+                            (f64::NAN, f64::NAN)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let grads = owned.concat();
+        list.grad_i = (0..total)
+            .map(|k| {
+                let g = grads[k];
+                if g.0.is_nan() {
+                    grads[list.reverse[k] as usize].1
+                } else {
+                    g.0
+                }
+            })
+            .collect();
+        list.grad_j = (0..total)
+            .map(|k| {
+                let g = grads[k];
+                if g.0.is_nan() {
+                    grads[list.reverse[k] as usize].0
+                } else {
+                    g.1
+                }
+            })
+            .collect();
         list
     }
 }
