@@ -3,7 +3,7 @@
 //!
 //! Where a set-up joins two lattices (the equal-mass sheets of Kelvin–Helmholtz)
 //! the particles at the join do not feel a force-free pressure, and the first
-//! steps turn that error into sound waves: at 64² the unperturbed KH sheets
+//! steps turn that error into sound waves: at N = 64 the unperturbed KH sheets
 //! reach E_kin_y ≈ 1e-3 within t = 0.01, as large as the seeded mode. Here the
 //! positions are first relaxed by quenched steps: each step starts from v = 0,
 //! so a particle moves by ½ a dt² along its force, while the physics plugins
@@ -16,23 +16,26 @@ use crate::schedule::Step;
 use crate::time::{SimClock, TimestepLimit};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
+use std::collections::HashMap;
 
 /// Runs `steps` quenched steps on a world whose rates have been evaluated once.
 pub fn relax_positions(world: &mut World, steps: usize) {
-    let mut q = world.query::<(&mut Velocity, &mut MagneticField, &mut Psi)>();
-    let kept: Vec<(DVec3, DVec3, f64)> = q.iter(world).map(|(v, b, p)| (v.0, b.0, p.0)).collect();
+    let mut q = world.query::<(Entity, &mut Velocity, &mut MagneticField, &mut Psi)>();
+    let kept: HashMap<Entity, (DVec3, DVec3, f64)> = q
+        .iter(world)
+        .map(|(e, v, b, p)| (e, (v.0, b.0, p.0)))
+        .collect();
     world.resource_mut::<SimClock>().relaxing = true;
     for _ in 0..steps {
-        for (mut v, _, _) in q.iter_mut(world) {
+        for (_, mut v, _, _) in q.iter_mut(world) {
             v.0 = DVec3::ZERO;
         }
         let dt = world.resource::<TimestepLimit>().get();
         world.resource_mut::<SimClock>().dt = dt;
         world.run_schedule(Step);
     }
-    // Query iteration order is the spawn order both times.
-    for ((mut v, mut b, mut p), k) in q.iter_mut(world).zip(kept) {
-        (v.0, b.0, p.0) = k;
+    for (e, mut v, mut b, mut p) in q.iter_mut(world) {
+        (v.0, b.0, p.0) = kept[&e];
     }
     let mut clock = world.resource_mut::<SimClock>();
     (clock.t, clock.step, clock.dt, clock.relaxing) = (0.0, 0, 0.0, false);
