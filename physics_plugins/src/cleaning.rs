@@ -9,7 +9,7 @@
 //! Riemann problem (Dedner et al. 2002, eq. 42): ψ* = ψ̄ − (c_h/2)[B·e],
 //! with ψ̄ taken in the energy-conjugate symmetric form (ψ_i a_i + ψ_j a_j)/(a_i + a_j)
 //! and [B·e] the jump of the states the pair's Riemann problem reconstructed to
-//! the midpoint ([`PairFlux::bn_jump`]). The jump term diffuses ∇·B itself.
+//! the midpoint ([`PairFlux::bn_jump`](crate::gspmhd::pair::PairFlux::bn_jump)). The jump term diffuses ∇·B itself.
 //! Why the reconstructed jump and not B_j − B_i: summed over all pair
 //! orientations the raw jump is a resistivity ~ c_h h (c_h the fastest signal
 //! speed anywhere) acting on all of B, not only on its divergent part; it
@@ -23,7 +23,7 @@
 
 use crate::eos::AdiabaticIndex;
 use crate::gspmhd::force::PairFluxes;
-use crate::gspmhd::pair::{PairFlux, fast_speeds};
+use crate::gspmhd::pair::fast_speeds;
 use rayon::prelude::*;
 use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::neighbours::image_dx;
@@ -129,8 +129,7 @@ fn cleaning_rates(
         let ci = mi * wi * fac_i;
         let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         // Interface ψ*: the symmetric ψ part and the jump term −(c_h/2)[B·e].
-        let flux: &PairFlux = fluxes.of_entry(kk);
-        let jump = 0.5 * c_h * flux.bn_jump * (ci + cj);
+        let jump = 0.5 * c_h * fluxes.of_entry(kk).bn_jump * (ci + cj);
         grad_psi_sym += (psii * ci + a.psi[j] * cj - jump) * e;
     }
     let norm = 1.0 / (a.omega[i] * rhoi);

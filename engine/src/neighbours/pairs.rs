@@ -146,45 +146,32 @@ impl PairList {
             }
         }
         list.reverse = list.find_reverse();
-        // Kernel gradients once per pair, by its owner; the reverse entry swaps them
-        // (r_ij is the same bitwise from both sides).
-        let owned: Vec<Vec<(f64, f64)>> = (0..n)
+        // Kernel gradients once per pair, by its owner; the reverse entry takes
+        // the same two with i and j swapped (r_ij is the same bitwise from both sides).
+        let mut grads: Vec<(f64, f64)> = (0..n)
             .into_par_iter()
             .with_min_len(CHUNK)
-            .map(|i| {
-                list.range(i)
-                    .map(|k| {
-                        let j = list.neighbours[k] as usize;
-                        if PairList::owns(i, j, list.images[k]) {
-                            (-kernel.dw_dr(dist[k], h[i]), -kernel.dw_dr(dist[k], h[j]))
-                        } else {
-                            (f64::NAN, f64::NAN)
-                        }
-                    })
-                    .collect()
+            .flat_map_iter(|i| {
+                let (list, dist) = (&list, &dist);
+                list.range(i).map(move |k| {
+                    let j = list.neighbours[k] as usize;
+                    if PairList::owns(i, j, list.images[k]) {
+                        (-kernel.dw_dr(dist[k], h[i]), -kernel.dw_dr(dist[k], h[j]))
+                    } else {
+                        (0.0, 0.0)
+                    }
+                })
             })
             .collect();
-        let grads = owned.concat();
-        list.grad_i = (0..total)
-            .map(|k| {
-                let g = grads[k];
-                if g.0.is_nan() {
-                    grads[list.reverse[k] as usize].1
-                } else {
-                    g.0
+        for i in 0..n {
+            for k in list.range(i) {
+                if !PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
+                    let (gi, gj) = grads[list.reverse[k] as usize];
+                    grads[k] = (gj, gi);
                 }
-            })
-            .collect();
-        list.grad_j = (0..total)
-            .map(|k| {
-                let g = grads[k];
-                if g.0.is_nan() {
-                    grads[list.reverse[k] as usize].0
-                } else {
-                    g.1
-                }
-            })
-            .collect();
+            }
+        }
+        (list.grad_i, list.grad_j) = grads.into_iter().unzip();
         list
     }
 }
