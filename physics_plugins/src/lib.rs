@@ -50,8 +50,17 @@ pub fn declare_params(schema: &mut ParamSchema) {
             "Hydro",
             "BalsaraSwitch",
             Bool(false),
-            "Scale each pair's normal-velocity jump by the larger Balsara factor |div v|/(|div v| + |curl v|) of the two: no dissipation of pure shear (KH), shocks unchanged.",
+            "Scale each pair's normal- and transverse-velocity jumps by the larger Balsara factor |div v|/(|div v| + |curl v|) of the two: no dissipation of pure shear (KH), shocks unchanged.",
         ))
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "BalsaraFloor",
+                Float(0.0),
+                "With BalsaraSwitch: lower bound of the Balsara factor, so that particle-scale noise on shear layers is still damped.",
+            )
+            .check(Check::FloatRange(0.0, 1.0)),
+        )
         .declare(
             ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")
                 .check(Check::FloatAboveAtMost(0.0, 1.0)),

@@ -46,8 +46,10 @@ impl Problem for MhdKh {
             .set_default("Mode", "RelaxationSteps", Int(300))
             // Slow buoyant / shear flow: without it the pair Riemann problems damp the mode at the sound speed.
             .set_default("Hydro", "LowMachCorrection", Bool(true))
-            // Oblique pairs across the sheets see a normal-velocity jump: no shear viscosity from it.
-            .set_default("Hydro", "BalsaraSwitch", Bool(true));
+            // Oblique pairs across the sheets see normal- and transverse-velocity jumps: no shear viscosity from them.
+            .set_default("Hydro", "BalsaraSwitch", Bool(true))
+            // ...but the particle-scale noise on the sheets must still be damped.
+            .set_default("Hydro", "BalsaraFloor", Float(0.25));
         s.declare(
             ParamSpec::new(
                 "Problem",

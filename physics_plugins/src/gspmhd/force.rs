@@ -44,14 +44,16 @@ use spmhd_engine::prelude::*;
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct BorveSourceTerm(pub f64);
 
-/// Which scalings of the pairs' normal-velocity jumps are on:
-/// `Hydro.LowMachCorrection` (by the pair's Mach number, [`pair_flux`]) and
-/// `Hydro.BalsaraSwitch` (by the larger Balsara factor of the two,
-/// [`shear_switch`](super::shear_switch)).
+/// Which scalings of the pairs' velocity jumps are on:
+/// `Hydro.LowMachCorrection` (normal jump, by the pair's Mach number, [`pair_flux`])
+/// and `Hydro.BalsaraSwitch` (normal and transverse jumps, by the larger Balsara
+/// factor of the two, [`shear_switch`](super::shear_switch)).
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct JumpScaling {
     pub low_mach: bool,
     pub balsara: bool,
+    /// Lower bound of the Balsara factor (`Hydro.BalsaraFloor`).
+    pub balsara_floor: f64,
 }
 
 #[derive(Clone, Copy, Default)]
@@ -92,7 +94,9 @@ pub fn compute_forces(
 ) {
     let g = gamma.0;
     let cf = fast_speeds(&arr, g);
-    let shear = scaling.balsara.then(|| balsara_factors(&arr, &field));
+    let shear = scaling
+        .balsara
+        .then(|| balsara_factors(&arr, &field, scaling.balsara_floor));
     solve_pairs(
         &arr,
         &field,

@@ -7,6 +7,7 @@ use super::characteristics;
 use super::reconstruction::Primitive;
 use super::riemann::{self, LagrangianState};
 use glam::DVec3;
+use std::ops::{Add, Mul, Sub};
 
 /// What a pair exchanges, for the orientation e = L → R.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,7 +87,9 @@ fn pair_mach(l: &Primitive, r: &Primitive, gamma: f64) -> f64 {
 pub struct JumpScale {
     /// Multiply by [`pair_mach`] (`Hydro.LowMachCorrection`).
     pub low_mach: bool,
-    /// A further factor in [0, 1], the pair's shear switch (1 = none).
+    /// A further factor in [0, 1], the pair's shear switch (1 = none). It also
+    /// scales the transverse-velocity jump that the characteristics turn into
+    /// B⊥*, the Alfvénic part of the pair's shear viscosity.
     pub shear: f64,
 }
 
@@ -98,12 +101,31 @@ impl JumpScale {
     };
 }
 
+/// a and b moved towards their mean so that b − a becomes z (b − a).
+#[inline(always)]
+fn scale_jump<T>(a: T, b: T, z: f64) -> (T, T)
+where
+    T: Copy + Add<Output = T> + Sub<Output = T> + Mul<f64, Output = T>,
+{
+    if z < 1.0 {
+        let mean = (a + b) * 0.5;
+        (mean + (a - mean) * z, mean + (b - mean) * z)
+    } else {
+        (a, b)
+    }
+}
+
 /// Solves the pair problem between reconstructed states `l` and `r`, e from L to R.
 /// With `scale.low_mach`, the normal velocities enter the longitudinal problem with
 /// their jump scaled by [`pair_mach`]: the interface pressure's dissipative part
 /// ρc Δv∥ becomes ~ρ |Δv| Δv∥, so slow shear and buoyant flows (KH, RT) are not
 /// damped at the sound speed while shocks (|Δv| ≳ c) are solved as before.
-/// `scale.shear` multiplies the jump further (the Balsara switch of the pair).
+/// `scale.shear` multiplies the jump further (the Balsara switch of the pair),
+/// and scales the transverse-velocity jump of the characteristics: B⊥* carries
+/// sgn(B∥)√(ρLρR)(v⊥R − v⊥L)/(√ρL + √ρR), so the traction −B∥B⊥* holds a shear
+/// viscosity ~ ρ|B∥|/√ρ Δv⊥. Across a KH sheet with B along the flow, a grid's
+/// faces parallel to the sheet have B∥ = 0 and no such term; SPH's oblique pairs
+/// have B∥ ≠ 0 and Δv⊥ ≠ 0 and damp the sheet more the stronger the field.
 #[inline]
 pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, scale: JumpScale) -> PairFlux {
     let bn_l = l.b.dot(e);
@@ -120,12 +142,8 @@ pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, scale: Jump
     } else {
         scale.shear
     };
-    let (vn_l, vn_r) = if z < 1.0 {
-        let mean = 0.5 * (vn_l + vn_r);
-        (mean + z * (vn_l - mean), mean + z * (vn_r - mean))
-    } else {
-        (vn_l, vn_r)
-    };
+    let (vn_l, vn_r) = scale_jump(vn_l, vn_r, z);
+    let (vt_l, vt_r) = scale_jump(vt_l, vt_r, scale.shear);
 
     let star = riemann::solve(
         &lagrangian_side(l, vn_l, bn, bt_l, gamma),
@@ -238,6 +256,30 @@ mod tests {
         assert!((ratio - 2.0 * dv / cs).abs() < 0.02 * ratio, "{ratio}");
         // Colliding at more than the sound speed: the same strong shock as before.
         assert_eq!(p_star(1.0, true), p_star(1.0, false));
+    }
+
+    #[test]
+    fn shear_switch_removes_the_alfvenic_shear_viscosity() {
+        // Oblique field, transverse velocities ±0.5: the characteristics add
+        // −B∥ sgn(B∥)√ρ Δv⊥/2 to the traction unless the shear factor is 0.
+        let e = DVec3::X;
+        let b = DVec3::new(0.4, 0.3, 0.0);
+        let l = state(1.0, 1.0, DVec3::new(0.0, -0.5, 0.0), b);
+        let r = state(1.0, 1.0, DVec3::new(0.0, 0.5, 0.0), b);
+        let still = state(1.0, 1.0, DVec3::ZERO, b);
+        let off = JumpScale {
+            low_mach: false,
+            shear: 0.0,
+        };
+        let at_rest = pair_flux(&still, &still, e, G, JumpScale::NONE).traction;
+        let sheared = pair_flux(&l, &r, e, G, JumpScale::NONE).traction;
+        let switched = pair_flux(&l, &r, e, G, off).traction;
+        let viscous = -0.4 * 0.5 * DVec3::Y;
+        assert!(
+            (sheared - at_rest - viscous).length() < 1e-14,
+            "{sheared:?}"
+        );
+        assert!((switched - at_rest).length() < 1e-14, "{switched:?}");
     }
 
     #[test]
