@@ -51,9 +51,8 @@ pub struct BorveSourceTerm(pub f64);
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct JumpScaling {
     pub low_mach: bool,
-    pub balsara: bool,
-    /// Lower bound of the Balsara factor (`Hydro.BalsaraFloor`).
-    pub balsara_floor: f64,
+    /// With the switch on: the lower bound of the factor (`Hydro.BalsaraFloor`).
+    pub balsara: Option<f64>,
 }
 
 #[derive(Clone, Copy, Default)]
@@ -96,7 +95,7 @@ pub fn compute_forces(
     let cf = fast_speeds(&arr, g);
     let shear = scaling
         .balsara
-        .then(|| balsara_factors(&arr, &field, scaling.balsara_floor));
+        .map(|floor| balsara_factors(&arr, &field, floor));
     solve_pairs(
         &arr,
         &field,

@@ -20,14 +20,11 @@ impl Plugin for GodunovSpmhdPlugin {
         let params = app.world().resource::<Params>();
         let xi = params.f64("Hydro", "FacSrcTermDivB");
         let low_mach = params.bool("Hydro", "LowMachCorrection");
-        let balsara = params.bool("Hydro", "BalsaraSwitch");
-        let balsara_floor = params.f64("Hydro", "BalsaraFloor");
+        let balsara = params
+            .bool("Hydro", "BalsaraSwitch")
+            .then(|| params.f64("Hydro", "BalsaraFloor"));
         app.insert_resource(force::BorveSourceTerm(xi))
-            .insert_resource(force::JumpScaling {
-                low_mach,
-                balsara,
-                balsara_floor,
-            })
+            .insert_resource(force::JumpScaling { low_mach, balsara })
             .init_resource::<gradients::PrimitiveField>()
             .init_resource::<force::PairFluxes>()
             .add_systems(Step, density::compute_density.in_set(StepSet::Density))
