@@ -68,7 +68,9 @@ type GatherData = (
 );
 
 /// Cells at least this many kernel supports of the largest h wide, so a
-/// typical search visits only the adjacent cells even after h grows a little.
+/// typical search visits only the adjacent cells even after h grows a little
+/// (measured, box3d: cells of 1/2 or 1/3 support, with the searches skipping
+/// the cells beyond their radius, are 6% and 22% slower).
 const CELL_MARGIN: f64 = 1.1;
 
 /// One particle's state as the gather query reads it.
@@ -148,7 +150,7 @@ pub fn gather_particles(
         v.clear();
         v.resize(n, DVec3::ZERO);
     }
-    a.pairs = PairList::default();
+    a.pairs.clear();
 }
 
 /// Builds the pair list (and its kernel gradients) from the solved smoothing lengths.
@@ -158,8 +160,8 @@ pub fn build_pair_list(
     domain: Res<Domain>,
 ) {
     let a = &mut *arr;
-    a.pairs = crate::with_kernel!(kernel.0, K => {
-        PairList::build(&a.grid, &a.pos, &a.h, &crate::kernels::KernelEval::<K>::new(domain.dim))
+    crate::with_kernel!(kernel.0, K => {
+        a.pairs.rebuild(&a.grid, &a.pos, &a.h, &crate::kernels::KernelEval::<K>::new(domain.dim))
     });
 }
 

@@ -152,6 +152,8 @@ impl CellGrid {
     ) {
         let c = self.cell_coord(x);
         let r2max = radius * radius;
+        // Cells whose box lies beyond the radius are skipped (with cells
+        // narrower than the radius, most corners of the cube of cells are).
         let mut range = [(0i64, 0i64); 3];
         for (a, ra) in range.iter_mut().enumerate() {
             if a >= self.dim {
@@ -166,10 +168,21 @@ impl CellGrid {
             };
         }
         for oz in range[2].0..=range[2].1 {
+            let gz = self.gap2(2, oz, x);
+            if gz >= r2max {
+                continue;
+            }
             let (cz, wz) = self.wrap_axis(2, oz);
             for oy in range[1].0..=range[1].1 {
+                let gzy = gz + self.gap2(1, oy, x);
+                if gzy >= r2max {
+                    continue;
+                }
                 let (cy, wy) = self.wrap_axis(1, oy);
                 for ox in range[0].0..=range[0].1 {
+                    if gzy + self.gap2(0, ox, x) >= r2max {
+                        continue;
+                    }
                     let (cx, wx) = self.wrap_axis(0, ox);
                     let code = Self::encode([wx, wy, wz]);
                     let shift = self.shift(code);
@@ -185,6 +198,17 @@ impl CellGrid {
                 }
             }
         }
+    }
+
+    /// Squared distance along axis a from x to the slab of (unwrapped) cell cc.
+    #[inline(always)]
+    fn gap2(&self, a: usize, cc: i64, x: DVec3) -> f64 {
+        if a >= self.dim {
+            return 0.0;
+        }
+        let lo = self.lo[a] + cc as f64 * self.width[a];
+        let d = (lo - x[a]).max(x[a] - (lo + self.width[a])).max(0.0);
+        d * d
     }
 
     #[inline(always)]

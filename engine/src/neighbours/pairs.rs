@@ -20,6 +20,16 @@ pub struct PairList {
     pub grad_j: Vec<f64>,
     /// Index of the same pair seen from the neighbour's side.
     pub reverse: Vec<u32>,
+    /// r_ij of every entry, and the search's per-chunk buffers: kept only
+    /// for their capacity between builds.
+    dist: Vec<f64>,
+    scratch: Vec<ChunkScratch>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct ChunkScratch {
+    counts: Vec<u32>,
+    entries: Vec<(u32, u16, f64)>,
 }
 
 /// Particles per parallel work item: big enough to amortise the per-chunk
@@ -48,10 +58,12 @@ impl PairList {
     /// sweep: each particle's neighbours are sorted by (index, image code), so
     /// taking i in increasing order, the entries of j's list that point back to
     /// i come next in j's list (all lower indices have been matched already).
-    fn find_reverse(&self) -> Vec<u32> {
+    fn find_reverse(&mut self) {
         let n = self.offsets.len() - 1;
         let mut cursor: Vec<u32> = self.offsets[..n].to_vec();
-        let mut reverse = vec![0u32; self.neighbours.len()];
+        let mut reverse = std::mem::take(&mut self.reverse);
+        reverse.clear();
+        reverse.resize(self.neighbours.len(), 0);
         for i in 0..n {
             let r = self.range(i);
             let mut k = r.start;
@@ -77,7 +89,7 @@ impl PairList {
                 k += group;
             }
         }
-        reverse
+        self.reverse = reverse;
     }
 
     /// Builds the list from sorted positions and smoothing lengths.
@@ -87,20 +99,46 @@ impl PairList {
         h: &[f64],
         kernel: &KernelEval<K>,
     ) -> PairList {
+        let mut list = PairList::default();
+        list.rebuild(grid, pos, h, kernel);
+        list
+    }
+
+    /// Empties the list, keeping its buffers.
+    pub fn clear(&mut self) {
+        self.offsets.clear();
+        self.neighbours.clear();
+        self.images.clear();
+        self.grad_i.clear();
+        self.grad_j.clear();
+        self.reverse.clear();
+    }
+
+    /// [`build`](Self::build) into this list, reusing its buffers: the lists
+    /// hold ~10⁷ entries in 3-D, and fresh allocations of that size cost a
+    /// page fault per 4 KiB every step (measured: 15% of a box3d step).
+    pub fn rebuild<K: Kernel>(
+        &mut self,
+        grid: &CellGrid,
+        pos: &[DVec3],
+        h: &[f64],
+        kernel: &KernelEval<K>,
+    ) {
         let radius = K::RADIUS;
         let n = pos.len();
         let h_max = h.iter().cloned().fold(0.0, f64::max);
+        let nchunks = n.div_ceil(CHUNK);
         // Per chunk: neighbour counts, then (j, image, r) of every entry, each
         // particle's entries sorted by (j, image) for the reverse search.
-        type Chunk = (Vec<u32>, Vec<(u32, u16, f64)>);
-        let chunks: Vec<Chunk> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|c| {
-                let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-                let mut counts = Vec::with_capacity(range.len());
-                let mut entries: Vec<(u32, u16, f64)> = Vec::new();
-                for i in range {
-                    let before = entries.len();
+        self.scratch.resize_with(nchunks, Default::default);
+        self.scratch[..nchunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, s)| {
+                s.counts.clear();
+                s.entries.clear();
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    let before = s.entries.len();
                     let hi = h[i];
                     grid.for_each_within(
                         pos,
@@ -110,68 +148,95 @@ impl PairList {
                             if j as usize == i && code == CellGrid::NO_SHIFT {
                                 return;
                             }
-                            let s = radius * hi.max(h[j as usize]);
-                            if r2 < s * s {
-                                entries.push((j, code, r2.sqrt()));
+                            let r = radius * hi.max(h[j as usize]);
+                            if r2 < r * r {
+                                s.entries.push((j, code, r2.sqrt()));
                             }
                         },
                     );
-                    entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
-                    counts.push((entries.len() - before) as u32);
+                    s.entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
+                    s.counts.push((s.entries.len() - before) as u32);
                 }
-                (counts, entries)
-            })
-            .collect();
-        let total: usize = chunks.iter().map(|c| c.1.len()).sum();
-        let mut list = PairList {
-            offsets: Vec::with_capacity(n + 1),
-            neighbours: Vec::with_capacity(total),
-            images: Vec::with_capacity(total),
-            grad_i: Vec::new(),
-            grad_j: Vec::new(),
-            reverse: Vec::new(),
-        };
-        let mut dist = Vec::with_capacity(total);
-        list.offsets.push(0);
+            });
+        let scratch = &self.scratch[..nchunks];
+        self.offsets.clear();
+        self.offsets.push(0);
         let mut acc = 0u32;
-        for (counts, entries) in chunks {
-            for c in counts {
-                acc += c;
-                list.offsets.push(acc);
-            }
-            for (j, code, r) in entries {
-                list.neighbours.push(j);
-                list.images.push(code);
-                dist.push(r);
-            }
+        for c in scratch.iter().flat_map(|s| &s.counts) {
+            acc += c;
+            self.offsets.push(acc);
         }
-        list.reverse = list.find_reverse();
-        // Kernel gradients once per pair, by its owner; the reverse entry takes
-        // the same two with i and j swapped (r_ij is the same bitwise from both sides).
-        let mut grads: Vec<(f64, f64)> = (0..n)
-            .into_par_iter()
-            .with_min_len(CHUNK)
-            .flat_map_iter(|i| {
-                let (list, dist) = (&list, &dist);
-                list.range(i).map(move |k| {
-                    let j = list.neighbours[k] as usize;
-                    if PairList::owns(i, j, list.images[k]) {
-                        (-kernel.dw_dr(dist[k], h[i]), -kernel.dw_dr(dist[k], h[j]))
-                    } else {
-                        (0.0, 0.0)
+        let total = acc as usize;
+        self.neighbours.resize(total, 0);
+        self.images.resize(total, 0);
+        self.dist.resize(total, 0.0);
+        {
+            let mut rest = (
+                &mut self.neighbours[..],
+                &mut self.images[..],
+                &mut self.dist[..],
+            );
+            let mut parts = Vec::with_capacity(nchunks);
+            for s in scratch {
+                let (nb, nr) = std::mem::take(&mut rest.0).split_at_mut(s.entries.len());
+                let (im, ir) = std::mem::take(&mut rest.1).split_at_mut(s.entries.len());
+                let (di, dr) = std::mem::take(&mut rest.2).split_at_mut(s.entries.len());
+                parts.push((s, nb, im, di));
+                rest = (nr, ir, dr);
+            }
+            parts.into_par_iter().for_each(|(s, nb, im, di)| {
+                for (k, &(j, code, r)) in s.entries.iter().enumerate() {
+                    nb[k] = j;
+                    im[k] = code;
+                    di[k] = r;
+                }
+            });
+        }
+        self.find_reverse();
+        self.fill_gradients(h, kernel);
+    }
+
+    /// Kernel gradients once per pair, by its owner; the reverse entry takes
+    /// the same two with i and j swapped (r_ij is the same bitwise from both sides).
+    fn fill_gradients<K: Kernel>(&mut self, h: &[f64], kernel: &KernelEval<K>) {
+        let n = self.offsets.len() - 1;
+        let total = self.neighbours.len();
+        self.grad_i.resize(total, 0.0);
+        self.grad_j.resize(total, 0.0);
+        {
+            let (offsets, neighbours, images, dist) =
+                (&self.offsets, &self.neighbours, &self.images, &self.dist);
+            let mut rest = (&mut self.grad_i[..], &mut self.grad_j[..]);
+            let mut parts = Vec::with_capacity(n.div_ceil(CHUNK));
+            for c in 0..n.div_ceil(CHUNK) {
+                let first = c * CHUNK;
+                let end = ((c + 1) * CHUNK).min(n);
+                let len = (offsets[end] - offsets[first]) as usize;
+                let (gi, ri) = std::mem::take(&mut rest.0).split_at_mut(len);
+                let (gj, rj) = std::mem::take(&mut rest.1).split_at_mut(len);
+                parts.push((first..end, gi, gj));
+                rest = (ri, rj);
+            }
+            parts.into_par_iter().for_each(|(particles, gi, gj)| {
+                let base = offsets[particles.start] as usize;
+                for i in particles {
+                    for k in offsets[i] as usize..offsets[i + 1] as usize {
+                        let j = neighbours[k] as usize;
+                        if PairList::owns(i, j, images[k]) {
+                            gi[k - base] = -kernel.dw_dr(dist[k], h[i]);
+                            gj[k - base] = -kernel.dw_dr(dist[k], h[j]);
+                        }
                     }
-                })
-            })
-            .collect();
+                }
+            });
+        }
         for i in 0..n {
-            for k in list.range(i) {
-                if !PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
-                    let (gi, gj) = grads[list.reverse[k] as usize];
-                    grads[k] = (gj, gi);
+            for k in self.range(i) {
+                if !PairList::owns(i, self.neighbours[k] as usize, self.images[k]) {
+                    let r = self.reverse[k] as usize;
+                    (self.grad_i[k], self.grad_j[k]) = (self.grad_j[r], self.grad_i[r]);
                 }
             }
         }
-        (list.grad_i, list.grad_j) = grads.into_iter().unzip();
-        list
     }
 }

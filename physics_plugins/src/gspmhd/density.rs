@@ -19,7 +19,7 @@ const TOLERANCE: f64 = 1e-10;
 const MAX_ITERATIONS: usize = 100;
 /// Neighbour candidates are collected this far beyond the current support so
 /// that h can grow a little without a new search.
-const SEARCH_MARGIN: f64 = 1.2;
+const SEARCH_MARGIN: f64 = 1.05;
 
 pub fn compute_density(
     mut arr: ResMut<ParticleArrays>,

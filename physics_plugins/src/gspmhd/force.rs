@@ -132,43 +132,16 @@ fn solve_pairs(
 ) {
     let n = a.len();
     let pairs = &a.pairs;
-    let chunks: Vec<Vec<PairFlux>> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut v = Vec::new();
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                let (qi, gi) = (&field.state[i], &field.grad[i]);
-                for k in pairs.range(i) {
-                    let j = pairs.neighbours[k] as usize;
-                    let code = pairs.images[k];
-                    if !PairList::owns(i, j, code) {
-                        continue;
-                    }
-                    let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));
-                    let e = dx * (-1.0 / dx.length());
-                    let half = dx * -0.5;
-                    let (qj, gj) = (&field.state[j], &field.grad[j]);
-                    let mid_i = reconstruct(qi, gi, qj, half);
-                    let mid_j = reconstruct(qj, gj, qi, -half);
-                    let scale = JumpScale {
-                        low_mach,
-                        shear: shear.map_or(1.0, |f| f[i].max(f[j])),
-                    };
-                    v.push(pair_flux(&mid_i, &mid_j, e, gamma, scale));
-                }
-            }
-            v
-        })
-        .collect();
-    out.flux.clear();
-    for c in chunks {
-        out.flux.extend_from_slice(&c);
-    }
-    // Owned entries are numbered in entry order; the others point to their reverse.
+    // Owned entries are numbered in entry order; the others point to their
+    // reverse. `first[c]`: the first owned slot of chunk c.
     out.slot.clear();
     out.slot.resize(pairs.total_pairs(), 0);
+    let mut first = Vec::with_capacity(n.div_ceil(CHUNK) + 1);
     let mut next = 0u32;
     for i in 0..n {
+        if i % CHUNK == 0 {
+            first.push(next as usize);
+        }
         for k in pairs.range(i) {
             if PairList::owns(i, pairs.neighbours[k] as usize, pairs.images[k]) {
                 out.slot[k] = next;
@@ -176,6 +149,7 @@ fn solve_pairs(
             }
         }
     }
+    first.push(next as usize);
     for i in 0..n {
         for k in pairs.range(i) {
             if !PairList::owns(i, pairs.neighbours[k] as usize, pairs.images[k]) {
@@ -183,6 +157,41 @@ fn solve_pairs(
             }
         }
     }
+    // The flux buffer is reused between steps (it holds ~10⁷ pairs in 3-D);
+    // each chunk writes its own slice of it.
+    out.flux.resize(next as usize, PairFlux::ZERO);
+    let mut rest = &mut out.flux[..];
+    let mut parts = Vec::with_capacity(first.len());
+    for (c, w) in first.windows(2).enumerate() {
+        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(w[1] - w[0]);
+        parts.push((c, mine));
+        rest = tail;
+    }
+    parts.into_par_iter().for_each(|(c, mine)| {
+        let mut fluxes = mine.iter_mut();
+        for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+            let (qi, gi) = (&field.state[i], &field.grad[i]);
+            for k in pairs.range(i) {
+                let j = pairs.neighbours[k] as usize;
+                let code = pairs.images[k];
+                if !PairList::owns(i, j, code) {
+                    continue;
+                }
+                let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));
+                let e = dx * (-1.0 / dx.length());
+                let half = dx * -0.5;
+                let (qj, gj) = (&field.state[j], &field.grad[j]);
+                let mid_i = reconstruct(qi, gi, qj, half);
+                let mid_j = reconstruct(qj, gj, qi, -half);
+                let scale = JumpScale {
+                    low_mach,
+                    shear: shear.map_or(1.0, |f| f[i].max(f[j])),
+                };
+                *fluxes.next().expect("one slot per owned pair") =
+                    pair_flux(&mid_i, &mid_j, e, gamma, scale);
+            }
+        }
+    });
 }
 
 #[inline]

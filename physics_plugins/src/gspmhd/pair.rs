@@ -21,6 +21,14 @@ pub struct PairFlux {
     pub bn_jump: f64,
 }
 
+impl PairFlux {
+    pub const ZERO: PairFlux = PairFlux {
+        traction: DVec3::ZERO,
+        upwind: DVec3::ZERO,
+        bn_jump: 0.0,
+    };
+}
+
 /// Fast magnetosonic speed along a direction with normal field `bn`:
 /// c_f² = ½[a² + b² + √((a² + b²)² − 4a² bn²/ρ)], a² = γP/ρ, b² = B²/ρ.
 #[inline(always)]
