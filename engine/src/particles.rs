@@ -67,11 +67,11 @@ type GatherData = (
     Has<Frozen>,
 );
 
-/// Cells at least this many kernel supports of the largest h wide, so a
-/// typical search visits only the adjacent cells even after h grows a little
-/// (measured, box3d: cells of 1/2 or 1/3 support, with the searches skipping
-/// the cells beyond their radius, are 6% and 22% slower).
-const CELL_MARGIN: f64 = 1.1;
+/// Cell width in kernel supports of the largest h: about two cells per
+/// support, so a search skips the cells beyond its radius (measured, box3d
+/// and alfven2d: 0.3–2.5% faster than one cell of 1.1 supports; 1/3 support
+/// is slower, the per-row overhead wins).
+const CELL_MARGIN: f64 = 0.55;
 
 /// One particle's state as the gather query reads it.
 struct Row {

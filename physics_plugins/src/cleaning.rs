@@ -121,7 +121,7 @@ fn cleaning_rates(
         let j = a.pairs.neighbours[kk] as usize;
         let dx = image_dx(xi, a.pos[j], a.grid.shift(a.pairs.images[kk]));
         let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
-        let e = dx * (-1.0 / dx.length());
+        let e = dx * -a.pairs.inv_r[kk];
         // Volume-weighted as in the force: m_i a_i and (m_j²/m_i) a_j.
         let mi = a.mass[i];
         divb += mi * (a.b[j] - bi).dot(e) * wi;
@@ -129,7 +129,7 @@ fn cleaning_rates(
         let ci = mi * wi * fac_i;
         let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         // Interface ψ*: the symmetric ψ part and the jump term −(c_h/2)[B·e].
-        let jump = 0.5 * c_h * fluxes.of_entry(kk).bn_jump * (ci + cj);
+        let jump = 0.5 * c_h * fluxes.of_entry(&a.pairs, kk).bn_jump * (ci + cj);
         grad_psi_sym += (psii * ci + a.psi[j] * cj - jump) * e;
     }
     let norm = 1.0 / (a.omega[i] * rhoi);

@@ -179,15 +179,20 @@ impl CellGrid {
                     continue;
                 }
                 let (cy, wy) = self.wrap_axis(1, oy);
-                for ox in range[0].0..=range[0].1 {
-                    if gzy + self.gap2(0, ox, x) >= r2max {
-                        continue;
-                    }
+                // The cells of this row within reach form one interval of x
+                // offsets; its particles are contiguous in memory except where
+                // the interval wraps (a new image, a new run).
+                let (ox_lo, ox_hi) = self.x_interval(x, (r2max - gzy).sqrt(), range[0]);
+                let row = self.cell_index([0, cy, cz]);
+                let mut ox = ox_lo;
+                while ox <= ox_hi {
                     let (cx, wx) = self.wrap_axis(0, ox);
+                    let run_end = ox_hi.min(ox + (self.nc[0] - 1 - cx));
                     let code = Self::encode([wx, wy, wz]);
                     let shift = self.shift(code);
-                    let cell = self.cell_index([cx, cy, cz]);
-                    let (s, e) = (self.cell_start[cell], self.cell_start[cell + 1]);
+                    let first = row + cx as usize;
+                    let last = first + (run_end - ox) as usize;
+                    let (s, e) = (self.cell_start[first], self.cell_start[last + 1]);
                     for j in s..e {
                         let dx = image_dx(x, pos[j as usize], shift);
                         let r2 = dx.length_squared();
@@ -195,19 +200,50 @@ impl CellGrid {
                             f(j, code, dx, r2);
                         }
                     }
+                    ox = run_end + 1;
                 }
             }
         }
     }
 
+    /// The (unwrapped) x offsets of the cells within `reach` of x along x,
+    /// inside `range`. The reach is widened by a relative 1e-12 so that rounding
+    /// never drops a cell holding a neighbour (an extra cell costs only checks);
+    /// on a non-periodic axis the cells are clamped as the particles are.
+    #[inline(always)]
+    fn x_interval(&self, x: DVec3, reach: f64, range: (i64, i64)) -> (i64, i64) {
+        let d = reach * (1.0 + 1e-12);
+        let cell = |v: f64| {
+            let c = ((v - self.lo.x) / self.width.x).floor() as i64;
+            if self.periodic[0] {
+                c
+            } else {
+                c.clamp(0, self.nc[0] - 1)
+            }
+        };
+        (cell(x.x - d).max(range.0), cell(x.x + d).min(range.1))
+    }
+
     /// Squared distance along axis a from x to the slab of (unwrapped) cell cc.
+    /// On a non-periodic axis the first and last cells reach to infinity: they
+    /// also hold the particles beyond the box (e.g. wall layers), clamped in.
     #[inline(always)]
     fn gap2(&self, a: usize, cc: i64, x: DVec3) -> f64 {
         if a >= self.dim {
             return 0.0;
         }
-        let lo = self.lo[a] + cc as f64 * self.width[a];
-        let d = (lo - x[a]).max(x[a] - (lo + self.width[a])).max(0.0);
+        let open = !self.periodic[a];
+        let lo = if open && cc == 0 {
+            f64::NEG_INFINITY
+        } else {
+            self.lo[a] + cc as f64 * self.width[a]
+        };
+        let hi = if open && cc == self.nc[a] - 1 {
+            f64::INFINITY
+        } else {
+            self.lo[a] + (cc + 1) as f64 * self.width[a]
+        };
+        let d = (lo - x[a]).max(x[a] - hi).max(0.0);
         d * d
     }
 

@@ -20,10 +20,21 @@ pub struct PairList {
     pub grad_j: Vec<f64>,
     /// Index of the same pair seen from the neighbour's side.
     pub reverse: Vec<u32>,
+    /// 1/|x_i − x_j| of every entry, the same bitwise from both sides: the
+    /// pair loops need the unit vector e_ij and would otherwise each pay a
+    /// square root and a division per entry.
+    pub inv_r: Vec<f64>,
+    /// The pair of every entry, numbered 0.. in the order of the owners'
+    /// entries ([`owns`](Self::owns)); both entries of a pair have the same.
+    pub pair_of: Vec<u32>,
+    /// Pairs owned by particles 0..i: `owned_offsets[i]..owned_offsets[i+1]`
+    /// are the numbers of particle i's own pairs.
+    pub owned_offsets: Vec<u32>,
     /// r_ij of every entry, and the search's per-chunk buffers: kept only
     /// for their capacity between builds.
     dist: Vec<f64>,
     scratch: Vec<ChunkScratch>,
+    owned_pair: Vec<u32>,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -92,6 +103,78 @@ impl PairList {
         self.reverse = reverse;
     }
 
+    /// `pair_of` and `owned_offsets`: owners number their pairs in entry
+    /// order (parallel per chunk), the other entry of each pair copies it.
+    fn number_pairs(&mut self) {
+        let n = self.offsets.len() - 1;
+        let owned: Vec<u32> = (0..n)
+            .into_par_iter()
+            .with_min_len(CHUNK)
+            .map(|i| {
+                self.range(i)
+                    .filter(|&k| PairList::owns(i, self.neighbours[k] as usize, self.images[k]))
+                    .count() as u32
+            })
+            .collect();
+        self.owned_offsets.clear();
+        self.owned_offsets.push(0);
+        let mut acc = 0u32;
+        for c in owned {
+            acc += c;
+            self.owned_offsets.push(acc);
+        }
+        let total = self.neighbours.len();
+        let mut owned_pair = std::mem::take(&mut self.owned_pair);
+        owned_pair.resize(total, 0);
+        let parts = self.chunk_slices(&mut owned_pair);
+        let list = &*self;
+        parts.into_par_iter().enumerate().for_each(|(c, mine)| {
+            let base = list.offsets[c * CHUNK] as usize;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                let mut next = list.owned_offsets[i];
+                for k in list.range(i) {
+                    if PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
+                        mine[k - base] = next;
+                        next += 1;
+                    }
+                }
+            }
+        });
+        let mut pair_of = std::mem::take(&mut self.pair_of);
+        pair_of.resize(total, 0);
+        let parts = self.chunk_slices(&mut pair_of);
+        let list = &*self;
+        parts.into_par_iter().enumerate().for_each(|(c, mine)| {
+            let base = list.offsets[c * CHUNK] as usize;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                for k in list.range(i) {
+                    mine[k - base] =
+                        if PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
+                            owned_pair[k]
+                        } else {
+                            owned_pair[list.reverse[k] as usize]
+                        };
+                }
+            }
+        });
+        (self.pair_of, self.owned_pair) = (pair_of, owned_pair);
+    }
+
+    /// `v` (one value per entry) cut into the entries of each chunk of
+    /// `CHUNK` particles, for parallel loops that write per entry.
+    fn chunk_slices<'a, T>(&self, v: &'a mut [T]) -> Vec<&'a mut [T]> {
+        let n = self.offsets.len() - 1;
+        let mut rest = v;
+        let mut parts = Vec::with_capacity(n.div_ceil(CHUNK));
+        for c in 0..n.div_ceil(CHUNK) {
+            let len = (self.offsets[((c + 1) * CHUNK).min(n)] - self.offsets[c * CHUNK]) as usize;
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            parts.push(mine);
+            rest = tail;
+        }
+        parts
+    }
+
     /// Builds the list from sorted positions and smoothing lengths.
     pub fn build<K: Kernel>(
         grid: &CellGrid,
@@ -112,6 +195,14 @@ impl PairList {
         self.grad_i.clear();
         self.grad_j.clear();
         self.reverse.clear();
+        self.inv_r.clear();
+        self.pair_of.clear();
+        self.owned_offsets.clear();
+    }
+
+    /// Number of distinct pairs (each seen by two entries).
+    pub fn pair_count(&self) -> usize {
+        self.owned_offsets.last().map_or(0, |&c| c as usize)
     }
 
     /// [`build`](Self::build) into this list, reusing its buffers: the lists
@@ -170,73 +261,66 @@ impl PairList {
         self.neighbours.resize(total, 0);
         self.images.resize(total, 0);
         self.dist.resize(total, 0.0);
+        self.inv_r.resize(total, 0.0);
         {
             let mut rest = (
                 &mut self.neighbours[..],
                 &mut self.images[..],
                 &mut self.dist[..],
+                &mut self.inv_r[..],
             );
             let mut parts = Vec::with_capacity(nchunks);
             for s in scratch {
-                let (nb, nr) = std::mem::take(&mut rest.0).split_at_mut(s.entries.len());
-                let (im, ir) = std::mem::take(&mut rest.1).split_at_mut(s.entries.len());
-                let (di, dr) = std::mem::take(&mut rest.2).split_at_mut(s.entries.len());
-                parts.push((s, nb, im, di));
-                rest = (nr, ir, dr);
+                let len = s.entries.len();
+                let (nb, nr) = std::mem::take(&mut rest.0).split_at_mut(len);
+                let (im, ir) = std::mem::take(&mut rest.1).split_at_mut(len);
+                let (di, dr) = std::mem::take(&mut rest.2).split_at_mut(len);
+                let (iv, vr) = std::mem::take(&mut rest.3).split_at_mut(len);
+                parts.push((s, nb, im, di, iv));
+                rest = (nr, ir, dr, vr);
             }
-            parts.into_par_iter().for_each(|(s, nb, im, di)| {
+            parts.into_par_iter().for_each(|(s, nb, im, di, iv)| {
                 for (k, &(j, code, r)) in s.entries.iter().enumerate() {
                     nb[k] = j;
                     im[k] = code;
                     di[k] = r;
+                    iv[k] = 1.0 / r;
                 }
             });
         }
         self.find_reverse();
+        self.number_pairs();
         self.fill_gradients(h, kernel);
     }
 
-    /// Kernel gradients once per pair, by its owner; the reverse entry takes
-    /// the same two with i and j swapped (r_ij is the same bitwise from both sides).
+    /// Kernel gradients of every entry: |∂W/∂r|(r_ij, h_i) and (r_ij, h_j). Both
+    /// sides of a pair get the same two values swapped, bitwise (r_ij is the
+    /// same from both sides), without a sequential copy between them.
     fn fill_gradients<K: Kernel>(&mut self, h: &[f64], kernel: &KernelEval<K>) {
         let n = self.offsets.len() - 1;
         let total = self.neighbours.len();
-        self.grad_i.resize(total, 0.0);
-        self.grad_j.resize(total, 0.0);
-        {
-            let (offsets, neighbours, images, dist) =
-                (&self.offsets, &self.neighbours, &self.images, &self.dist);
-            let mut rest = (&mut self.grad_i[..], &mut self.grad_j[..]);
-            let mut parts = Vec::with_capacity(n.div_ceil(CHUNK));
-            for c in 0..n.div_ceil(CHUNK) {
-                let first = c * CHUNK;
-                let end = ((c + 1) * CHUNK).min(n);
-                let len = (offsets[end] - offsets[first]) as usize;
-                let (gi, ri) = std::mem::take(&mut rest.0).split_at_mut(len);
-                let (gj, rj) = std::mem::take(&mut rest.1).split_at_mut(len);
-                parts.push((first..end, gi, gj));
-                rest = (ri, rj);
-            }
-            parts.into_par_iter().for_each(|(particles, gi, gj)| {
-                let base = offsets[particles.start] as usize;
-                for i in particles {
-                    for k in offsets[i] as usize..offsets[i + 1] as usize {
-                        let j = neighbours[k] as usize;
-                        if PairList::owns(i, j, images[k]) {
-                            gi[k - base] = -kernel.dw_dr(dist[k], h[i]);
-                            gj[k - base] = -kernel.dw_dr(dist[k], h[j]);
-                        }
-                    }
-                }
-            });
-        }
-        for i in 0..n {
-            for k in self.range(i) {
-                if !PairList::owns(i, self.neighbours[k] as usize, self.images[k]) {
-                    let r = self.reverse[k] as usize;
-                    (self.grad_i[k], self.grad_j[k]) = (self.grad_j[r], self.grad_i[r]);
+        let (mut grad_i, mut grad_j) = (
+            std::mem::take(&mut self.grad_i),
+            std::mem::take(&mut self.grad_j),
+        );
+        grad_i.resize(total, 0.0);
+        grad_j.resize(total, 0.0);
+        let parts: Vec<_> = self
+            .chunk_slices(&mut grad_i)
+            .into_iter()
+            .zip(self.chunk_slices(&mut grad_j))
+            .collect();
+        let list = &*self;
+        parts.into_par_iter().enumerate().for_each(|(c, (gi, gj))| {
+            let base = list.offsets[c * CHUNK] as usize;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                for k in list.range(i) {
+                    let j = list.neighbours[k] as usize;
+                    gi[k - base] = -kernel.dw_dr(list.dist[k], h[i]);
+                    gj[k - base] = -kernel.dw_dr(list.dist[k], h[j]);
                 }
             }
-        }
+        });
+        (self.grad_i, self.grad_j) = (grad_i, grad_j);
     }
 }

@@ -48,6 +48,41 @@ fn pseudo_random_positions(domain: &Domain, n: usize) -> Vec<DVec3> {
 }
 
 #[test]
+fn grid_search_finds_particles_beyond_a_wall() {
+    // Wall layers lie outside the box on a non-periodic axis; the grid clamps
+    // them into the edge cells, and a search must still find them.
+    let domain = Domain {
+        periodic: [true, false, false],
+        ..Domain::periodic_box(2, DVec3::ZERO, DVec3::new(0.25, 1.0, 0.0))
+    };
+    let mut pos = pseudo_random_positions(&domain, 200);
+    for i in 0..40 {
+        let x = 0.25 * (i as f64 + 0.5) / 40.0;
+        pos.push(DVec3::new(x, -0.01 - 0.02 * (i % 4) as f64, 0.0));
+        pos.push(DVec3::new(x, 1.01 + 0.02 * (i % 4) as f64, 0.0));
+    }
+    for cell in [0.02, 0.05, 0.1] {
+        let (grid, perm) = CellGrid::build(&domain, &pos, cell);
+        let sorted: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+        for &x in &pos {
+            for radius in [0.03, 0.08] {
+                let mut found = Vec::new();
+                grid.for_each_within(&sorted, x, radius, |j, code, _, _| {
+                    let w = (grid.shift(code).x / 0.25).round() as i64;
+                    found.push((perm[j as usize] as usize, [w, 0, 0]));
+                });
+                found.sort();
+                assert_eq!(
+                    found,
+                    brute(&domain, &pos, x, radius),
+                    "x {x}, radius {radius}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn grid_search_matches_brute_force_with_images() {
     for (domain, radii) in [
         (

@@ -64,18 +64,17 @@ struct Rates {
 }
 
 /// Interface fluxes of every pair, solved once by the pair's owner
-/// ([`PairList::owns`]); `slot[k]` is where entry k's pair is stored.
+/// ([`PairList::owns`]), indexed by [`PairList::pair_of`].
 #[derive(Resource, Default)]
 pub struct PairFluxes {
     flux: Vec<PairFlux>,
-    slot: Vec<u32>,
 }
 
 impl PairFluxes {
     /// The fluxes of pair-list entry `k`, in the orientation of its owner.
     #[inline(always)]
-    pub fn of_entry(&self, k: usize) -> &PairFlux {
-        &self.flux[self.slot[k] as usize]
+    pub fn of_entry(&self, pairs: &PairList, k: usize) -> &PairFlux {
+        &self.flux[pairs.pair_of[k] as usize]
     }
 }
 
@@ -132,38 +131,15 @@ fn solve_pairs(
 ) {
     let n = a.len();
     let pairs = &a.pairs;
-    // Owned entries are numbered in entry order; the others point to their
-    // reverse. `first[c]`: the first owned slot of chunk c.
-    out.slot.clear();
-    out.slot.resize(pairs.total_pairs(), 0);
-    let mut first = Vec::with_capacity(n.div_ceil(CHUNK) + 1);
-    let mut next = 0u32;
-    for i in 0..n {
-        if i % CHUNK == 0 {
-            first.push(next as usize);
-        }
-        for k in pairs.range(i) {
-            if PairList::owns(i, pairs.neighbours[k] as usize, pairs.images[k]) {
-                out.slot[k] = next;
-                next += 1;
-            }
-        }
-    }
-    first.push(next as usize);
-    for i in 0..n {
-        for k in pairs.range(i) {
-            if !PairList::owns(i, pairs.neighbours[k] as usize, pairs.images[k]) {
-                out.slot[k] = out.slot[pairs.reverse[k] as usize];
-            }
-        }
-    }
     // The flux buffer is reused between steps (it holds ~10⁷ pairs in 3-D);
-    // each chunk writes its own slice of it.
-    out.flux.resize(next as usize, PairFlux::ZERO);
+    // each chunk of particles writes the slice of the pairs it owns.
+    out.flux.resize(pairs.pair_count(), PairFlux::ZERO);
     let mut rest = &mut out.flux[..];
-    let mut parts = Vec::with_capacity(first.len());
-    for (c, w) in first.windows(2).enumerate() {
-        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(w[1] - w[0]);
+    let mut parts = Vec::with_capacity(n.div_ceil(CHUNK));
+    for c in 0..n.div_ceil(CHUNK) {
+        let own = &pairs.owned_offsets;
+        let len = (own[((c + 1) * CHUNK).min(n)] - own[c * CHUNK]) as usize;
+        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
         parts.push((c, mine));
         rest = tail;
     }
@@ -178,7 +154,7 @@ fn solve_pairs(
                     continue;
                 }
                 let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));
-                let e = dx * (-1.0 / dx.length());
+                let e = dx * -pairs.inv_r[k];
                 let half = dx * -0.5;
                 let (qj, gj) = (&field.state[j], &field.grad[j]);
                 let mid_i = reconstruct(qi, gi, qj, half);
@@ -222,8 +198,8 @@ fn particle_rates(
             continue;
         }
         let dx = image_dx(xi, a.pos[j], a.grid.shift(code));
-        let e = dx * (-1.0 / dx.length());
-        let flux = fluxes.of_entry(kk);
+        let e = dx * -a.pairs.inv_r[kk];
+        let flux = fluxes.of_entry(&a.pairs, kk);
         let traction = if PairList::owns(i, j, code) {
             flux.traction
         } else {

@@ -55,7 +55,7 @@ fn gradient_of(
             continue;
         }
         // ∇_iW(h_i) = (x_i − x_j)/r ∂W/∂r, with ∂W/∂r = −dw.
-        let grad_w = dx * (-dw / dx.length());
+        let grad_w = dx * (-dw * arr.pairs.inv_r[kk]);
         let vj = arr.mass[j] / arr.rho[j];
         let wv = vj * grad_w;
         // Outer product ∇W ⊗ (x_j − x_i): columns are ∇W scaled by −dx components.

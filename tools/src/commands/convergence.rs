@@ -1,9 +1,12 @@
 //! `engine convergence --problem mhd_alfven --n 16,32,64,128`: runs a resolution
 //! series and tabulates the error against the exact solution, the observed
-//! order between successive resolutions, and the cost.
+//! order between successive resolutions, and the cost; writes the table
+//! (`convergence.csv`) and the error against CPU seconds (`cost_error.png`),
+//! with a grid code's errors on the same axes where a table is given.
 
 use crate::Failure;
 use crate::cli::with_threads;
+use crate::commands::cost_error;
 use crate::commands::run::{find_problem, resolve_params};
 use crate::progress::Bar;
 use clap::Args;
@@ -35,6 +38,14 @@ pub struct ConvergenceArgs {
     /// Replace recordings left by an earlier series in the same folder.
     #[arg(long)]
     pub overwrite: bool,
+    /// A grid code's error table to draw beside ours (Athena++'s CPAW table;
+    /// used for mhd_alfven only; skipped with a note if the file is missing).
+    #[arg(
+        long,
+        value_name = "FILE",
+        default_value = "../shared/reference/athena/cpaw/cpaw_errors.txt"
+    )]
+    pub reference: PathBuf,
 }
 
 /// One row of the table.
@@ -153,5 +164,24 @@ pub fn run(a: &ConvergenceArgs) -> Result<(), Failure> {
     std::fs::write(&csv, text)
         .map_err(|e| Failure::run(format!("cannot write {}: {e}", csv.display())))?;
     println!("# table written to {}", csv.display());
+    let mut series = vec![cost_error::Series {
+        label: format!("this engine ({})", a.problem),
+        points: rows.iter().map(|r| (r.cpu_seconds, r.error, r.n)).collect(),
+    }];
+    if a.problem == "mhd_alfven" {
+        match cost_error::read_athena_cpaw(&a.reference) {
+            Ok(reference) => series.extend(reference),
+            Err(e) => println!("# no grid-code line ({e}); give --reference FILE"),
+        }
+    }
+    let png = out.join("cost_error.png");
+    cost_error::draw(
+        &png,
+        &format!("{}: error against CPU seconds", a.problem),
+        key,
+        &series,
+    )
+    .map_err(Failure::run)?;
+    println!("# error against CPU seconds: {}", png.display());
     Ok(())
 }

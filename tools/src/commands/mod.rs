@@ -1,5 +1,6 @@
 pub mod bench;
 pub mod convergence;
+pub mod cost_error;
 pub mod export;
 pub mod growth;
 pub mod replay;
