@@ -54,7 +54,7 @@ impl PairList {
     }
 
     pub fn total_pairs(&self) -> usize {
-        self.neighbours.len()
+        self.offsets.last().map_or(0, |&c| c as usize)
     }
 
     /// Whether particle i owns the pair of entry (i → j, image `code`): the
@@ -73,7 +73,6 @@ impl PairList {
         let n = self.offsets.len() - 1;
         let mut cursor: Vec<u32> = self.offsets[..n].to_vec();
         let mut reverse = std::mem::take(&mut self.reverse);
-        reverse.clear();
         reverse.resize(self.neighbours.len(), 0);
         for i in 0..n {
             let r = self.range(i);
@@ -187,16 +186,14 @@ impl PairList {
         list
     }
 
-    /// Empties the list, keeping its buffers.
+    /// Marks the list stale (the particles were re-sorted), keeping its buffers.
+    ///
+    /// Only the offsets are emptied (so no particle has entries and any use
+    /// before the next rebuild fails loudly); the per-entry buffers keep their
+    /// length, so that the rebuild overwrites them instead of zeroing them
+    /// first (~1 GB of memset per box3d step).
     pub fn clear(&mut self) {
         self.offsets.clear();
-        self.neighbours.clear();
-        self.images.clear();
-        self.grad_i.clear();
-        self.grad_j.clear();
-        self.reverse.clear();
-        self.inv_r.clear();
-        self.pair_of.clear();
         self.owned_offsets.clear();
     }
 

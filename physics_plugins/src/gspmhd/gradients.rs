@@ -31,11 +31,12 @@ pub fn compute_gradients(
         b: arr.b[i],
     }));
     let state = &field.state;
-    field.grad = (0..arr.len())
+    // Into the existing buffer: no fresh 50 MB allocation (page faults) per 3-D step.
+    (0..arr.len())
         .into_par_iter()
         .with_min_len(64)
         .map(|i| gradient_of(&arr, state, i, domain.dim))
-        .collect();
+        .collect_into_vec(&mut field.grad);
 }
 
 fn gradient_of(
