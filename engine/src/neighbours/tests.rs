@@ -146,6 +146,15 @@ fn pair_list_is_symmetric() {
         &sh,
         &crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2),
     );
+    assert_eq!(2 * list.pair_count(), list.total_pairs());
+    let mut seen = vec![0u32; list.pair_count()];
+    for k in 0..list.total_pairs() {
+        seen[list.pair_of[k] as usize] += 1;
+    }
+    assert!(
+        seen.iter().all(|&c| c == 2),
+        "every pair has exactly two entries"
+    );
     for i in 0..sp.len() {
         for k in list.range(i) {
             let j = list.neighbours[k] as usize;
@@ -167,6 +176,47 @@ fn pair_list_is_symmetric() {
             assert_eq!(list.grad_j[k], -kern.dw_dr(r, sh[j]));
             let dx = image_dx(sp[i], sp[j], grid.shift(list.images[k]));
             assert!(dx.length() < 2.0 * sh[i].max(sh[j]));
+            assert_eq!(list.inv_r[k], 1.0 / r);
+            assert_eq!(list.inv_r[kk], list.inv_r[k]);
+            // Both entries name the same pair, and it is one of its owner's.
+            assert_eq!(list.pair_of[k], list.pair_of[kk]);
+            let owner = if PairList::owns(i, j, list.images[k]) {
+                i
+            } else {
+                j
+            };
+            let own = list.owned_offsets[owner]..list.owned_offsets[owner + 1];
+            assert!(own.contains(&list.pair_of[k]));
         }
     }
+}
+
+#[test]
+fn rebuilding_a_used_list_equals_a_fresh_build() {
+    // The rebuild overwrites stale buffers instead of zeroing them: a list that
+    // held more entries before must not keep any of them.
+    let domain = Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE);
+    let pos = pseudo_random_positions(&domain, 300);
+    let (grid, perm) = CellGrid::build(&domain, &pos, 0.1);
+    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+    let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2);
+    let wide = vec![0.06; sp.len()];
+    let narrow: Vec<f64> = (0..sp.len())
+        .map(|i| 0.02 + 0.01 * (i % 3) as f64)
+        .collect();
+    let mut used = PairList::build(&grid, &sp, &wide, &kern);
+    used.clear();
+    assert_eq!(used.total_pairs(), 0);
+    used.rebuild(&grid, &sp, &narrow, &kern);
+    let fresh = PairList::build(&grid, &sp, &narrow, &kern);
+    assert!(fresh.total_pairs() < PairList::build(&grid, &sp, &wide, &kern).total_pairs());
+    assert_eq!(used.offsets, fresh.offsets);
+    assert_eq!(used.neighbours, fresh.neighbours);
+    assert_eq!(used.images, fresh.images);
+    assert_eq!(used.grad_i, fresh.grad_i);
+    assert_eq!(used.grad_j, fresh.grad_j);
+    assert_eq!(used.reverse, fresh.reverse);
+    assert_eq!(used.inv_r, fresh.inv_r);
+    assert_eq!(used.pair_of, fresh.pair_of);
+    assert_eq!(used.owned_offsets, fresh.owned_offsets);
 }
