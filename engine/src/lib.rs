@@ -34,7 +34,7 @@ pub mod prelude {
     pub use crate::restart::{RestartValues, RestoreFrom};
     pub use crate::run::{Output, Progress, RunError, RunSummary, SetupError, Silent, Simulation};
     pub use crate::schedule::{Finalize, Measure, Setup, SetupSet, Step, StepSet};
-    pub use crate::time::{SimClock, TimestepLimit, WorkCounters};
+    pub use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
     pub use crate::with_kernel;
     pub use bevy_app::{App, Plugin};
     pub use bevy_ecs::prelude::*;

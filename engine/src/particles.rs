@@ -38,6 +38,11 @@ pub struct ParticleArrays {
     pub vsig: Vec<f64>,
     /// Boundary particles ([`Frozen`]): neighbours only.
     pub frozen: Vec<bool>,
+    /// Whether this evaluation computed the particle's rates (all, unless an
+    /// integrator with individual time steps evaluates only its active
+    /// particles): `Scatter` writes rates and ∇·B back only for these, the others
+    /// keep those of their last evaluation.
+    pub rated: Vec<bool>,
     pub grid: CellGrid,
     pub pairs: PairList,
     /// sorted index of ECS query row r at the last gather.
@@ -129,6 +134,8 @@ pub fn gather_particles(
     fill(&mut a.psi, &perm, &rows, |r| r.psi);
     fill(&mut a.h, &perm, &rows, |r| r.h);
     fill(&mut a.frozen, &perm, &rows, |r| r.frozen);
+    a.rated.clear();
+    a.rated.resize(n, true);
     a.sorted_of_row.resize(n, 0);
     for (s, &r) in perm.iter().enumerate() {
         a.sorted_of_row[r as usize] = s as u32;
@@ -191,13 +198,17 @@ type ScatterRow<'a> = (
     Mut<'a, DivergenceB>,
 );
 
-/// Writes the rate evaluation's results back into the components.
+/// Writes the rate evaluation's results back into the components (the rates
+/// only of the particles it [`rated`](ParticleArrays::rated)).
 pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
     let write = |s: usize, mut row: ScatterRow| {
         row.1.0 = arr.h[s];
         row.2.0 = arr.rho[s];
         row.3.0 = arr.pressure[s];
         row.4.0 = arr.sound_speed[s];
+        if !arr.rated[s] {
+            return;
+        }
         row.5.0 = arr.acc[s];
         row.6.0 = arr.dudt[s];
         row.7.0 = arr.dbdt[s];

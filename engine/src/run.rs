@@ -11,7 +11,7 @@ use crate::recording::{EnergyLog, Recording, collect_snapshot};
 use crate::relaxation::relax_positions;
 use crate::restart::{RestartValues, RestoreFrom, RunState};
 use crate::schedule::{Finalize, Measure, Setup, Step};
-use crate::time::{SimClock, TimestepLimit, WorkCounters};
+use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugins};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
@@ -231,10 +231,18 @@ impl Simulation {
         if let Output::Files { overwrite: false } = output {
             OutputFiles::refuse_overwrite(&params)?;
         }
-        self.initialise()?;
         let t_end = params.f64("Time", "TEnd");
         let n_out = params.usize("IO", "OutputFileNumber");
         let every_steps = params.usize("IO", "dNstepOutput");
+        let t_out = |k: usize| t_end * k as f64 / n_out as f64;
+        // Known before the first rate evaluation, for integrators that plan ahead.
+        let landings = if every_steps > 1 {
+            vec![t_end]
+        } else {
+            (1..=n_out).map(t_out).collect()
+        };
+        self.world_mut().insert_resource(LandingTimes(landings));
+        self.initialise()?;
         let n = self.n_particles();
         let n_boundary = self.n_boundary();
         let resumed = self.world().contains_resource::<RestoreFrom>();
@@ -251,7 +259,6 @@ impl Simulation {
         }
 
         progress.begin(t_end);
-        let t_out = |k: usize| t_end * k as f64 / n_out as f64;
         let mut interrupted = false;
         loop {
             let (t, step) = {
@@ -291,7 +298,7 @@ impl Simulation {
             if dt >= remaining * (1.0 - 1e-12) {
                 dt = remaining;
                 landed = true;
-            } else if 2.0 * dt > remaining {
+            } else if 2.0 * dt > remaining && !limit.exact {
                 // Two equal steps to the target rather than one step and a sliver.
                 dt = 0.5 * remaining;
             }

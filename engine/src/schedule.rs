@@ -17,9 +17,10 @@
 //! | `Force` | all of the above | arrays: dv/dt, du/dt, dB/dt, local dt |
 //! | `Cleaning` | forces | arrays: dψ/dt, cleaning part of dB/dt, ∇·B |
 //! | `Sources` | arrays | extra terms added to the rates (gravity, …) |
-//! | `Scatter` | arrays complete | components: ρ, h, P, c_s, rates, ∇·B |
+//! | `Timestep` | arrays with rates | `TimestepLimit` proposals (with individual steps: the particles' new steps) |
+//! | `Kick` | arrays, new steps | with individual steps only: each pair's kick, weighted by the pair's steps |
+//! | `Scatter` | arrays complete | components: ρ, h, P, c_s, rates and ∇·B of the evaluated particles |
 //! | `ClosingKick` | components with new rates | the state at t + dt |
-//! | `Timestep` | state at t + dt | `TimestepLimit` proposals |
 //!
 //! After every step (and whenever the run loop needs figures, e.g. on resume)
 //! the [`Measure`] schedule fills the `EnergyReport`: the core's
@@ -66,13 +67,14 @@ pub enum StepSet {
     Force,
     Cleaning,
     Sources,
+    Timestep,
+    Kick,
     Scatter,
     ClosingKick,
-    Timestep,
 }
 
 impl StepSet {
-    pub const ORDER: [StepSet; 13] = [
+    pub const ORDER: [StepSet; 14] = [
         StepSet::OpeningKick,
         StepSet::Drift,
         StepSet::Gather,
@@ -83,8 +85,9 @@ impl StepSet {
         StepSet::Force,
         StepSet::Cleaning,
         StepSet::Sources,
+        StepSet::Timestep,
+        StepSet::Kick,
         StepSet::Scatter,
         StepSet::ClosingKick,
-        StepSet::Timestep,
     ];
 }

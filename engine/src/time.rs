@@ -22,6 +22,9 @@ pub struct TimestepLimit {
     dt: f64,
     /// Who asked for the smallest step, for error messages.
     pub limited_by: &'static str,
+    /// The step was planned to land on the [`LandingTimes`] already (individual
+    /// time steps): the run loop takes it as it is.
+    pub exact: bool,
 }
 
 impl Default for TimestepLimit {
@@ -29,6 +32,7 @@ impl Default for TimestepLimit {
         TimestepLimit {
             dt: f64::INFINITY,
             limited_by: "nothing",
+            exact: false,
         }
     }
 }
@@ -45,8 +49,30 @@ impl TimestepLimit {
         }
     }
 
+    /// The one step a planning integrator has chosen; it replaces any other proposal.
+    pub fn propose_exact(&mut self, dt: f64, by: &'static str) {
+        self.dt = dt;
+        self.limited_by = by;
+        self.exact = true;
+    }
+
     pub fn get(&self) -> f64 {
         self.dt
+    }
+}
+
+/// The times the run loop must land on exactly (outputs and TEnd), ascending;
+/// empty when steps are taken by hand (benchmarks, tests).
+#[derive(Resource, Clone, Debug, Default)]
+pub struct LandingTimes(pub Vec<f64>);
+
+impl LandingTimes {
+    /// The first landing after `t` (beyond round-off), if any.
+    pub fn after(&self, t: f64) -> Option<f64> {
+        self.0
+            .iter()
+            .copied()
+            .find(|&l| l > t + 1e-12 * l.abs().max(f64::MIN_POSITIVE))
     }
 }
 

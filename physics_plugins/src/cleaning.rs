@@ -5,8 +5,9 @@
 //! dψ_i/dt = −c_h² (∇·B)_i − ψ_i/τ_i + v_i·(∇ψ)_i,  τ_i = h_i/(σ c_h),
 //!
 //! with (∇·B)_i and (∇ψ)_i in the difference form and c_h the largest fast
-//! magnetosonic speed. The interface value is the solution of the (B∥, ψ)
-//! Riemann problem (Dedner et al. 2002, eq. 42): ψ* = ψ̄ − (c_h/2)[B·e],
+//! magnetosonic speed (with individual time steps: the largest the particle's
+//! own step resolves, see [`cleaning_speeds`], the larger of the two in a pair's ψ*). The
+//! interface value is the solution of the (B∥, ψ) Riemann problem (Dedner et al. 2002, eq. 42): ψ* = ψ̄ − (c_h/2)[B·e],
 //! with ψ̄ taken in the energy-conjugate symmetric form (ψ_i a_i + ψ_j a_j)/(a_i + a_j)
 //! and [B·e] the jump of the states the pair's Riemann problem reconstructed to
 //! the midpoint ([`PairFlux::bn_jump`](crate::gspmhd::pair::PairFlux::bn_jump)). The jump term diffuses ∇·B itself.
@@ -24,6 +25,8 @@
 use crate::eos::AdiabaticIndex;
 use crate::gspmhd::force::PairFluxes;
 use crate::gspmhd::pair::fast_speeds;
+use crate::integrator::timestep::Cfl;
+use crate::integrator::{ActiveSet, StateDelta};
 use rayon::prelude::*;
 use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::neighbours::image_dx;
@@ -54,6 +57,13 @@ impl Plugin for GlmCleaningPlugin {
         app.insert_resource(GlmCleaning { sigma })
             .init_resource::<CleanedEnergy>()
             .add_systems(Step, clean_divergence.in_set(StepSet::Cleaning))
+            .add_systems(
+                Step,
+                kick_cleaning
+                    .in_set(StepSet::Kick)
+                    .after(crate::gspmhd::force::kick_forces)
+                    .run_if(resource_exists::<ActiveSet>),
+            )
             .add_systems(Measure, report_cleaned_energy.after(measure_energies))
             .add_systems(
                 Setup,
@@ -64,30 +74,83 @@ impl Plugin for GlmCleaningPlugin {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 pub fn clean_divergence(
     mut arr: ResMut<ParticleArrays>,
     gamma: Res<AdiabaticIndex>,
     glm: Res<GlmCleaning>,
     fluxes: Res<PairFluxes>,
     clock: Res<SimClock>,
+    cfl: Res<Cfl>,
+    individual: Option<Res<ActiveSet>>,
     mut cleaned: ResMut<CleanedEnergy>,
 ) {
-    let c_h = fast_speeds(&arr, gamma.0).into_iter().fold(0.0, f64::max);
+    let c_h = cleaning_speeds(&arr, gamma.0, individual.as_deref().map(|s| (s, cfl.0)));
     let a = &*arr;
-    let out: Vec<(f64, DVec3, f64)> = (0..a.len())
+    let out: Vec<Option<CleaningRates>> = (0..a.len())
         .into_par_iter()
         .with_min_len(64)
-        .map(|i| cleaning_rates(a, &fluxes, c_h, glm.sigma, i))
+        .map(|i| {
+            a.rated[i].then(|| cleaning_rates(a, &fluxes, &c_h, glm.sigma, i, |_| [1.0], [1.0])[0])
+        })
         .collect();
     let mut rate = 0.0;
-    for (i, (divb, db, dpsi)) in out.into_iter().enumerate() {
-        arr.divb[i] = divb;
-        arr.dbdt[i] += db;
-        arr.dpsidt[i] = dpsi;
-        rate -= arr.mass[i] * arr.b[i].dot(db) / arr.rho[i];
+    for (i, r) in out.into_iter().enumerate() {
+        let Some(r) = r else { continue };
+        arr.divb[i] = r.divb;
+        arr.dbdt[i] += r.db;
+        arr.dpsidt[i] = r.dpsi;
+        rate -= arr.mass[i] * arr.b[i].dot(r.db) / arr.rho[i];
     }
-    cleaned.removed += 0.5 * (cleaned.rate + rate) * clock.dt;
-    cleaned.rate = rate;
+    // With individual steps the removed energy is booked from the kicks instead.
+    if individual.is_none() {
+        cleaned.removed += 0.5 * (cleaned.rate + rate) * clock.dt;
+        cleaned.rate = rate;
+    }
+}
+
+/// With individual time steps: the cleaning's kicks of every touched particle
+/// (pair terms with the pair's half steps, the damping with the particle's own),
+/// and the magnetic energy they remove.
+pub fn kick_cleaning(
+    arr: Res<ParticleArrays>,
+    gamma: Res<AdiabaticIndex>,
+    glm: Res<GlmCleaning>,
+    fluxes: Res<PairFluxes>,
+    cfl: Res<Cfl>,
+    mut set: ResMut<ActiveSet>,
+    mut cleaned: ResMut<CleanedEnergy>,
+) {
+    let a = &*arr;
+    let c_h = cleaning_speeds(a, gamma.0, Some((&*set, cfl.0)));
+    let s = &*set;
+    let kicks: Vec<Option<[CleaningRates; 2]>> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| {
+            (s.touched[i] && !a.frozen[i]).then(|| {
+                cleaning_rates(
+                    a,
+                    &fluxes,
+                    &c_h,
+                    glm.sigma,
+                    i,
+                    |j| s.pair_weights(i, j),
+                    s.own_weights(i),
+                )
+            })
+        })
+        .collect();
+    for (i, k) in kicks.into_iter().enumerate() {
+        let Some(halves) = k else { continue };
+        let [close, open] = halves.map(|r| StateDelta {
+            b: r.db,
+            psi: r.dpsi,
+            ..Default::default()
+        });
+        cleaned.removed -= a.mass[i] * a.b[i].dot(close.b + open.b) / a.rho[i];
+        set.add_kick(i, close, open);
+    }
 }
 
 fn report_cleaned_energy(
@@ -105,37 +168,87 @@ fn restore_cleaned_energy(from: Res<RestoreFrom>, mut cleaned: ResMut<CleanedEne
     cleaned.rate = from.value("cleaning.rate").unwrap_or(0.0);
 }
 
-fn cleaning_rates(
+/// The cleaning speed c_h of every particle: the largest fast speed anywhere,
+/// or with individual time steps the largest its own step resolves as well as
+/// the global step resolves the fastest wave, κ h_i/Δt_i with κ = CFL/2 (v_sig ≈ 2 c_f),
+/// capped at the global value: a global c_h would need every particle to take
+/// the global step. It is never below the fastest speed in the particle's
+/// neighbourhood, which its CFL step resolves (v_sig,i ≥ c_f,i + c_f,j).
+fn cleaning_speeds(a: &ParticleArrays, gamma: f64, steps: Option<(&ActiveSet, f64)>) -> Vec<f64> {
+    let c = fast_speeds(a, gamma).into_iter().fold(0.0, f64::max);
+    let Some((set, cfl)) = steps else {
+        return vec![c; a.len()];
+    };
+    (0..a.len())
+        .map(|i| {
+            let dt = set.step_of(i);
+            if dt > 0.0 {
+                c.min(0.5 * cfl * a.h[i] / dt)
+            } else {
+                c
+            }
+        })
+        .collect()
+}
+
+/// ∇·B, the cleaning part of dB/dt and dψ/dt of particle i.
+#[derive(Clone, Copy, Default)]
+struct CleaningRates {
+    divb: f64,
+    db: DVec3,
+    dpsi: f64,
+}
+
+/// The cleaning rates of particle i, once for each of the `W` weights:
+/// `weights(j)` of pair (i, j) (pairs with all weights zero are skipped) and
+/// `own` of the damping term.
+fn cleaning_rates<const W: usize>(
     a: &ParticleArrays,
     fluxes: &PairFluxes,
-    c_h: f64,
+    c_h: &[f64],
     sigma: f64,
     i: usize,
-) -> (f64, DVec3, f64) {
+    weights: impl Fn(usize) -> [f64; W],
+    own: [f64; W],
+) -> [CleaningRates; W] {
     let (xi, bi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.psi[i], a.rho[i], a.h[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
-    let mut divb = 0.0;
-    let mut grad_psi = DVec3::ZERO;
-    let mut grad_psi_sym = DVec3::ZERO;
+    let mut divb = [0.0; W];
+    let mut grad_psi = [DVec3::ZERO; W];
+    let mut grad_psi_sym = [DVec3::ZERO; W];
     for kk in a.pairs.range(i) {
         let j = a.pairs.neighbours[kk] as usize;
+        let w = weights(j);
+        if w == [0.0; W] {
+            continue;
+        }
         let dx = image_dx(xi, a.pos[j], a.grid.shift(a.pairs.images[kk]));
         let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
         let e = dx * -a.pairs.inv_r[kk];
         // Volume-weighted as in the force: m_i a_i and (m_j²/m_i) a_j.
         let mi = a.mass[i];
-        divb += mi * (a.b[j] - bi).dot(e) * wi;
-        grad_psi += (mi * (a.psi[j] - psii) * wi) * e;
+        let d_divb = mi * (a.b[j] - bi).dot(e) * wi;
+        let d_grad_psi = (mi * (a.psi[j] - psii) * wi) * e;
         let ci = mi * wi * fac_i;
         let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         // Interface ψ*: the symmetric ψ part and the jump term −(c_h/2)[B·e].
-        let jump = 0.5 * c_h * fluxes.of_entry(&a.pairs, kk).bn_jump * (ci + cj);
-        grad_psi_sym += (psii * ci + a.psi[j] * cj - jump) * e;
+        let jump = 0.5 * c_h[i].max(c_h[j]) * fluxes.of_entry(&a.pairs, kk).bn_jump * (ci + cj);
+        let d_sym = (psii * ci + a.psi[j] * cj - jump) * e;
+        for k in 0..W {
+            divb[k] += w[k] * d_divb;
+            grad_psi[k] += w[k] * d_grad_psi;
+            grad_psi_sym[k] += w[k] * d_sym;
+        }
     }
     let norm = 1.0 / (a.omega[i] * rhoi);
-    divb *= norm;
-    grad_psi *= norm;
-    let dbdt = -rhoi * grad_psi_sym;
-    let dpsi = -c_h * c_h * divb - sigma * c_h * psii / hi + a.vel[i].dot(grad_psi);
-    (divb, dbdt, dpsi)
+    let c_h = c_h[i];
+    std::array::from_fn(|k| {
+        let divb = divb[k] * norm;
+        let grad_psi = grad_psi[k] * norm;
+        CleaningRates {
+            divb,
+            db: -rhoi * grad_psi_sym[k],
+            dpsi: -c_h * c_h * divb - own[k] * (sigma * c_h * psii / hi) + a.vel[i].dot(grad_psi),
+        }
+    })
 }

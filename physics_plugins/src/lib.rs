@@ -19,7 +19,7 @@ pub mod integrator;
 use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float};
 use spmhd_engine::prelude::*;
 
-/// The keys these plugins read (all in `[Hydro]`).
+/// The keys these plugins read (in `[Hydro]`, and `Time.IndividualTimeSteps`).
 pub fn declare_params(schema: &mut ParamSchema) {
     schema
         .declare(
@@ -65,6 +65,12 @@ pub fn declare_params(schema: &mut ParamSchema) {
             ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")
                 .check(Check::FloatAboveAtMost(0.0, 1.0)),
         )
+        .declare(ParamSpec::new(
+            "Time",
+            "IndividualTimeSteps",
+            Bool(false),
+            "Hierarchical power-of-two individual time steps (the seed's multi-step leap-frog) instead of one global step: each particle takes its own CFL step, neighbours within a factor 4; momentum still conserved to round-off.",
+        ))
         .declare(
             ParamSpec::new("Hydro", "Gamma", Float(5.0 / 3.0), "Adiabatic index of the ideal gas.")
                 .check(Check::FloatAbove(1.0)),

@@ -3,6 +3,7 @@
 //! kicks already make (u is untouched); the potential energy −Σ m g·x is
 //! reported as `E_grav` and counts in E_tot.
 
+use crate::integrator::{ActiveSet, StateDelta};
 use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::prelude::*;
 
@@ -18,6 +19,12 @@ impl Plugin for ConstantGravityPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(ConstantGravity(self.g))
             .add_systems(Step, accelerate.in_set(StepSet::Sources))
+            .add_systems(
+                Step,
+                kick.in_set(StepSet::Kick)
+                    .after(crate::cleaning::kick_cleaning)
+                    .run_if(resource_exists::<ActiveSet>),
+            )
             .add_systems(Measure, report_potential_energy.after(measure_energies));
         app.world_mut().resource_mut::<RunMetadata>().0.insert(
             "gravity".into(),
@@ -32,6 +39,18 @@ fn accelerate(mut arr: ResMut<ParticleArrays>, g: Res<ConstantGravity>) {
         if !frozen {
             *acc += g.0;
         }
+    }
+}
+
+/// With individual time steps: g kicks each active particle with its own half steps.
+fn kick(arr: Res<ParticleArrays>, g: Res<ConstantGravity>, mut set: ResMut<ActiveSet>) {
+    for i in (0..arr.len()).filter(|&i| !arr.frozen[i]) {
+        let [close, open] = set.own_weights(i);
+        let dv = |w: f64| StateDelta {
+            v: w * g.0,
+            ..Default::default()
+        };
+        set.add_kick(i, dv(close), dv(open));
     }
 }
 

@@ -36,6 +36,7 @@ use super::pair::{JumpScale, PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::reconstruct;
 use super::shear_switch::balsara_factors;
 use crate::eos::AdiabaticIndex;
+use crate::integrator::{ActiveSet, StateDelta};
 use rayon::prelude::*;
 use spmhd_engine::neighbours::{PairList, image_dx};
 use spmhd_engine::prelude::*;
@@ -63,6 +64,41 @@ struct Rates {
     vsig: f64,
 }
 
+impl Rates {
+    fn as_kick(&self) -> StateDelta {
+        StateDelta {
+            v: self.acc,
+            u: self.dudt,
+            b: self.dbdt,
+            psi: 0.0,
+        }
+    }
+}
+
+/// One particle's sums over its pairs, each pair's terms times a weight; the
+/// rates are linear in them ([`PairSums::rates`]).
+#[derive(Clone, Copy, Default)]
+struct PairSums {
+    acc: DVec3,
+    heat: f64,      // ½ Σ_j m_j H_ij
+    db_main: DVec3, // Σ_j m_j (v_j − v_i)(B_i·e) |W'_i|
+    db_upwind: DVec3,
+    divb_sym: f64, // (∇·B)_i/ρ_i, symmetric form
+    drho: f64,     // Ω_i dρ_i/dt
+}
+
+impl PairSums {
+    #[inline(always)]
+    fn add(&mut self, w: f64, t: &PairSums) {
+        self.acc += w * t.acc;
+        self.heat += w * t.heat;
+        self.db_main += w * t.db_main;
+        self.db_upwind += w * t.db_upwind;
+        self.divb_sym += w * t.divb_sym;
+        self.drho += w * t.drho;
+    }
+}
+
 /// Interface fluxes of every pair, solved once by the pair's owner
 /// ([`PairList::owns`]), indexed by [`PairList::pair_of`].
 #[derive(Resource, Default)]
@@ -81,16 +117,19 @@ impl PairFluxes {
 /// Particles per parallel work item of the pair solve.
 const CHUNK: usize = 256;
 
+#[allow(clippy::too_many_arguments)]
 pub fn compute_forces(
     mut arr: ResMut<ParticleArrays>,
     field: Res<PrimitiveField>,
     gamma: Res<AdiabaticIndex>,
     borve: Res<BorveSourceTerm>,
     scaling: Res<JumpScaling>,
+    active: Option<Res<ActiveSet>>,
     mut fluxes: ResMut<PairFluxes>,
     mut work: ResMut<WorkCounters>,
 ) {
     let g = gamma.0;
+    let active = active.as_deref();
     let cf = fast_speeds(&arr, g);
     let shear = scaling
         .balsara
@@ -101,13 +140,20 @@ pub fn compute_forces(
         g,
         scaling.low_mach,
         shear.as_deref(),
+        active,
         &mut fluxes,
     );
     let a = &*arr;
     let rates: Vec<Rates> = (0..a.len())
         .into_par_iter()
         .with_min_len(32)
-        .map(|i| particle_rates(a, &fluxes, &cf, borve.0, i))
+        .map(|i| {
+            if a.rated[i] {
+                particle_rates(a, &fluxes, &cf, borve.0, i, |_| [1.0])[0]
+            } else {
+                Rates::default()
+            }
+        })
         .collect();
     for (i, r) in rates.into_iter().enumerate() {
         arr.acc[i] = r.acc;
@@ -115,10 +161,38 @@ pub fn compute_forces(
         arr.dbdt[i] = r.dbdt;
         arr.vsig[i] = r.vsig;
     }
-    work.particle_updates += arr.len() as u64;
+    work.particle_updates += active.map_or(arr.len(), |s| s.n_active) as u64;
 }
 
-/// Solves the Riemann problem of every pair once, from its owner, with the
+/// With individual time steps: the kicks of every particle the evaluation
+/// touched, each pair's terms weighted by the pair's half steps.
+pub fn kick_forces(
+    arr: Res<ParticleArrays>,
+    gamma: Res<AdiabaticIndex>,
+    borve: Res<BorveSourceTerm>,
+    fluxes: Res<PairFluxes>,
+    mut set: ResMut<ActiveSet>,
+) {
+    let a = &*arr;
+    let cf = fast_speeds(a, gamma.0);
+    let s = &*set;
+    let kicks: Vec<Option<[Rates; 2]>> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(32)
+        .map(|i| {
+            (s.touched[i] && !a.frozen[i])
+                .then(|| particle_rates(a, &fluxes, &cf, borve.0, i, |j| s.pair_weights(i, j)))
+        })
+        .collect();
+    for (i, k) in kicks.into_iter().enumerate() {
+        if let Some([close, open]) = k {
+            set.add_kick(i, close.as_kick(), open.as_kick());
+        }
+    }
+}
+
+/// Solves the Riemann problem of every pair (with individual steps: of every
+/// pair with an active particle) once, from its owner, with the
 /// states reconstructed to the midpoint; orientation e = owner → partner.
 /// `shear`: the particles' Balsara factors, if the switch is on.
 fn solve_pairs(
@@ -127,6 +201,7 @@ fn solve_pairs(
     gamma: f64,
     low_mach: bool,
     shear: Option<&[f64]>,
+    active: Option<&ActiveSet>,
     out: &mut PairFluxes,
 ) {
     let n = a.len();
@@ -153,6 +228,11 @@ fn solve_pairs(
                 if !PairList::owns(i, j, code) {
                     continue;
                 }
+                let slot = fluxes.next().expect("one slot per owned pair");
+                // With individual steps only the pairs of active particles.
+                if active.is_some_and(|s| !s.pair_active(i, j)) {
+                    continue;
+                }
                 let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));
                 let e = dx * -pairs.inv_r[k];
                 let half = dx * -0.5;
@@ -163,33 +243,35 @@ fn solve_pairs(
                     low_mach,
                     shear: shear.map_or(1.0, |f| f[i].max(f[j])),
                 };
-                *fluxes.next().expect("one slot per owned pair") =
-                    pair_flux(&mid_i, &mid_j, e, gamma, scale);
+                *slot = pair_flux(&mid_i, &mid_j, e, gamma, scale);
             }
         }
     });
 }
 
+/// The rates of particle i from its pairs' terms, once for each of the `W`
+/// weights `weights(j)` gives pair (i, j) (pairs with all weights zero are
+/// skipped, their fluxes may be stale).
 #[inline]
-fn particle_rates(
+fn particle_rates<const W: usize>(
     a: &ParticleArrays,
     fluxes: &PairFluxes,
     cf: &[f64],
     xi_borve: f64,
     i: usize,
-) -> Rates {
+    weights: impl Fn(usize) -> [f64; W],
+) -> [Rates; W] {
     let (xi, vi, bi, rhoi, mi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i], a.mass[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let p_tot_i = a.pressure[i] + 0.5 * bi.length_squared();
-    let mut acc = DVec3::ZERO;
-    let mut heat = 0.0; // ½ Σ_j m_j H_ij
-    let mut db_main = DVec3::ZERO; // Σ_j m_j (v_j − v_i)(B_i·e) |W'_i|
-    let mut db_upwind = DVec3::ZERO;
-    let mut divb_sym = 0.0; // (∇·B)_i/ρ_i, symmetric form
-    let mut drho = 0.0; // Ω_i dρ_i/dt
+    let mut sums = [PairSums::default(); W];
     let mut vsig = 2.0 * cf[i];
     for kk in a.pairs.range(i) {
         let j = a.pairs.neighbours[kk] as usize;
+        let w = weights(j);
+        if w == [0.0; W] {
+            continue;
+        }
         let code = a.pairs.images[kk];
         let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
         let ai = wi * fac_i;
@@ -208,15 +290,10 @@ fn particle_rates(
         // Pair weights m_i a_i and (m_j²/m_i) a_j (m_j a_i, m_j a_j for equal masses).
         let ci = mi * ai;
         let cj = a.mass[j] * (a.mass[j] / mi) * aj;
-        acc -= (ci + cj) * traction;
 
         let (bj, vij) = (a.b[j], vi - a.vel[j]);
         let (bni, bnj, vn) = (bi.dot(e), bj.dot(e), vij.dot(e));
         let bracket = bni * ci + bnj * cj;
-        divb_sym += bracket;
-        db_upwind += bracket * flux.upwind;
-        db_main -= (mi * bni * wi) * vij;
-        drho += mi * vn * wi;
         vsig = vsig.max(cf[i] + cf[j] + 3.0 * vn.max(0.0));
 
         // Own stresses T·e = P_tot e − B_n B of each particle.
@@ -224,15 +301,27 @@ fn particle_rates(
         let own_j = (a.pressure[j] + 0.5 * bj.length_squared()) * e - bnj * bj;
         let h_ij = ci * (traction - own_i).dot(vij) + cj * (traction - own_j).dot(vij)
             - bracket * flux.upwind.dot(bi - bj);
-        heat += 0.5 * h_ij;
+        let terms = PairSums {
+            acc: -((ci + cj) * traction),
+            heat: 0.5 * h_ij,
+            db_main: -((mi * bni * wi) * vij),
+            db_upwind: bracket * flux.upwind,
+            divb_sym: bracket,
+            drho: mi * vn * wi,
+        };
+        for (s, &w) in sums.iter_mut().zip(&w) {
+            s.add(w, &terms);
+        }
     }
-    acc -= (xi_borve * divb_sym) * bi;
-    let drho_dt = drho / a.omega[i];
-    let dbdt = rhoi * (fac_i * db_main + db_upwind) + (drho_dt / rhoi) * bi;
-    Rates {
-        acc,
-        dudt: a.pressure[i] / (rhoi * rhoi) * drho_dt + heat,
-        dbdt,
-        vsig,
-    }
+    sums.map(|s| {
+        let acc = s.acc - (xi_borve * s.divb_sym) * bi;
+        let drho_dt = s.drho / a.omega[i];
+        let dbdt = rhoi * (fac_i * s.db_main + s.db_upwind) + (drho_dt / rhoi) * bi;
+        Rates {
+            acc,
+            dudt: a.pressure[i] / (rhoi * rhoi) * drho_dt + s.heat,
+            dbdt,
+            vsig,
+        }
+    })
 }

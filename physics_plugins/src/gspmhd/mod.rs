@@ -32,6 +32,12 @@ impl Plugin for GodunovSpmhdPlugin {
                 Step,
                 gradients::compute_gradients.in_set(StepSet::Gradients),
             )
-            .add_systems(Step, force::compute_forces.in_set(StepSet::Force));
+            .add_systems(Step, force::compute_forces.in_set(StepSet::Force))
+            .add_systems(
+                Step,
+                force::kick_forces
+                    .in_set(StepSet::Kick)
+                    .run_if(resource_exists::<crate::integrator::ActiveSet>),
+            );
     }
 }

@@ -1,6 +1,8 @@
-//! Kick–drift–kick leap-frog (DESIGN §2). The half-step values live in the
-//! integrator's own component; the state components always hold the state at
-//! the time the rates are evaluated (predicted during a step, corrected after).
+//! Kick–drift–kick leap-frog (DESIGN §2) with one global step; the plugin
+//! switches to [`individual`](super::individual) steps if
+//! `Time.IndividualTimeSteps`. The half-step values live in the integrator's
+//! own component; the state components always hold the state at the time the
+//! rates are evaluated (predicted during a step, corrected after).
 
 use super::timestep::{Cfl, propose_timestep};
 use spmhd_engine::prelude::*;
@@ -18,13 +20,19 @@ pub struct LeapfrogPlugin;
 
 impl Plugin for LeapfrogPlugin {
     fn build(&self, app: &mut App) {
-        let cfl = app.world().resource::<Params>().f64("Hydro", "CFL");
+        let params = app.world().resource::<Params>();
+        let cfl = params.f64("Hydro", "CFL");
+        let individual = params.bool("Time", "IndividualTimeSteps");
         app.insert_resource(Cfl(cfl))
-            .add_systems(Setup, attach_half_step_state.in_set(SetupSet::Prepare))
-            .add_systems(Step, opening_kick.in_set(StepSet::OpeningKick))
-            .add_systems(Step, drift.in_set(StepSet::Drift))
-            .add_systems(Step, closing_kick.in_set(StepSet::ClosingKick))
-            .add_systems(Step, propose_timestep.in_set(StepSet::Timestep));
+            .add_systems(Setup, attach_half_step_state.in_set(SetupSet::Prepare));
+        if individual {
+            super::individual::add_systems(app);
+        } else {
+            app.add_systems(Step, opening_kick.in_set(StepSet::OpeningKick))
+                .add_systems(Step, drift.in_set(StepSet::Drift))
+                .add_systems(Step, closing_kick.in_set(StepSet::ClosingKick))
+                .add_systems(Step, propose_timestep.in_set(StepSet::Timestep));
+        }
     }
 }
 

@@ -1,6 +1,10 @@
-//! Time integration: kick–drift–kick leap-frog with a global CFL step.
+//! Time integration: kick–drift–kick leap-frog, with one global CFL step or
+//! with hierarchical individual steps (`Time.IndividualTimeSteps`).
 
+pub mod active_set;
+pub mod individual;
 pub mod leapfrog;
 pub mod timestep;
 
+pub use active_set::{ActiveSet, StateDelta};
 pub use leapfrog::{HalfStepState, LeapfrogPlugin};

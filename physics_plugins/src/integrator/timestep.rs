@@ -23,3 +23,17 @@ pub fn propose_timestep(arr: Res<ParticleArrays>, cfl: Res<Cfl>, mut limit: ResM
     limit.propose(cfl.0 * dt_signal, "the signal-speed (CFL) condition");
     limit.propose(cfl.0 * dt_acc, "the acceleration condition");
 }
+
+/// One particle's own step: CFL · min(h/v_sig, √(h/|a|)) (∞ if neither limits it).
+pub fn particle_timestep(arr: &ParticleArrays, i: usize, cfl: f64) -> f64 {
+    let h = arr.h[i];
+    let mut dt = f64::INFINITY;
+    if arr.vsig[i] > 0.0 {
+        dt = dt.min(h / arr.vsig[i]);
+    }
+    let a = arr.acc[i].length();
+    if a > 0.0 {
+        dt = dt.min((h / a).sqrt());
+    }
+    cfl * dt
+}

@@ -1,0 +1,97 @@
+//! What the rate plugins need to know of individual time steps, in the sorted
+//! order of the [`ParticleArrays`]: which particles are active, and the kick
+//! weights of each pair.
+//!
+//! Every pair term is integrated with the pair's own leap-frog: a pair is
+//! evaluated whenever one of its two particles is active, and at each
+//! evaluation both particles get the pair's kick F_ij · ½(Δ⁻ + Δ⁺), with
+//! Δ⁻ = t − (the pair's last evaluation) = min(since_i, since_j) and
+//! Δ⁺ = (its next evaluation) − t = min(until_i, until_j). Both particles use the
+//! same weights, so an antisymmetric pair term (the momentum flux) is
+//! conserved to round-off however the steps differ; with equal steps this is
+//! kick–drift–kick. Terms of one particle alone (damping of ψ, gravity) are
+//! kicked with the particle's own ½(Δ⁻ + Δ⁺) when it is active.
+//! (The pairwise form is that of the conservative individual steps of
+//! moving-mesh and meshless finite-volume codes, Springel 2010, Hopkins 2015.)
+
+use spmhd_engine::prelude::*;
+
+/// A change of the evolved variables: a kick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StateDelta {
+    pub v: DVec3,
+    pub u: f64,
+    pub b: DVec3,
+    pub psi: f64,
+}
+
+impl std::ops::AddAssign for StateDelta {
+    fn add_assign(&mut self, o: StateDelta) {
+        self.v += o.v;
+        self.u += o.u;
+        self.b += o.b;
+        self.psi += o.psi;
+    }
+}
+
+/// Present only when the run uses individual time steps.
+#[derive(Resource, Default)]
+pub struct ActiveSet {
+    /// Evaluated at this time: its own step ends now.
+    pub active: Vec<bool>,
+    /// Active, or a neighbour of an active particle: kicked by this evaluation.
+    pub touched: Vec<bool>,
+    /// Time since the particle's last evaluation (∞ for boundary particles).
+    pub(super) since: Vec<f64>,
+    /// Time to its next evaluation (∞ for boundary particles); set by the
+    /// time-step assignment, before the kicks.
+    pub(super) until: Vec<f64>,
+    /// The closing half (½Δ⁻ terms) and the opening half (½Δ⁺ terms) of this
+    /// evaluation's kicks, summed by the rate plugins in `StepSet::Kick`.
+    pub close: Vec<StateDelta>,
+    pub open: Vec<StateDelta>,
+    pub n_active: usize,
+}
+
+impl ActiveSet {
+    #[inline(always)]
+    pub fn pair_active(&self, i: usize, j: usize) -> bool {
+        self.active[i] || self.active[j]
+    }
+
+    /// [½Δ⁻, ½Δ⁺] of pair (i, j); zero if neither particle is active.
+    #[inline(always)]
+    pub fn pair_weights(&self, i: usize, j: usize) -> [f64; 2] {
+        if !self.pair_active(i, j) {
+            return [0.0; 2];
+        }
+        [
+            0.5 * self.since[i].min(self.since[j]),
+            0.5 * self.until[i].min(self.until[j]),
+        ]
+    }
+
+    /// [½Δ⁻, ½Δ⁺] of particle i's own terms; zero unless it is active.
+    #[inline(always)]
+    pub fn own_weights(&self, i: usize) -> [f64; 2] {
+        if !self.active[i] {
+            return [0.0; 2];
+        }
+        [0.5 * self.since[i], 0.5 * self.until[i]]
+    }
+
+    /// The longest of particle i's last and next step known so far (0 at the
+    /// first evaluation).
+    pub fn step_of(&self, i: usize) -> f64 {
+        let finite = |t: f64| if t.is_finite() { t } else { 0.0 };
+        finite(self.since[i]).max(finite(self.until[i]))
+    }
+
+    /// Adds particle i's kick: the rate-like sums `close` and `open` are
+    /// already weighted.
+    #[inline]
+    pub fn add_kick(&mut self, i: usize, close: StateDelta, open: StateDelta) {
+        self.close[i] += close;
+        self.open[i] += open;
+    }
+}

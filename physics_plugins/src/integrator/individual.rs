@@ -1,0 +1,455 @@
+//! Hierarchical individual time steps (DESIGN §2, the seed's multi-step
+//! leap-frog), switched on by `Time.IndividualTimeSteps`.
+//!
+//! Time runs in blocks. At the start of a block every particle is active; the
+//! block's length is the largest power-of-two multiple of the shortest step
+//! any particle asks for that is at most the longest (and at most 2²⁰ times the
+//! shortest, and ending on the next output or TEnd), and each particle
+//! takes the power-of-two fraction of it (its bin) that is at most its own
+//! CFL step. Within the block time is counted in ticks of block/2^[`MAX_BIN`];
+//! each step of the run loop goes to the next tick at which some particle's
+//! step ends. All particles drift every step and are predicted to its end
+//! (inactive ones with the rates of their last evaluation); the active ones and
+//! the pairs they are in are evaluated, and kicked pair by pair
+//! ([`active_set`](super::active_set)).
+//!
+//! A particle moves to a finer bin whenever it is active and to a coarser one
+//! only where the tick is a multiple of the coarser step. The neighbour limiter
+//! of Saitoh & Makino (2009) keeps a particle's step within 4× the steps of its
+//! neighbours: an active particle takes at most 4× its neighbours' steps, and
+//! an inactive neighbour whose step is longer than 4× an active particle's new
+//! step is woken at once (its step ends at the next multiple of the shorter step).
+//! A woken particle's pairs were opened for a longer step than they get: the
+//! mismatch is a first-order error of those pairs, not a loss of conservation.
+
+use super::active_set::{ActiveSet, StateDelta};
+use super::leapfrog::HalfStepState;
+use super::timestep::{Cfl, particle_timestep};
+use spmhd_engine::particles::{build_pair_list, gather_particles};
+use spmhd_engine::prelude::*;
+
+/// Levels of halving within a block (ticks per block = 2^MAX_BIN).
+pub const MAX_BIN: u32 = 40;
+const END: u64 = 1 << MAX_BIN;
+/// Bins a block may span at its start; the rest is room for shorter steps later.
+const START_SPREAD: u32 = 20;
+/// The limiter's bound: a step is at most 2^LIMITER_BINS times a neighbour's.
+const LIMITER_BINS: u32 = 2;
+
+fn span(bin: u32) -> u64 {
+    END >> bin
+}
+
+/// A particle's place in the block: its bin and the ticks of its last and next
+/// evaluation.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct TimeBin {
+    pub bin: u32,
+    pub last: u64,
+    pub next: u64,
+    /// The opening half of its last kick, which the prediction takes back.
+    pub opened: StateDelta,
+    /// Kicks from its pairs with active neighbours since its last evaluation:
+    /// the prediction takes them back too (its own rates already hold those
+    /// pairs' terms, counting both would count them twice).
+    pub received: StateDelta,
+}
+
+/// The current block.
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct Block {
+    dt: f64,
+    tick: u64,
+    /// The tick the next step goes to.
+    planned: u64,
+    /// False until the first block starts (and after a dt = 0 evaluation).
+    started: bool,
+}
+
+impl Block {
+    fn tau(&self) -> f64 {
+        self.dt / END as f64
+    }
+}
+
+/// Per-particle bins in sorted order, during a step.
+#[derive(Resource, Default)]
+struct SortedBins {
+    bin: Vec<u32>,
+    last: Vec<u64>,
+    next: Vec<u64>,
+}
+
+pub(super) fn add_systems(app: &mut App) {
+    app.init_resource::<Block>()
+        .init_resource::<ActiveSet>()
+        .init_resource::<SortedBins>()
+        .add_systems(Setup, attach_time_bins.in_set(SetupSet::Prepare))
+        .add_systems(Step, begin_step.in_set(StepSet::OpeningKick))
+        .add_systems(Step, drift_and_predict.in_set(StepSet::Drift))
+        .add_systems(
+            Step,
+            mark_active.in_set(StepSet::Gather).after(gather_particles),
+        )
+        .add_systems(
+            Step,
+            mark_touched
+                .in_set(StepSet::PairList)
+                .after(build_pair_list),
+        )
+        .add_systems(Step, assign_steps.in_set(StepSet::Timestep))
+        .add_systems(Step, apply_kicks.in_set(StepSet::ClosingKick));
+}
+
+fn attach_time_bins(
+    mut commands: Commands,
+    q: Query<Entity, (With<ParticleId>, Without<TimeBin>)>,
+) {
+    for e in &q {
+        commands.entity(e).insert(TimeBin::default());
+    }
+}
+
+type Evolved = (
+    &'static mut HalfStepState,
+    &'static mut TimeBin,
+    &'static mut Velocity,
+    &'static mut InternalEnergy,
+    &'static mut MagneticField,
+    &'static mut Psi,
+    &'static Acceleration,
+    &'static EnergyRate,
+    &'static InductionRate,
+    &'static PsiRate,
+);
+
+/// The rates of the last evaluation as a change per unit time.
+fn rates(a: &Acceleration, du: &EnergyRate, db: &InductionRate, dpsi: &PsiRate) -> StateDelta {
+    StateDelta {
+        v: a.0,
+        u: du.0,
+        b: db.0,
+        psi: dpsi.0,
+    }
+}
+
+fn state(v: &Velocity, u: &InternalEnergy, b: &MagneticField, psi: &Psi) -> HalfStepState {
+    HalfStepState {
+        v: v.0,
+        u: u.0,
+        b: b.0,
+        psi: psi.0,
+    }
+}
+
+fn plus(s: &HalfStepState, d: StateDelta, f: f64) -> HalfStepState {
+    HalfStepState {
+        v: s.v + f * d.v,
+        u: s.u + f * d.u,
+        b: s.b + f * d.b,
+        psi: s.psi + f * d.psi,
+    }
+}
+
+fn store(
+    s: &HalfStepState,
+    v: &mut Velocity,
+    u: &mut InternalEnergy,
+    b: &mut MagneticField,
+    psi: &mut Psi,
+) {
+    v.0 = s.v;
+    u.0 = s.u;
+    b.0 = s.b;
+    psi.0 = s.psi;
+}
+
+/// Advances the block's tick to the planned one. A dt = 0 step (the first
+/// evaluation, relaxation) restarts the blocks; the first step after a resume
+/// is one global kick–drift–kick step of the recorded length.
+fn begin_step(
+    mut q: Query<Evolved, Without<Frozen>>,
+    clock: Res<SimClock>,
+    mut block: ResMut<Block>,
+) {
+    if clock.dt == 0.0 {
+        block.started = false;
+        for (mut s, _, v, u, b, psi, ..) in &mut q {
+            *s = state(&v, &u, &b, &psi);
+        }
+        return;
+    }
+    if !block.started {
+        *block = Block {
+            dt: clock.dt,
+            tick: 0,
+            planned: END,
+            started: true,
+        };
+        let h = 0.5 * clock.dt;
+        for (mut s, mut tb, v, u, b, psi, a, du, db, dpsi) in &mut q {
+            let r = rates(a, du, db, dpsi);
+            *s = plus(&state(&v, &u, &b, &psi), r, h);
+            *tb = TimeBin {
+                bin: 0,
+                last: 0,
+                next: END,
+                opened: StateDelta {
+                    v: h * r.v,
+                    u: h * r.u,
+                    b: h * r.b,
+                    psi: h * r.psi,
+                },
+                received: StateDelta::default(),
+            };
+        }
+    }
+    let planned_dt = (block.planned - block.tick) as f64 * block.tau();
+    assert!(
+        (clock.dt - planned_dt).abs() <= 1e-9 * planned_dt,
+        "individual time steps: the run loop took dt = {:e}, the step planned was {planned_dt:e}",
+        clock.dt
+    );
+    block.tick = block.planned;
+}
+
+/// Drifts every particle with its kicked velocity and predicts its state at
+/// the end of the step from its state and rates at its last evaluation.
+fn drift_and_predict(
+    mut q: Query<(&mut Position, Evolved), Without<Frozen>>,
+    clock: Res<SimClock>,
+    block: Res<Block>,
+    domain: Res<Domain>,
+) {
+    if clock.dt == 0.0 {
+        return;
+    }
+    let tau = block.tau();
+    for (mut x, (s, tb, mut v, mut u, mut b, mut psi, a, du, db, dpsi)) in &mut q {
+        x.0 = domain.displace(x.0, clock.dt * s.v);
+        let elapsed = (block.tick - tb.last) as f64 * tau;
+        let r = rates(a, du, db, dpsi);
+        let mut since_last = tb.opened;
+        since_last += tb.received;
+        let p = plus(&plus(&s, since_last, -1.0), r, elapsed);
+        store(&p, &mut v, &mut u, &mut b, &mut psi);
+    }
+}
+
+/// Which sorted particles are active, and the time since their last evaluation.
+fn mark_active(
+    mut arr: ResMut<ParticleArrays>,
+    q: Query<&TimeBin>,
+    block: Res<Block>,
+    mut set: ResMut<ActiveSet>,
+    mut bins: ResMut<SortedBins>,
+) {
+    let n = arr.len();
+    let tau = block.tau();
+    let set = &mut *set;
+    set.active.clear();
+    set.since.clear();
+    bins.bin.clear();
+    bins.last.clear();
+    bins.next.clear();
+    for s in 0..n {
+        let tb = q.get(arr.entity[s]).copied().unwrap_or_default();
+        let frozen = arr.frozen[s];
+        let active = !frozen && (!block.started || tb.next == block.tick);
+        set.active.push(active);
+        set.since.push(if frozen {
+            f64::INFINITY
+        } else if block.started {
+            (block.tick - tb.last) as f64 * tau
+        } else {
+            0.0
+        });
+        bins.bin.push(tb.bin);
+        bins.last.push(tb.last);
+        bins.next.push(tb.next);
+        arr.rated[s] = active;
+    }
+    set.n_active = set.active.iter().filter(|&&a| a).count();
+    set.until.clear();
+    set.until.resize(n, f64::INFINITY);
+    for v in [&mut set.close, &mut set.open] {
+        v.clear();
+        v.resize(n, StateDelta::default());
+    }
+}
+
+/// Active particles and their neighbours: those this evaluation kicks.
+fn mark_touched(arr: Res<ParticleArrays>, mut set: ResMut<ActiveSet>) {
+    let set = &mut *set;
+    set.touched.clone_from(&set.active);
+    for i in (0..arr.len()).filter(|&i| set.active[i]) {
+        for k in arr.pairs.range(i) {
+            set.touched[arr.pairs.neighbours[k] as usize] = true;
+        }
+    }
+}
+
+/// The smallest bin whose step (block/2^bin) is at most `dt`.
+fn bin_for(dt: f64, block_dt: f64) -> u32 {
+    let mut bin = 0;
+    while bin < MAX_BIN && block_dt / (1u64 << bin) as f64 > dt {
+        bin += 1;
+    }
+    bin
+}
+
+/// New steps for the active particles (and wake-ups), the next step of the
+/// run loop, and the time to every particle's next evaluation.
+#[allow(clippy::too_many_arguments)]
+fn assign_steps(
+    arr: Res<ParticleArrays>,
+    cfl: Res<Cfl>,
+    clock: Res<SimClock>,
+    landings: Option<Res<LandingTimes>>,
+    mut block: ResMut<Block>,
+    mut set: ResMut<ActiveSet>,
+    mut bins: ResMut<SortedBins>,
+    mut limit: ResMut<TimestepLimit>,
+) {
+    let n = arr.len();
+    let set = &mut *set;
+    let bins = &mut *bins;
+    let wanted: Vec<f64> = (0..n)
+        .map(|i| {
+            if set.active[i] {
+                particle_timestep(&arr, i, cfl.0)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect();
+    let fluid = || (0..n).filter(|&i| !arr.frozen[i]);
+    let sync = fluid().all(|i| set.active[i]);
+    if sync {
+        // A new block from now on.
+        let t_now = clock.t + clock.dt;
+        let longest = fluid().map(|i| wanted[i]).fold(0.0, f64::max);
+        let shortest = fluid().map(|i| wanted[i]).fold(f64::INFINITY, f64::min);
+        // The largest power-of-two multiple of the shortest step up to the
+        // longest: the shortest takes its own step exactly (with nearly equal
+        // steps the block is the global step).
+        let mut levels = 0;
+        while levels < START_SPREAD && shortest * (2u64 << levels) as f64 <= longest {
+            levels += 1;
+        }
+        let mut dt = shortest * (1u64 << levels) as f64;
+        if let Some(l) = landings.as_ref().and_then(|l| l.after(t_now)) {
+            dt = dt.min(l - t_now);
+        }
+        *block = Block {
+            dt,
+            tick: 0,
+            planned: 0,
+            started: true,
+        };
+    }
+    let tick = block.tick;
+    // Raw new bins of the active particles: finer at once, coarser only where aligned.
+    let mut raw = bins.bin.clone();
+    for i in fluid().filter(|&i| set.active[i]) {
+        let want = bin_for(wanted[i], block.dt);
+        raw[i] = if sync || want >= bins.bin[i] {
+            want
+        } else {
+            let mut b = bins.bin[i];
+            while b > want && tick.is_multiple_of(span(b - 1)) {
+                b -= 1;
+            }
+            b
+        };
+    }
+    // Limiter (Saitoh & Makino 2009): at most 4× the neighbours' steps, repeated
+    // until it holds among the active particles too (a finer step can spread).
+    let active: Vec<usize> = fluid().filter(|&i| set.active[i]).collect();
+    loop {
+        let mut changed = false;
+        for &i in &active {
+            let mut b = raw[i];
+            for k in arr.pairs.range(i) {
+                let j = arr.pairs.neighbours[k] as usize;
+                if !arr.frozen[j] {
+                    b = b.max(raw[j].saturating_sub(LIMITER_BINS));
+                }
+            }
+            let b = b.min(MAX_BIN);
+            changed |= b != raw[i];
+            raw[i] = b;
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut woken = vec![0u32; n];
+    for &i in &active {
+        bins.bin[i] = raw[i];
+        bins.last[i] = tick;
+        bins.next[i] = tick + span(raw[i]);
+    }
+    for &i in &active {
+        for k in arr.pairs.range(i) {
+            let j = arr.pairs.neighbours[k] as usize;
+            woken[j] = woken[j].max(bins.bin[i].saturating_sub(LIMITER_BINS));
+        }
+    }
+    // Wake inactive neighbours whose step is too long for an active particle's new one.
+    for j in fluid() {
+        if set.active[j] || woken[j] <= bins.bin[j] {
+            continue;
+        }
+        bins.bin[j] = woken[j];
+        let s = span(woken[j]);
+        bins.next[j] = bins.next[j].min((tick / s + 1) * s);
+    }
+    let tau = block.tau();
+    let mut planned = END;
+    for i in fluid() {
+        set.until[i] = (bins.next[i] - tick) as f64 * tau;
+        planned = planned.min(bins.next[i]);
+    }
+    block.planned = planned;
+    limit.propose_exact((planned - tick) as f64 * tau, "individual time steps");
+}
+
+/// Applies the kicks the rate plugins summed: the active particles get their
+/// state at the end of the step (closing half) and every touched particle its
+/// kicked state for the next drift (both halves).
+fn apply_kicks(
+    arr: Res<ParticleArrays>,
+    set: Res<ActiveSet>,
+    bins: Res<SortedBins>,
+    mut q: Query<Evolved, Without<Frozen>>,
+) {
+    for s in 0..arr.len() {
+        let Ok((mut hs, mut tb, mut v, mut u, mut b, mut psi, ..)) = q.get_mut(arr.entity[s])
+        else {
+            continue;
+        };
+        if set.touched[s] {
+            let before = *hs;
+            let mut both = set.close[s];
+            both += set.open[s];
+            *hs = plus(&before, both, 1.0);
+            if set.active[s] {
+                store(
+                    &plus(&before, set.close[s], 1.0),
+                    &mut v,
+                    &mut u,
+                    &mut b,
+                    &mut psi,
+                );
+                tb.opened = set.open[s];
+                tb.received = StateDelta::default();
+            } else {
+                tb.received += both;
+            }
+        }
+        tb.bin = bins.bin[s];
+        tb.last = bins.last[s];
+        tb.next = bins.next[s];
+    }
+}
