@@ -40,6 +40,11 @@ pub struct SmoothingLength(pub f64);
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct Density(pub f64);
 
+/// Grad-h term Ω of the last density solve (kept for particles a step does
+/// not re-solve, see [`ParticleArrays::near`](crate::particles::ParticleArrays::near)).
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct GradH(pub f64);
+
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct Pressure(pub f64);
 
@@ -84,6 +89,7 @@ pub struct ParticleBundle {
     pub psi: Psi,
     pub smoothing_length: SmoothingLength,
     pub density: Density,
+    pub grad_h: GradH,
     pub pressure: Pressure,
     pub sound_speed: SoundSpeed,
     pub acceleration: Acceleration,

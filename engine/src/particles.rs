@@ -9,6 +9,7 @@ use crate::kernels::KernelChoice;
 use crate::neighbours::{CellGrid, PairList};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Sorted particle columns. Index `s` is the sorted index; loops use it.
 #[derive(Resource, Default)]
@@ -38,6 +39,11 @@ pub struct ParticleArrays {
     pub vsig: Vec<f64>,
     /// Boundary particles ([`Frozen`]): neighbours only.
     pub frozen: Vec<bool>,
+    /// Whether this evaluation solves the particle's density and h, builds its
+    /// pair list and gradients: all, or with individual time steps the rated
+    /// particles and their neighbours ([`mark_near`](Self::mark_near)); the
+    /// others keep h, ρ and Ω of their last solve.
+    pub near: Vec<bool>,
     /// Whether this evaluation computed the particle's rates (all, unless an
     /// integrator with individual time steps evaluates only its active
     /// particles): `Scatter` writes rates and ∇·B back only for these, the others
@@ -57,6 +63,36 @@ impl ParticleArrays {
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
     }
+
+    /// Whether every particle is rated (a global step).
+    pub fn all_rated(&self) -> bool {
+        self.rated.iter().all(|&r| r)
+    }
+
+    /// Marks as `near` the rated particles and every particle within
+    /// `radius`·max(h_i, h_j) of one (the pair-list criterion), with the current h.
+    pub fn mark_near(&mut self, radius: f64) {
+        let h_max = self.h.iter().copied().fold(0.0, f64::max);
+        let (pos, h, grid) = (&self.pos, &self.h, &self.grid);
+        let found: Vec<u32> = (0..self.len())
+            .into_par_iter()
+            .filter(|&i| self.rated[i])
+            .flat_map_iter(|i| {
+                let mut js = Vec::new();
+                grid.for_each_within(pos, pos[i], radius * h[i].max(h_max), |j, _, _, r2| {
+                    let r = radius * h[i].max(h[j as usize]);
+                    if r2 < r * r {
+                        js.push(j);
+                    }
+                });
+                js
+            })
+            .collect();
+        self.near.clone_from(&self.rated);
+        for j in found {
+            self.near[j as usize] = true;
+        }
+    }
 }
 
 type GatherData = (
@@ -69,6 +105,8 @@ type GatherData = (
     &'static MagneticField,
     &'static Psi,
     &'static SmoothingLength,
+    &'static Density,
+    &'static GradH,
     Has<Frozen>,
 );
 
@@ -89,6 +127,8 @@ struct Row {
     b: DVec3,
     psi: f64,
     h: f64,
+    rho: f64,
+    omega: f64,
     frozen: bool,
 }
 
@@ -101,18 +141,22 @@ pub fn gather_particles(
 ) {
     let rows: Vec<Row> = q
         .iter()
-        .map(|(entity, id, m, x, v, u, b, psi, h, frozen)| Row {
-            entity,
-            id: id.0,
-            mass: m.0,
-            pos: x.0,
-            vel: v.0,
-            u: u.0,
-            b: b.0,
-            psi: psi.0,
-            h: h.0,
-            frozen,
-        })
+        .map(
+            |(entity, id, m, x, v, u, b, psi, h, rho, omega, frozen)| Row {
+                entity,
+                id: id.0,
+                mass: m.0,
+                pos: x.0,
+                vel: v.0,
+                u: u.0,
+                b: b.0,
+                psi: psi.0,
+                h: h.0,
+                rho: rho.0,
+                omega: omega.0,
+                frozen,
+            },
+        )
         .collect();
     let n = rows.len();
     let pos_rows: Vec<DVec3> = rows.iter().map(|r| r.pos).collect();
@@ -134,15 +178,18 @@ pub fn gather_particles(
     fill(&mut a.psi, &perm, &rows, |r| r.psi);
     fill(&mut a.h, &perm, &rows, |r| r.h);
     fill(&mut a.frozen, &perm, &rows, |r| r.frozen);
+    // The last solve's ρ and Ω: what particles the density system skips keep.
+    fill(&mut a.rho, &perm, &rows, |r| r.rho);
+    fill(&mut a.omega, &perm, &rows, |r| r.omega);
     a.rated.clear();
     a.rated.resize(n, true);
+    a.near.clear();
+    a.near.resize(n, true);
     a.sorted_of_row.resize(n, 0);
     for (s, &r) in perm.iter().enumerate() {
         a.sorted_of_row[r as usize] = s as u32;
     }
     for v in [
-        &mut a.rho,
-        &mut a.omega,
         &mut a.pressure,
         &mut a.sound_speed,
         &mut a.dudt,
@@ -160,7 +207,8 @@ pub fn gather_particles(
     a.pairs.clear();
 }
 
-/// Builds the pair list (and its kernel gradients) from the solved smoothing lengths.
+/// Builds the pair list (and its kernel gradients) from the solved smoothing
+/// lengths: the lists of the [`near`](ParticleArrays::near) particles.
 pub fn build_pair_list(
     mut arr: ResMut<ParticleArrays>,
     kernel: Res<KernelChoice>,
@@ -168,7 +216,7 @@ pub fn build_pair_list(
 ) {
     let a = &mut *arr;
     crate::with_kernel!(kernel.0, K => {
-        a.pairs.rebuild(&a.grid, &a.pos, &a.h, &crate::kernels::KernelEval::<K>::new(domain.dim))
+        a.pairs.rebuild(&a.grid, &a.pos, &a.h, &a.near, &crate::kernels::KernelEval::<K>::new(domain.dim))
     });
 }
 
@@ -176,6 +224,7 @@ type ScatterData = (
     Entity,
     &'static mut SmoothingLength,
     &'static mut Density,
+    &'static mut GradH,
     &'static mut Pressure,
     &'static mut SoundSpeed,
     &'static mut Acceleration,
@@ -189,6 +238,7 @@ type ScatterRow<'a> = (
     Entity,
     Mut<'a, SmoothingLength>,
     Mut<'a, Density>,
+    Mut<'a, GradH>,
     Mut<'a, Pressure>,
     Mut<'a, SoundSpeed>,
     Mut<'a, Acceleration>,
@@ -204,16 +254,17 @@ pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
     let write = |s: usize, mut row: ScatterRow| {
         row.1.0 = arr.h[s];
         row.2.0 = arr.rho[s];
-        row.3.0 = arr.pressure[s];
-        row.4.0 = arr.sound_speed[s];
+        row.3.0 = arr.omega[s];
+        row.4.0 = arr.pressure[s];
+        row.5.0 = arr.sound_speed[s];
         if !arr.rated[s] {
             return;
         }
-        row.5.0 = arr.acc[s];
-        row.6.0 = arr.dudt[s];
-        row.7.0 = arr.dbdt[s];
-        row.8.0 = arr.dpsidt[s];
-        row.9.0 = arr.divb[s];
+        row.6.0 = arr.acc[s];
+        row.7.0 = arr.dudt[s];
+        row.8.0 = arr.dbdt[s];
+        row.9.0 = arr.dpsidt[s];
+        row.10.0 = arr.divb[s];
     };
     // Fast path: the rows come in the order of the gather query (one table).
     let in_order = q.iter().enumerate().all(|(r, row)| {

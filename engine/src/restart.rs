@@ -110,6 +110,8 @@ pub fn particles_of(s: &Snapshot) -> Result<Vec<(ParticleBundle, bool)>, String>
                 psi: Psi(psi[i]),
                 smoothing_length: SmoothingLength(h[i]),
                 density: Density(rho[i]),
+                // Not recorded: the first step after a resume solves every density.
+                grad_h: GradH(1.0),
                 pressure: Pressure(p[i]),
                 sound_speed: SoundSpeed(cs[i]),
                 acceleration: Acceleration(acc[i]),

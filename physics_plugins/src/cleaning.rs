@@ -128,7 +128,7 @@ pub fn kick_cleaning(
         .into_par_iter()
         .with_min_len(64)
         .map(|i| {
-            (s.touched[i] && !a.frozen[i]).then(|| {
+            (a.near[i] && !a.frozen[i]).then(|| {
                 cleaning_rates(
                     a,
                     &fluxes,
@@ -143,13 +143,13 @@ pub fn kick_cleaning(
         .collect();
     for (i, k) in kicks.into_iter().enumerate() {
         let Some(halves) = k else { continue };
-        let [close, open] = halves.map(|r| StateDelta {
+        let kick = halves.map(|r| StateDelta {
             b: r.db,
             psi: r.dpsi,
             ..Default::default()
         });
-        cleaned.removed -= a.mass[i] * a.b[i].dot(close.b + open.b) / a.rho[i];
-        set.add_kick(i, close, open);
+        cleaned.removed -= a.mass[i] * a.b[i].dot(kick[0].b + kick[1].b) / a.rho[i];
+        set.add_kick(i, kick);
     }
 }
 

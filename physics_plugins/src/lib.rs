@@ -4,11 +4,16 @@
 //!
 //! | plugin | sets | file |
 //! |---|---|---|
-//! | [`gspmhd::GodunovSpmhdPlugin`] | Density, Gradients, Force | `gspmhd/` |
-//! | [`cleaning::GlmCleaningPlugin`] (reads the pair fluxes of `gspmhd`) | Cleaning | `cleaning.rs` |
+//! | [`gspmhd::GodunovSpmhdPlugin`] | Density, Gradients, Force (and Kick) | `gspmhd/` |
+//! | [`cleaning::GlmCleaningPlugin`] (reads the pair fluxes of `gspmhd`) | Cleaning (and Kick) | `cleaning.rs` |
 //! | [`eos::ideal::IdealGasPlugin`] | Eos | `eos/ideal.rs` |
-//! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, ClosingKick, Timestep | `integrator/` |
-//! | [`gravity::ConstantGravityPlugin`] (added by problems that need it) | Sources, Diagnostics | `gravity/constant.rs` |
+//! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, Timestep, ClosingKick (and Gather) | `integrator/` |
+//! | [`gravity::ConstantGravityPlugin`] (added by problems that need it) | Sources (and Kick), Diagnostics | `gravity/constant.rs` |
+//!
+//! The sets in brackets are used only with individual time steps
+//! ([`integrator::individual`]): the integrator marks the active particles after
+//! the gather, and every plugin whose terms change the evolved variables adds
+//! their pair-weighted kicks in `Kick` ([`integrator::ActiveSet`]).
 
 pub mod cleaning;
 pub mod eos;

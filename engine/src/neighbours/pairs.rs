@@ -6,7 +6,10 @@ use std::ops::Range;
 
 /// Every interacting pair, seen from both sides: particle i's neighbours are
 /// `neighbours[offsets[i]..offsets[i+1]]` with their periodic image codes, all
-/// j with |x_i − x_j| < R·max(h_i, h_j). Built once per step after the density
+/// j with |x_i − x_j| < R·max(h_i, h_j). Only the particles of the build's
+/// `rows` mask have lists (all of them in a global step); an entry i → j whose j
+/// has none has no reverse entry and, if j owns the pair, no pair number
+/// ([`NONE`](Self::NONE)). Built once per step after the density
 /// solve and shared by the gradient, force and cleaning loops, with the kernel
 /// gradients of every entry evaluated once: |∂W/∂r|(r_ij, h_i) and (r_ij, h_j).
 #[derive(Clone, Debug, Default)]
@@ -48,6 +51,9 @@ struct ChunkScratch {
 const CHUNK: usize = 256;
 
 impl PairList {
+    /// `reverse` and `pair_of` of an entry whose other side has no list.
+    pub const NONE: u32 = u32::MAX;
+
     #[inline(always)]
     pub fn range(&self, i: usize) -> Range<usize> {
         self.offsets[i] as usize..self.offsets[i + 1] as usize
@@ -83,6 +89,15 @@ impl PairList {
                 let group = (k..r.end)
                     .take_while(|&q| self.neighbours[q] as usize == j)
                     .count();
+                if self.offsets[j] == self.offsets[j + 1] {
+                    reverse[k..k + group].fill(Self::NONE);
+                    k += group;
+                    continue;
+                }
+                // Skip j's entries to lower particles without lists (never matched).
+                while (self.neighbours[cursor[j] as usize] as usize) < i {
+                    cursor[j] += 1;
+                }
                 let back = cursor[j] as usize;
                 for (rev, &code) in reverse[k..k + group]
                     .iter_mut()
@@ -150,6 +165,8 @@ impl PairList {
                     mine[k - base] =
                         if PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
                             owned_pair[k]
+                        } else if list.reverse[k] == Self::NONE {
+                            Self::NONE
                         } else {
                             owned_pair[list.reverse[k] as usize]
                         };
@@ -182,7 +199,7 @@ impl PairList {
         kernel: &KernelEval<K>,
     ) -> PairList {
         let mut list = PairList::default();
-        list.rebuild(grid, pos, h, kernel);
+        list.rebuild(grid, pos, h, &vec![true; pos.len()], kernel);
         list
     }
 
@@ -202,7 +219,7 @@ impl PairList {
         self.owned_offsets.last().map_or(0, |&c| c as usize)
     }
 
-    /// [`build`](Self::build) into this list, reusing its buffers: the lists
+    /// [`build`](Self::build) into this list for the particles of `rows`, reusing its buffers: the lists
     /// hold ~10⁷ entries in 3-D, and fresh allocations of that size cost a
     /// page fault per 4 KiB every step (measured: 15% of a box3d step).
     pub fn rebuild<K: Kernel>(
@@ -210,6 +227,7 @@ impl PairList {
         grid: &CellGrid,
         pos: &[DVec3],
         h: &[f64],
+        rows: &[bool],
         kernel: &KernelEval<K>,
     ) {
         let radius = K::RADIUS;
@@ -227,6 +245,10 @@ impl PairList {
                 s.entries.clear();
                 for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
                     let before = s.entries.len();
+                    if !rows[i] {
+                        s.counts.push(0);
+                        continue;
+                    }
                     let hi = h[i];
                     grid.for_each_within(
                         pos,

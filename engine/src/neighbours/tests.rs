@@ -207,7 +207,7 @@ fn rebuilding_a_used_list_equals_a_fresh_build() {
     let mut used = PairList::build(&grid, &sp, &wide, &kern);
     used.clear();
     assert_eq!(used.total_pairs(), 0);
-    used.rebuild(&grid, &sp, &narrow, &kern);
+    used.rebuild(&grid, &sp, &narrow, &vec![true; sp.len()], &kern);
     let fresh = PairList::build(&grid, &sp, &narrow, &kern);
     assert!(fresh.total_pairs() < PairList::build(&grid, &sp, &wide, &kern).total_pairs());
     assert_eq!(used.offsets, fresh.offsets);
@@ -219,4 +219,47 @@ fn rebuilding_a_used_list_equals_a_fresh_build() {
     assert_eq!(used.inv_r, fresh.inv_r);
     assert_eq!(used.pair_of, fresh.pair_of);
     assert_eq!(used.owned_offsets, fresh.owned_offsets);
+}
+
+#[test]
+fn a_list_of_some_rows_matches_the_full_list_there() {
+    // With individual time steps only some particles get lists: theirs must be
+    // the full build's, with reverse entries (and pair numbers) exactly where the
+    // other side has a list too.
+    let domain = Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE);
+    let pos = pseudo_random_positions(&domain, 300);
+    let (grid, perm) = CellGrid::build(&domain, &pos, 0.1);
+    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+    let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2);
+    let h: Vec<f64> = (0..sp.len())
+        .map(|i| 0.03 + 0.01 * (i % 3) as f64)
+        .collect();
+    let rows: Vec<bool> = (0..sp.len()).map(|i| i % 3 != 0).collect();
+    let full = PairList::build(&grid, &sp, &h, &kern);
+    let mut part = PairList::default();
+    part.rebuild(&grid, &sp, &h, &rows, &kern);
+    let mut unmatched = 0;
+    for i in 0..sp.len() {
+        if !rows[i] {
+            assert!(part.range(i).is_empty());
+            continue;
+        }
+        let (a, b) = (full.range(i), part.range(i));
+        assert_eq!(full.neighbours[a.clone()], part.neighbours[b.clone()]);
+        assert_eq!(full.grad_j[a], part.grad_j[b.clone()]);
+        for k in b {
+            let j = part.neighbours[k] as usize;
+            if rows[j] {
+                let kk = part.reverse[k] as usize;
+                assert_eq!(part.neighbours[kk] as usize, i);
+                assert_eq!(part.pair_of[kk], part.pair_of[k]);
+            } else {
+                unmatched += 1;
+                assert_eq!(part.reverse[k], PairList::NONE);
+                let numbered = part.pair_of[k] != PairList::NONE;
+                assert_eq!(numbered, PairList::owns(i, j, part.images[k]));
+            }
+        }
+    }
+    assert!(unmatched > 0, "the mask leaves some pairs half-listed");
 }

@@ -45,12 +45,11 @@ fn accelerate(mut arr: ResMut<ParticleArrays>, g: Res<ConstantGravity>) {
 /// With individual time steps: g kicks each active particle with its own half steps.
 fn kick(arr: Res<ParticleArrays>, g: Res<ConstantGravity>, mut set: ResMut<ActiveSet>) {
     for i in (0..arr.len()).filter(|&i| !arr.frozen[i]) {
-        let [close, open] = set.own_weights(i);
-        let dv = |w: f64| StateDelta {
+        let kick = set.own_weights(i).map(|w| StateDelta {
             v: w * g.0,
             ..Default::default()
-        };
-        set.add_kick(i, dv(close), dv(open));
+        });
+        set.add_kick(i, kick);
     }
 }
 

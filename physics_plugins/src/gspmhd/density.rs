@@ -21,35 +21,57 @@ const MAX_ITERATIONS: usize = 100;
 /// that h can grow a little without a new search.
 const SEARCH_MARGIN: f64 = 1.05;
 
+/// Solves every particle, or with individual time steps the rated (active)
+/// ones first and then their neighbours ([`ParticleArrays::mark_near`], which
+/// needs the active particles' solved h); the others keep their last solve.
 pub fn compute_density(
     mut arr: ResMut<ParticleArrays>,
     kernel: Res<KernelChoice>,
     domain: Res<Domain>,
     eta: Res<KernelEta>,
 ) {
-    with_kernel!(kernel.0, K => solve_all::<K>(&mut arr, domain.dim, eta.0));
+    with_kernel!(kernel.0, K => {
+        if arr.all_rated() {
+            solve_where::<K>(&mut arr, domain.dim, eta.0, |_, _| true);
+        } else {
+            solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.rated[i]);
+            arr.mark_near(kernel.0.radius());
+            solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.near[i] && !a.rated[i]);
+        }
+    });
 }
 
-fn solve_all<K: Kernel>(arr: &mut ParticleArrays, dim: usize, eta: f64) {
+fn solve_where<K: Kernel>(
+    arr: &mut ParticleArrays,
+    dim: usize,
+    eta: f64,
+    which: impl Fn(&ParticleArrays, usize) -> bool + Sync,
+) {
     let k = KernelEval::<K>::new(dim);
     let n = arr.len();
-    let (pos, mass, h0, grid) = (&arr.pos, &arr.mass, &arr.h, &arr.grid);
-    let out: Vec<(f64, f64, f64)> = (0..n)
+    let a = &*arr;
+    let (pos, mass, h0, grid) = (&a.pos, &a.mass, &a.h, &a.grid);
+    let out: Vec<Option<(f64, f64, f64)>> = (0..n)
         .into_par_iter()
         .with_min_len(64)
         .map_init(Vec::new, |buf, i| {
+            if !which(a, i) {
+                return None;
+            }
             let collect = |radius: f64, buf: &mut Vec<f64>| {
                 buf.clear();
                 grid.for_each_within(pos, pos[i], radius, |_, _, _, r2| buf.push(r2.sqrt()));
             };
             let (h, n, omega) = solve_one(&k, dim, eta, h0[i], collect, buf);
-            (h, mass[i] * n, omega)
+            Some((h, mass[i] * n, omega))
         })
         .collect();
-    for (i, (h, rho, omega)) in out.into_iter().enumerate() {
-        arr.h[i] = h;
-        arr.rho[i] = rho;
-        arr.omega[i] = omega;
+    for (i, solved) in out.into_iter().enumerate() {
+        if let Some((h, rho, omega)) = solved {
+            arr.h[i] = h;
+            arr.rho[i] = rho;
+            arr.omega[i] = omega;
+        }
     }
 }
 

@@ -180,13 +180,13 @@ pub fn kick_forces(
         .into_par_iter()
         .with_min_len(32)
         .map(|i| {
-            (s.touched[i] && !a.frozen[i])
+            (a.near[i] && !a.frozen[i])
                 .then(|| particle_rates(a, &fluxes, &cf, borve.0, i, |j| s.pair_weights(i, j)))
         })
         .collect();
     for (i, k) in kicks.into_iter().enumerate() {
-        if let Some([close, open]) = k {
-            set.add_kick(i, close.as_kick(), open.as_kick());
+        if let Some(k) = k {
+            set.add_kick(i, k.map(|r| r.as_kick()));
         }
     }
 }

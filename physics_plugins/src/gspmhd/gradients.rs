@@ -10,7 +10,9 @@ use rayon::prelude::*;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
-/// Per-particle primitive states and their gradients, in sorted order.
+/// Per-particle primitive states and their gradients, in sorted order (the
+/// gradients only of the [`near`](ParticleArrays::near) particles, the others
+/// are zero: no pair of theirs is solved).
 #[derive(Resource, Default)]
 pub struct PrimitiveField {
     pub state: Vec<Primitive>,
@@ -35,7 +37,13 @@ pub fn compute_gradients(
     (0..arr.len())
         .into_par_iter()
         .with_min_len(64)
-        .map(|i| gradient_of(&arr, state, i, domain.dim))
+        .map(|i| {
+            if arr.near[i] {
+                gradient_of(&arr, state, i, domain.dim)
+            } else {
+                PrimitiveGradient::default()
+            }
+        })
         .collect_into_vec(&mut field.grad);
 }
 

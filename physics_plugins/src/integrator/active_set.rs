@@ -39,8 +39,6 @@ impl std::ops::AddAssign for StateDelta {
 pub struct ActiveSet {
     /// Evaluated at this time: its own step ends now.
     pub active: Vec<bool>,
-    /// Active, or a neighbour of an active particle: kicked by this evaluation.
-    pub touched: Vec<bool>,
     /// Time since the particle's last evaluation (∞ for boundary particles).
     pub(super) since: Vec<f64>,
     /// Time to its next evaluation (∞ for boundary particles); set by the
@@ -87,10 +85,10 @@ impl ActiveSet {
         finite(self.since[i]).max(finite(self.until[i]))
     }
 
-    /// Adds particle i's kick: the rate-like sums `close` and `open` are
-    /// already weighted.
+    /// Adds particle i's kick halves, summed with the weights of
+    /// [`pair_weights`](Self::pair_weights) and [`own_weights`](Self::own_weights).
     #[inline]
-    pub fn add_kick(&mut self, i: usize, close: StateDelta, open: StateDelta) {
+    pub fn add_kick(&mut self, i: usize, [close, open]: [StateDelta; 2]) {
         self.close[i] += close;
         self.open[i] += open;
     }

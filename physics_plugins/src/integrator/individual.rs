@@ -18,14 +18,14 @@
 //! of Saitoh & Makino (2009) keeps a particle's step within 4× the steps of its
 //! neighbours: an active particle takes at most 4× its neighbours' steps, and
 //! an inactive neighbour whose step is longer than 4× an active particle's new
-//! step is woken at once (its step ends at the next multiple of the shorter step).
+//! step is woken at once: it is evaluated at that particle's next step.
 //! A woken particle's pairs were opened for a longer step than they get: the
 //! mismatch is a first-order error of those pairs, not a loss of conservation.
 
 use super::active_set::{ActiveSet, StateDelta};
 use super::leapfrog::HalfStepState;
 use super::timestep::{Cfl, particle_timestep};
-use spmhd_engine::particles::{build_pair_list, gather_particles};
+use spmhd_engine::particles::gather_particles;
 use spmhd_engine::prelude::*;
 
 /// Levels of halving within a block (ticks per block = 2^MAX_BIN).
@@ -47,12 +47,9 @@ pub struct TimeBin {
     pub bin: u32,
     pub last: u64,
     pub next: u64,
-    /// The opening half of its last kick, which the prediction takes back.
-    pub opened: StateDelta,
-    /// Kicks from its pairs with active neighbours since its last evaluation:
-    /// the prediction takes them back too (its own rates already hold those
-    /// pairs' terms, counting both would count them twice).
-    pub received: StateDelta,
+    /// Its state at its last evaluation, from which (with the rates of that
+    /// evaluation) it is predicted.
+    pub base: HalfStepState,
 }
 
 /// The current block.
@@ -90,12 +87,6 @@ pub(super) fn add_systems(app: &mut App) {
         .add_systems(
             Step,
             mark_active.in_set(StepSet::Gather).after(gather_particles),
-        )
-        .add_systems(
-            Step,
-            mark_touched
-                .in_set(StepSet::PairList)
-                .after(build_pair_list),
         )
         .add_systems(Step, assign_steps.in_set(StepSet::Timestep))
         .add_systems(Step, apply_kicks.in_set(StepSet::ClosingKick));
@@ -194,13 +185,7 @@ fn begin_step(
                 bin: 0,
                 last: 0,
                 next: END,
-                opened: StateDelta {
-                    v: h * r.v,
-                    u: h * r.u,
-                    b: h * r.b,
-                    psi: h * r.psi,
-                },
-                received: StateDelta::default(),
+                base: state(&v, &u, &b, &psi),
             };
         }
     }
@@ -213,10 +198,26 @@ fn begin_step(
     block.tick = block.planned;
 }
 
+type Predicted = (
+    &'static mut Position,
+    &'static HalfStepState,
+    &'static TimeBin,
+    &'static mut Velocity,
+    &'static mut InternalEnergy,
+    &'static mut MagneticField,
+    &'static mut Psi,
+    &'static Acceleration,
+    &'static EnergyRate,
+    &'static InductionRate,
+    &'static PsiRate,
+);
+
 /// Drifts every particle with its kicked velocity and predicts its state at
-/// the end of the step from its state and rates at its last evaluation.
+/// the end of the step from its state and rates at its last evaluation (the
+/// kicks of its faster pairs since are not in the prediction: its rates hold
+/// those pairs' terms already).
 fn drift_and_predict(
-    mut q: Query<(&mut Position, Evolved), Without<Frozen>>,
+    mut q: Query<Predicted, Without<Frozen>>,
     clock: Res<SimClock>,
     block: Res<Block>,
     domain: Res<Domain>,
@@ -225,13 +226,10 @@ fn drift_and_predict(
         return;
     }
     let tau = block.tau();
-    for (mut x, (s, tb, mut v, mut u, mut b, mut psi, a, du, db, dpsi)) in &mut q {
+    for (mut x, s, tb, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
         x.0 = domain.displace(x.0, clock.dt * s.v);
         let elapsed = (block.tick - tb.last) as f64 * tau;
-        let r = rates(a, du, db, dpsi);
-        let mut since_last = tb.opened;
-        since_last += tb.received;
-        let p = plus(&plus(&s, since_last, -1.0), r, elapsed);
+        let p = plus(&tb.base, rates(a, du, db, dpsi), elapsed);
         store(&p, &mut v, &mut u, &mut b, &mut psi);
     }
 }
@@ -275,17 +273,6 @@ fn mark_active(
     for v in [&mut set.close, &mut set.open] {
         v.clear();
         v.resize(n, StateDelta::default());
-    }
-}
-
-/// Active particles and their neighbours: those this evaluation kicks.
-fn mark_touched(arr: Res<ParticleArrays>, mut set: ResMut<ActiveSet>) {
-    let set = &mut *set;
-    set.touched.clone_from(&set.active);
-    for i in (0..arr.len()).filter(|&i| set.active[i]) {
-        for k in arr.pairs.range(i) {
-            set.touched[arr.pairs.neighbours[k] as usize] = true;
-        }
     }
 }
 
@@ -376,7 +363,12 @@ fn assign_steps(
                     b = b.max(raw[j].saturating_sub(LIMITER_BINS));
                 }
             }
-            let b = b.min(MAX_BIN);
+            // A step starts on a multiple of its length (a woken particle's
+            // may not), so that every step ends within the block.
+            let mut b = b.min(MAX_BIN);
+            while !tick.is_multiple_of(span(b)) {
+                b += 1;
+            }
             changed |= b != raw[i];
             raw[i] = b;
         }
@@ -384,26 +376,30 @@ fn assign_steps(
             break;
         }
     }
-    let mut woken = vec![0u32; n];
     for &i in &active {
         bins.bin[i] = raw[i];
         bins.last[i] = tick;
         bins.next[i] = tick + span(raw[i]);
     }
+    // Wake inactive neighbours whose step is more than 4× an active particle's
+    // new one: they are evaluated at that particle's next step.
+    let mut woken = vec![(0u32, END); n];
     for &i in &active {
         for k in arr.pairs.range(i) {
             let j = arr.pairs.neighbours[k] as usize;
-            woken[j] = woken[j].max(bins.bin[i].saturating_sub(LIMITER_BINS));
+            if bins.bin[i] > bins.bin[j] + LIMITER_BINS {
+                let w = &mut woken[j];
+                *w = (w.0.max(bins.bin[i] - LIMITER_BINS), w.1.min(bins.next[i]));
+            }
         }
     }
-    // Wake inactive neighbours whose step is too long for an active particle's new one.
     for j in fluid() {
-        if set.active[j] || woken[j] <= bins.bin[j] {
+        let (bin, next) = woken[j];
+        if set.active[j] || bin <= bins.bin[j] {
             continue;
         }
-        bins.bin[j] = woken[j];
-        let s = span(woken[j]);
-        bins.next[j] = bins.next[j].min((tick / s + 1) * s);
+        bins.bin[j] = bin;
+        bins.next[j] = bins.next[j].min(next);
     }
     let tau = block.tau();
     let mut planned = END;
@@ -429,7 +425,7 @@ fn apply_kicks(
         else {
             continue;
         };
-        if set.touched[s] {
+        if arr.near[s] {
             let before = *hs;
             let mut both = set.close[s];
             both += set.open[s];
@@ -442,10 +438,7 @@ fn apply_kicks(
                     &mut b,
                     &mut psi,
                 );
-                tb.opened = set.open[s];
-                tb.received = StateDelta::default();
-            } else {
-                tb.received += both;
+                tb.base = plus(&before, set.close[s], 1.0);
             }
         }
         tb.bin = bins.bin[s];

@@ -5,13 +5,23 @@
 //! Cases:
 //! * `alfven2d`: the Alfvén wave at NParticles = 128 (32 768 particles, Gaussian kernel);
 //! * `box3d`: a 3-D periodic uniform MHD box of 64³ particles, cubic spline,
-//!   η = 1.2 (≈ 58 neighbours within 2h), slightly perturbed velocities.
+//!   η = 1.2 (≈ 58 neighbours within 2h), slightly perturbed velocities;
+//! * `blast_global`, `blast_individual`: a Sedov-like `mhd_blast` at 256²
+//!   (B0 = 0.1, P_hot = 10⁴, so the centre's steps are ~100× shorter than the
+//!   ambient gas's) run to TEnd = 0.004, where the shock is at r ≈ 0.35, with one
+//!   global step and with individual steps. These run to TEnd instead of a
+//!   fixed number of steps and also report `divb_mean` and the density along
+//!   the diagonal (gridded 256², in the JSON), and the L1 difference of the
+//!   two profiles when both ran.
 
 use crate::Failure;
 use crate::cli::with_threads;
+use crate::gridding::{GridSpec, grid_fields};
 use clap::Args;
 use spmhd_engine::params::{ParamValue, Params};
-use spmhd_engine::prelude::WorkCounters;
+use spmhd_engine::prelude::{
+    Domain, KernelChoice, Output, ParticleArrays, Silent, TimestepLimit, WorkCounters,
+};
 use spmhd_engine::run::cpu_seconds;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -21,7 +31,8 @@ pub struct BenchArgs {
     /// Also write the results as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Cases to run, comma separated (alfven2d, box3d).
+    /// Cases to run, comma separated (alfven2d, box3d, blast_global, blast_individual;
+    /// the blasts take minutes each).
     #[arg(long, value_delimiter = ',', default_value = "alfven2d,box3d")]
     pub cases: Vec<String>,
     /// Thread counts, comma separated.
@@ -36,13 +47,24 @@ struct Case {
     name: &'static str,
     problem: &'static str,
     sets: &'static [&'static str],
+    /// Run to TEnd (and report the flow) instead of `--steps` steps.
+    to_end: bool,
 }
 
-const CASES: [Case; 2] = [
+const SEDOV_BLAST: [&str; 5] = [
+    "Mode.NParticles=256",
+    "Problem.InitialFieldStrength=0.1",
+    "Problem.PressureHot=1e4",
+    "Time.TEnd=0.004",
+    "IO.OutputFileNumber=1",
+];
+
+const CASES: [Case; 4] = [
     Case {
         name: "alfven2d",
         problem: "mhd_alfven",
         sets: &["Mode.NParticles=128"],
+        to_end: false,
     },
     Case {
         name: "box3d",
@@ -54,8 +76,31 @@ const CASES: [Case; 2] = [
             "Problem.VelocityPerturbation=0.01",
             "Problem.FieldPerturbation=0.01",
         ],
+        to_end: false,
+    },
+    Case {
+        name: "blast_global",
+        problem: "mhd_blast",
+        sets: &SEDOV_BLAST,
+        to_end: true,
+    },
+    Case {
+        name: "blast_individual",
+        problem: "mhd_blast",
+        sets: &[
+            SEDOV_BLAST[0],
+            SEDOV_BLAST[1],
+            SEDOV_BLAST[2],
+            SEDOV_BLAST[3],
+            SEDOV_BLAST[4],
+            "Time.IndividualTimeSteps=true",
+        ],
+        to_end: true,
     },
 ];
+
+/// Cells along each axis of the gridded density whose diagonal is reported.
+const PROFILE_CELLS: usize = 256;
 
 fn params_of(case: &Case) -> Result<Params, Failure> {
     let problem = crate::commands::run::find_problem(case.problem)?;
@@ -63,10 +108,37 @@ fn params_of(case: &Case) -> Result<Params, Failure> {
     Ok(spmhd_problems::schema_for(problem).resolve(None, &sets)?)
 }
 
+/// What a to-TEnd case reports of the flow.
+struct Flow {
+    divb_mean: f64,
+    diagonal: Vec<f64>,
+}
+
+/// The density along the box diagonal (lower left to upper right), gridded.
+fn diagonal_density(sim: &mut spmhd_engine::run::Simulation) -> Result<Vec<f64>, Failure> {
+    let world = sim.world_mut();
+    let snapshot = spmhd_engine::recording::collect_snapshot(world);
+    let domain = world.resource::<Domain>().clone();
+    let kernel = world.resource::<KernelChoice>().0;
+    let spec = GridSpec::whole(&domain, PROFILE_CELLS, PROFILE_CELLS);
+    let g = grid_fields(&snapshot, &domain, kernel, spec, &["rho".to_string()])?;
+    let rho = g.field("rho").expect("gridded rho");
+    Ok((0..PROFILE_CELLS)
+        .map(|i| rho[i * PROFILE_CELLS + i])
+        .collect())
+}
+
+/// Σ|a − b| / Σ|b|.
+fn profile_l1(a: &[f64], b: &[f64]) -> f64 {
+    let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum();
+    d / b.iter().map(|y| y.abs()).sum::<f64>()
+}
+
 pub fn run(a: &BenchArgs) -> Result<(), Failure> {
     let mut results = Vec::new();
+    let mut profiles: Vec<(&str, usize, Flow)> = Vec::new();
     println!(
-        "{:<10} {:>7} {:>9} {:>10} {:>12} {:>16} {:>17}",
+        "{:<16} {:>7} {:>9} {:>10} {:>12} {:>16} {:>17}",
         "case", "threads", "particles", "neighbours", "updates", "updates/cpu_s", "updates/wall_s"
     );
     for name in &a.cases {
@@ -80,30 +152,41 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
             let params = params_of(case)?.with("IO", "OutputFileNumber", ParamValue::Int(1))?;
             let steps = a.steps;
             let problem = crate::commands::run::find_problem(case.problem)?;
+            let to_end = case.to_end;
             let r = with_threads(Some(threads), move || -> Result<_, Failure> {
                 let mut sim = spmhd_problems::simulation(problem, params);
+                if to_end {
+                    let s = sim.run(Output::None, &mut Silent)?;
+                    let updates = s.json["particle_updates"].as_u64().unwrap_or(0);
+                    let flow = Flow {
+                        divb_mean: s.f64("divb_mean").unwrap_or(f64::NAN),
+                        diagonal: diagonal_density(&mut sim)?,
+                    };
+                    let arr = sim.world().resource::<ParticleArrays>();
+                    let neighbours = arr.pairs.total_pairs() as f64 / arr.len() as f64;
+                    let (cpu, wall) = (
+                        s.f64("cpu_seconds").unwrap(),
+                        s.f64("wall_seconds").unwrap(),
+                    );
+                    return Ok((arr.len(), neighbours, updates, cpu, wall, Some(flow)));
+                }
                 sim.initialise()?;
                 let updates0 = sim.world().resource::<WorkCounters>().particle_updates;
                 let (cpu0, wall0) = (cpu_seconds(), Instant::now());
                 for _ in 0..steps {
-                    let dt = sim
-                        .world()
-                        .resource::<spmhd_engine::prelude::TimestepLimit>()
-                        .get();
+                    let dt = sim.world().resource::<TimestepLimit>().get();
                     sim.step(dt);
                 }
                 let cpu = cpu_seconds() - cpu0;
                 let wall = wall0.elapsed().as_secs_f64();
                 let updates = sim.world().resource::<WorkCounters>().particle_updates - updates0;
-                let arr = sim
-                    .world()
-                    .resource::<spmhd_engine::prelude::ParticleArrays>();
+                let arr = sim.world().resource::<ParticleArrays>();
                 let neighbours = arr.pairs.total_pairs() as f64 / arr.len() as f64;
-                Ok((arr.len(), neighbours, updates, cpu, wall))
+                Ok((arr.len(), neighbours, updates, cpu, wall, None))
             })??;
-            let (n, neighbours, updates, cpu, wall) = r;
+            let (n, neighbours, updates, cpu, wall, flow) = r;
             println!(
-                "{:<10} {:>7} {:>9} {:>10.1} {:>12} {:>16.4e} {:>17.4e}",
+                "{:<16} {:>7} {:>9} {:>10.1} {:>12} {:>16.4e} {:>17.4e}",
                 case.name,
                 threads,
                 n,
@@ -112,14 +195,37 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
                 updates as f64 / cpu,
                 updates as f64 / wall
             );
-            results.push(serde_json::json!({
+            let mut row = serde_json::json!({
                 "case": case.name, "threads": threads, "particles": n,
                 "neighbours_per_particle": neighbours,
                 "particle_updates": updates,
                 "cpu_seconds": cpu, "wall_seconds": wall,
                 "particle_updates_per_cpu_second": updates as f64 / cpu,
                 "particle_updates_per_wall_second": updates as f64 / wall,
-            }));
+            });
+            if let Some(f) = flow {
+                println!(
+                    "{:<16} {:>7} to TEnd: {wall:.1} s wall, {cpu:.1} s CPU, divb_mean {:.4e}",
+                    "", "", f.divb_mean
+                );
+                row["divb_mean"] = f.divb_mean.into();
+                row["diagonal_density"] = f.diagonal.clone().into();
+                profiles.push((case.name, threads, f));
+            }
+            results.push(row);
+        }
+    }
+    // Individual against global steps, at the same thread count.
+    for (name, threads, f) in profiles.iter().filter(|p| p.0 == "blast_individual") {
+        if let Some((_, _, g)) = profiles
+            .iter()
+            .find(|p| p.0 == "blast_global" && p.1 == *threads)
+        {
+            let l1 = profile_l1(&f.diagonal, &g.diagonal);
+            println!(
+                "{name} vs blast_global ({threads} threads): diagonal density L1 {l1:.3e}, divb_mean ratio {:.3}",
+                f.divb_mean / g.divb_mean
+            );
         }
     }
     if let Some(path) = &a.json {
