@@ -75,7 +75,7 @@ impl PairList {
     /// sweep: each particle's neighbours are sorted by (index, image code), so
     /// taking i in increasing order, the entries of j's list that point back to
     /// i come next in j's list (all lower indices have been matched already).
-    fn find_reverse(&mut self) {
+    fn find_reverse(&mut self, all_rows: bool) {
         let n = self.offsets.len() - 1;
         let mut cursor: Vec<u32> = self.offsets[..n].to_vec();
         let mut reverse = std::mem::take(&mut self.reverse);
@@ -89,14 +89,18 @@ impl PairList {
                 let group = (k..r.end)
                     .take_while(|&q| self.neighbours[q] as usize == j)
                     .count();
-                if self.offsets[j] == self.offsets[j + 1] {
-                    reverse[k..k + group].fill(Self::NONE);
-                    k += group;
-                    continue;
-                }
-                // Skip j's entries to lower particles without lists (never matched).
-                while (self.neighbours[cursor[j] as usize] as usize) < i {
-                    cursor[j] += 1;
+                // With a row mask (checked only then: these are extra random
+                // loads, measured 1% of a box3d step): j may have no list, and
+                // j's list may hold lower particles without lists, never matched.
+                if !all_rows {
+                    if self.offsets[j] == self.offsets[j + 1] {
+                        reverse[k..k + group].fill(Self::NONE);
+                        k += group;
+                        continue;
+                    }
+                    while (self.neighbours[cursor[j] as usize] as usize) < i {
+                        cursor[j] += 1;
+                    }
                 }
                 let back = cursor[j] as usize;
                 for (rev, &code) in reverse[k..k + group]
@@ -307,7 +311,7 @@ impl PairList {
                 }
             });
         }
-        self.find_reverse();
+        self.find_reverse(rows.iter().all(|&r| r));
         self.number_pairs();
         self.fill_gradients(h, kernel);
     }
