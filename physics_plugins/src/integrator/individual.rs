@@ -23,7 +23,7 @@
 //! mismatch is a first-order error of those pairs, not a loss of conservation.
 
 use super::active_set::{ActiveSet, StateDelta};
-use super::leapfrog::HalfStepState;
+use super::leapfrog::{HalfStepState, attach};
 use super::timestep::{Cfl, particle_timestep};
 use spmhd_engine::particles::gather_particles;
 use spmhd_engine::prelude::*;
@@ -81,7 +81,7 @@ pub(super) fn add_systems(app: &mut App) {
     app.init_resource::<Block>()
         .init_resource::<ActiveSet>()
         .init_resource::<SortedBins>()
-        .add_systems(Setup, attach_time_bins.in_set(SetupSet::Prepare))
+        .add_systems(Setup, attach::<TimeBin>.in_set(SetupSet::Prepare))
         .add_systems(Step, begin_step.in_set(StepSet::OpeningKick))
         .add_systems(Step, drift_and_predict.in_set(StepSet::Drift))
         .add_systems(
@@ -90,15 +90,6 @@ pub(super) fn add_systems(app: &mut App) {
         )
         .add_systems(Step, assign_steps.in_set(StepSet::Timestep))
         .add_systems(Step, apply_kicks.in_set(StepSet::ClosingKick));
-}
-
-fn attach_time_bins(
-    mut commands: Commands,
-    q: Query<Entity, (With<ParticleId>, Without<TimeBin>)>,
-) {
-    for e in &q {
-        commands.entity(e).insert(TimeBin::default());
-    }
 }
 
 type Evolved = (
@@ -114,25 +105,6 @@ type Evolved = (
     &'static PsiRate,
 );
 
-/// The rates of the last evaluation as a change per unit time.
-fn rates(a: &Acceleration, du: &EnergyRate, db: &InductionRate, dpsi: &PsiRate) -> StateDelta {
-    StateDelta {
-        v: a.0,
-        u: du.0,
-        b: db.0,
-        psi: dpsi.0,
-    }
-}
-
-fn state(v: &Velocity, u: &InternalEnergy, b: &MagneticField, psi: &Psi) -> HalfStepState {
-    HalfStepState {
-        v: v.0,
-        u: u.0,
-        b: b.0,
-        psi: psi.0,
-    }
-}
-
 fn plus(s: &HalfStepState, d: StateDelta, f: f64) -> HalfStepState {
     HalfStepState {
         v: s.v + f * d.v,
@@ -140,19 +112,6 @@ fn plus(s: &HalfStepState, d: StateDelta, f: f64) -> HalfStepState {
         b: s.b + f * d.b,
         psi: s.psi + f * d.psi,
     }
-}
-
-fn store(
-    s: &HalfStepState,
-    v: &mut Velocity,
-    u: &mut InternalEnergy,
-    b: &mut MagneticField,
-    psi: &mut Psi,
-) {
-    v.0 = s.v;
-    u.0 = s.u;
-    b.0 = s.b;
-    psi.0 = s.psi;
 }
 
 /// Advances the block's tick to the planned one. A dt = 0 step (the first
@@ -166,7 +125,7 @@ fn begin_step(
     if clock.dt == 0.0 {
         block.started = false;
         for (mut s, _, v, u, b, psi, ..) in &mut q {
-            *s = state(&v, &u, &b, &psi);
+            *s = HalfStepState::of(&v, &u, &b, &psi);
         }
         return;
     }
@@ -179,13 +138,13 @@ fn begin_step(
         };
         let h = 0.5 * clock.dt;
         for (mut s, mut tb, v, u, b, psi, a, du, db, dpsi) in &mut q {
-            let r = rates(a, du, db, dpsi);
-            *s = plus(&state(&v, &u, &b, &psi), r, h);
+            let now = HalfStepState::of(&v, &u, &b, &psi);
+            *s = now.kicked(h, a, du, db, dpsi);
             *tb = TimeBin {
                 bin: 0,
                 last: 0,
                 next: END,
-                base: state(&v, &u, &b, &psi),
+                base: now,
             };
         }
     }
@@ -198,26 +157,12 @@ fn begin_step(
     block.tick = block.planned;
 }
 
-type Predicted = (
-    &'static mut Position,
-    &'static HalfStepState,
-    &'static TimeBin,
-    &'static mut Velocity,
-    &'static mut InternalEnergy,
-    &'static mut MagneticField,
-    &'static mut Psi,
-    &'static Acceleration,
-    &'static EnergyRate,
-    &'static InductionRate,
-    &'static PsiRate,
-);
-
 /// Drifts every particle with its kicked velocity and predicts its state at
 /// the end of the step from its state and rates at its last evaluation (the
 /// kicks of its faster pairs since are not in the prediction: its rates hold
 /// those pairs' terms already).
 fn drift_and_predict(
-    mut q: Query<Predicted, Without<Frozen>>,
+    mut q: Query<(&mut Position, Evolved), Without<Frozen>>,
     clock: Res<SimClock>,
     block: Res<Block>,
     domain: Res<Domain>,
@@ -226,11 +171,12 @@ fn drift_and_predict(
         return;
     }
     let tau = block.tau();
-    for (mut x, s, tb, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
+    for (mut x, (s, tb, mut v, mut u, mut b, mut psi, a, du, db, dpsi)) in &mut q {
         x.0 = domain.displace(x.0, clock.dt * s.v);
         let elapsed = (block.tick - tb.last) as f64 * tau;
-        let p = plus(&tb.base, rates(a, du, db, dpsi), elapsed);
-        store(&p, &mut v, &mut u, &mut b, &mut psi);
+        tb.base
+            .kicked(elapsed, a, du, db, dpsi)
+            .store(&mut v, &mut u, &mut b, &mut psi);
     }
 }
 
@@ -431,14 +377,8 @@ fn apply_kicks(
             both += set.open[s];
             *hs = plus(&before, both, 1.0);
             if set.active[s] {
-                store(
-                    &plus(&before, set.close[s], 1.0),
-                    &mut v,
-                    &mut u,
-                    &mut b,
-                    &mut psi,
-                );
                 tb.base = plus(&before, set.close[s], 1.0);
+                tb.base.store(&mut v, &mut u, &mut b, &mut psi);
             }
         }
         tb.bin = bins.bin[s];

@@ -24,7 +24,7 @@ impl Plugin for LeapfrogPlugin {
         let cfl = params.f64("Hydro", "CFL");
         let individual = params.bool("Time", "IndividualTimeSteps");
         app.insert_resource(Cfl(cfl))
-            .add_systems(Setup, attach_half_step_state.in_set(SetupSet::Prepare));
+            .add_systems(Setup, attach::<HalfStepState>.in_set(SetupSet::Prepare));
         if individual {
             super::individual::add_systems(app);
         } else {
@@ -36,12 +36,13 @@ impl Plugin for LeapfrogPlugin {
     }
 }
 
-fn attach_half_step_state(
+/// Gives every particle without one a default `C` (the integrators' own state).
+pub(super) fn attach<C: Component + Default>(
     mut commands: Commands,
-    q: Query<Entity, (With<ParticleId>, Without<HalfStepState>)>,
+    q: Query<Entity, (With<ParticleId>, Without<C>)>,
 ) {
     for e in &q {
-        commands.entity(e).insert(HalfStepState::default());
+        commands.entity(e).insert(C::default());
     }
 }
 
@@ -58,9 +59,19 @@ type Evolved = (
 );
 
 impl HalfStepState {
+    /// The evolved variables of a particle's components.
+    pub(super) fn of(v: &Velocity, u: &InternalEnergy, b: &MagneticField, psi: &Psi) -> Self {
+        HalfStepState {
+            v: v.0,
+            u: u.0,
+            b: b.0,
+            psi: psi.0,
+        }
+    }
+
     /// This state advanced by `h` with the given rates.
     #[inline]
-    fn kicked(
+    pub(super) fn kicked(
         &self,
         h: f64,
         a: &Acceleration,
@@ -76,7 +87,7 @@ impl HalfStepState {
         }
     }
 
-    fn store(
+    pub(super) fn store(
         &self,
         v: &mut Velocity,
         u: &mut InternalEnergy,
@@ -93,13 +104,7 @@ impl HalfStepState {
 fn opening_kick(mut q: Query<Evolved, Without<Frozen>>, clock: Res<SimClock>) {
     let h = 0.5 * clock.dt;
     for (mut s, v, u, b, psi, a, du, db, dpsi) in &mut q {
-        let now = HalfStepState {
-            v: v.0,
-            u: u.0,
-            b: b.0,
-            psi: psi.0,
-        };
-        *s = now.kicked(h, a, du, db, dpsi);
+        *s = HalfStepState::of(v, u, b, psi).kicked(h, a, du, db, dpsi);
     }
 }
 
