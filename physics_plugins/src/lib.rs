@@ -9,6 +9,7 @@
 //! | [`eos::ideal::IdealGasPlugin`] | Eos | `eos/ideal.rs` |
 //! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, Timestep, ClosingKick (and Gather) | `integrator/` |
 //! | [`gravity::ConstantGravityPlugin`] (added by problems that need it) | Sources (and Kick), Diagnostics | `gravity/constant.rs` |
+//! | [`gravity::SelfGravityPlugin`] (added by problems that need it) | Sources (and Kick), Scatter, Diagnostics | `gravity/self_gravity.rs` |
 //!
 //! The sets in brackets are used only with individual time steps
 //! ([`integrator::individual`]): the integrator marks the active particles after
@@ -24,7 +25,7 @@ pub mod integrator;
 use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float};
 use spmhd_engine::prelude::*;
 
-/// The keys these plugins read (in `[Hydro]`, and `Time.IndividualTimeSteps`).
+/// The keys these plugins read (in `[Hydro]`, `[Gravity]`, and `Time.IndividualTimeSteps`).
 pub fn declare_params(schema: &mut ParamSchema) {
     schema
         .declare(
@@ -76,6 +77,15 @@ pub fn declare_params(schema: &mut ParamSchema) {
             Bool(false),
             "Hierarchical power-of-two individual time steps (the seed's multi-step leap-frog) instead of one global step: each particle takes its own CFL step, neighbours within a factor 4; momentum still conserved to round-off.",
         ))
+        .declare(
+            ParamSpec::new(
+                "Gravity",
+                "OpeningAngle",
+                Float(gravity::DEFAULT_OPENING_ANGLE),
+                "Barnes-Hut opening angle theta of the self-gravity tree (problems with self-gravity only): a node of side l is used whole when farther than l/theta from the target; smaller is more accurate and slower.",
+            )
+            .check(Check::FloatAboveAtMost(0.0, 1.0)),
+        )
         .declare(
             ParamSpec::new("Hydro", "Gamma", Float(5.0 / 3.0), "Adiabatic index of the ideal gas.")
                 .check(Check::FloatAbove(1.0)),

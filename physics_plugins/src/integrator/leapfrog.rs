@@ -37,7 +37,7 @@ impl Plugin for LeapfrogPlugin {
 }
 
 /// Gives every particle without one a default `C` (the integrators' own state).
-pub(super) fn attach<C: Component + Default>(
+pub(crate) fn attach<C: Component + Default>(
     mut commands: Commands,
     q: Query<Entity, (With<ParticleId>, Without<C>)>,
 ) {

@@ -1,0 +1,364 @@
+//! Barnes–Hut octree for self-gravity (Barnes & Hut 1986, Nature 324, 446):
+//! nodes carry mass, centre of mass and the traceless quadrupole about it; a
+//! walk uses a node's multipole expansion when it looks small enough and lies
+//! outside every kernel support it could soften, and sums its particles
+//! directly (kernel-softened, [`Softening`]) otherwise.
+//!
+//! Opening criterion (per node, Salmon & Warren 1994's safe form of the
+//! geometric one): open if d < l/θ + δ, with d the distance to the node's
+//! centre of mass, l its side, δ the offset of its centre of mass from its
+//! geometric centre; and open if the node's particle bounding box comes
+//! closer than R·max(h_i, h_max of the node), so that softened pairs are never
+//! approximated.
+//!
+//! Nodes are stored depth first with a skip index (the next node after the
+//! subtree), so a walk is a loop without a stack. Each target's sum runs in a
+//! fixed order, so results do not depend on the thread count.
+
+use super::softening::Softening;
+use glam::DVec3;
+
+/// Particles per leaf.
+const LEAF_SIZE: usize = 8;
+/// Deeper than this, coincident particles share a leaf.
+const MAX_DEPTH: usize = 48;
+
+#[derive(Clone, Debug)]
+struct Node {
+    com: DVec3,
+    mass: f64,
+    /// Traceless Q_ab = Σ m (3 y_a y_b − |y|² δ_ab), y relative to the centre of
+    /// mass, as (xx, xy, xz, yy, yz, zz).
+    quad: [f64; 6],
+    /// Bounding box of the node's particles.
+    lo: DVec3,
+    hi: DVec3,
+    /// Largest softening radius R h of the node's particles.
+    soft: f64,
+    /// (l/θ + δ)²: open the node when the target is closer than this to the com.
+    open2: f64,
+    /// Index of the next node after this subtree.
+    skip: u32,
+    /// Particle range (in tree order) of a leaf; empty for an internal node.
+    start: u32,
+    end: u32,
+}
+
+/// The field at a point: acceleration and potential per unit G.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Field {
+    pub acc: DVec3,
+    pub potential: f64,
+}
+
+/// An octree over particles with positions, masses and smoothing lengths.
+pub struct Octree {
+    nodes: Vec<Node>,
+    /// Input index of the particle at each tree position.
+    order: Vec<u32>,
+    pos: Vec<DVec3>,
+    mass: Vec<f64>,
+    h: Vec<f64>,
+    softening_radius: f64,
+}
+
+impl Octree {
+    /// Builds the tree of the particles `(pos, mass, h)` for opening angle `theta`.
+    pub fn build(
+        pos: &[DVec3],
+        mass: &[f64],
+        h: &[f64],
+        softening: &Softening,
+        theta: f64,
+    ) -> Octree {
+        let n = pos.len();
+        let mut tree = Octree {
+            nodes: Vec::with_capacity(2 * n / LEAF_SIZE + 16),
+            order: (0..n as u32).collect(),
+            pos: Vec::new(),
+            mass: Vec::new(),
+            h: Vec::new(),
+            softening_radius: softening.radius(),
+        };
+        if n == 0 {
+            return tree;
+        }
+        let (lo, hi) = bounds(pos.iter().copied());
+        let half = 0.5 * (hi - lo).max_element() * (1.0 + 1e-12) + 1e-300;
+        let centre = 0.5 * (lo + hi);
+        let mut scratch = vec![0u32; n];
+        tree.split(pos, &mut scratch, 0, n, centre, half, 0);
+        tree.pos = tree.order.iter().map(|&i| pos[i as usize]).collect();
+        tree.mass = tree.order.iter().map(|&i| mass[i as usize]).collect();
+        tree.h = tree.order.iter().map(|&i| h[i as usize]).collect();
+        tree.compute_moments(0, theta);
+        tree
+    }
+
+    /// Creates the node of `order[start..end]` (a cube of half side `half`) and its subtree.
+    #[allow(clippy::too_many_arguments)]
+    fn split(
+        &mut self,
+        pos: &[DVec3],
+        scratch: &mut [u32],
+        start: usize,
+        end: usize,
+        centre: DVec3,
+        half: f64,
+        depth: usize,
+    ) {
+        let me = self.nodes.len();
+        let leaf = end - start <= LEAF_SIZE || depth >= MAX_DEPTH;
+        self.nodes.push(Node {
+            com: centre,
+            mass: 0.0,
+            quad: [0.0; 6],
+            lo: centre,
+            hi: centre,
+            soft: 0.0,
+            open2: 2.0 * half,
+            skip: 0,
+            start: start as u32,
+            end: if leaf { end as u32 } else { start as u32 },
+        });
+        if !leaf {
+            let octant = |x: DVec3| -> usize {
+                (x.x >= centre.x) as usize
+                    | (((x.y >= centre.y) as usize) << 1)
+                    | (((x.z >= centre.z) as usize) << 2)
+            };
+            // Counting sort of the range by octant (stable, so deterministic).
+            let mut count = [0usize; 9];
+            for &i in &self.order[start..end] {
+                count[octant(pos[i as usize]) + 1] += 1;
+            }
+            for o in 0..8 {
+                count[o + 1] += count[o];
+            }
+            let bucket = count;
+            let mut next = count;
+            for &i in &self.order[start..end] {
+                let o = octant(pos[i as usize]);
+                scratch[start + next[o]] = i;
+                next[o] += 1;
+            }
+            self.order[start..end].copy_from_slice(&scratch[start..end]);
+            for o in 0..8 {
+                let (a, b) = (start + bucket[o], start + bucket[o + 1]);
+                if a < b {
+                    let sign = |bit: usize| if o & bit != 0 { 0.5 } else { -0.5 };
+                    let c = centre + half * DVec3::new(sign(1), sign(2), sign(4));
+                    self.split(pos, scratch, a, b, c, 0.5 * half, depth + 1);
+                }
+            }
+        }
+        self.nodes[me].skip = self.nodes.len() as u32;
+    }
+
+    /// Fills the moments of node `k` and its subtree; returns the next node index.
+    fn compute_moments(&mut self, k: usize, theta: f64) -> usize {
+        let node = self.nodes[k].clone();
+        let side = node.open2; // the side length, stored there by `split`
+        let centre = node.com;
+        let skip = node.skip as usize;
+        let mut mass = 0.0;
+        let mut msum = DVec3::ZERO;
+        let mut lo = DVec3::splat(f64::INFINITY);
+        let mut hi = DVec3::splat(f64::NEG_INFINITY);
+        let mut soft: f64 = 0.0;
+        let mut quad = [0.0; 6];
+        if node.end > node.start {
+            let range = node.start as usize..node.end as usize;
+            for t in range.clone() {
+                mass += self.mass[t];
+                msum += self.mass[t] * self.pos[t];
+                lo = lo.min(self.pos[t]);
+                hi = hi.max(self.pos[t]);
+                soft = soft.max(self.softening_radius * self.h[t]);
+            }
+            let com = if mass > 0.0 { msum / mass } else { centre };
+            for t in range {
+                add_quadrupole(&mut quad, self.mass[t], self.pos[t] - com, &[0.0; 6]);
+            }
+        } else {
+            let mut children = Vec::with_capacity(8);
+            let mut c = k + 1;
+            while c < skip {
+                children.push(c);
+                c = self.compute_moments(c, theta);
+            }
+            for &c in &children {
+                let n = &self.nodes[c];
+                mass += n.mass;
+                msum += n.mass * n.com;
+                lo = lo.min(n.lo);
+                hi = hi.max(n.hi);
+                soft = soft.max(n.soft);
+            }
+            let com = if mass > 0.0 { msum / mass } else { centre };
+            for &c in &children {
+                let n = &self.nodes[c];
+                add_quadrupole(&mut quad, n.mass, n.com - com, &n.quad);
+            }
+        }
+        let com = if mass > 0.0 { msum / mass } else { centre };
+        let delta = (com - centre).length();
+        let open = side / theta + delta;
+        let n = &mut self.nodes[k];
+        (n.mass, n.com, n.quad, n.lo, n.hi, n.soft, n.open2) =
+            (mass, com, quad, lo, hi, soft, open * open);
+        skip
+    }
+
+    /// Field per unit G at `x` for a target of smoothing length `h`; the
+    /// particle `skip` (the target itself, by input index) is left out.
+    pub fn field_at(&self, x: DVec3, h: f64, skip: Option<u32>, soft: &Softening) -> Field {
+        let mut f = Field::default();
+        let s_own = self.softening_radius * h;
+        let mut k = 0;
+        while k < self.nodes.len() {
+            let n = &self.nodes[k];
+            let d = x - n.com;
+            let r2 = d.length_squared();
+            let gap = (n.lo - x).max(x - n.hi).max(DVec3::ZERO);
+            let reach = s_own.max(n.soft);
+            let open = r2 < n.open2 || gap.length_squared() < reach * reach;
+            if !open {
+                add_multipole(&mut f, d, r2, n.mass, &n.quad);
+                k = n.skip as usize;
+            } else if n.end > n.start {
+                for t in n.start as usize..n.end as usize {
+                    if Some(self.order[t]) == skip {
+                        continue;
+                    }
+                    let dx = x - self.pos[t];
+                    let r = dx.length();
+                    if r == 0.0 {
+                        continue;
+                    }
+                    let (hj, m) = (self.h[t], self.mass[t]);
+                    let g = 0.5 * (soft.force(r, h) + soft.force(r, hj));
+                    f.acc -= (m * g / r) * dx;
+                    f.potential += 0.5 * m * (soft.potential(r, h) + soft.potential(r, hj));
+                }
+                k = n.skip as usize;
+            } else {
+                k += 1;
+            }
+        }
+        f
+    }
+
+    /// Number of nodes (for diagnostics and tests).
+    pub fn n_nodes(&self) -> usize {
+        self.nodes.len()
+    }
+}
+
+fn bounds(points: impl Iterator<Item = DVec3>) -> (DVec3, DVec3) {
+    points.fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), x| (lo.min(x), hi.max(x)),
+    )
+}
+
+/// Adds a mass m with its own quadrupole `q` at offset y (parallel-axis theorem).
+fn add_quadrupole(quad: &mut [f64; 6], m: f64, y: DVec3, q: &[f64; 6]) {
+    let y2 = y.length_squared();
+    quad[0] += q[0] + m * (3.0 * y.x * y.x - y2);
+    quad[1] += q[1] + m * 3.0 * y.x * y.y;
+    quad[2] += q[2] + m * 3.0 * y.x * y.z;
+    quad[3] += q[3] + m * (3.0 * y.y * y.y - y2);
+    quad[4] += q[4] + m * 3.0 * y.y * y.z;
+    quad[5] += q[5] + m * (3.0 * y.z * y.z - y2);
+}
+
+/// Monopole and quadrupole terms of a node at separation d = x − com:
+/// φ = −M/r − dᵀQd/(2r⁵), a = −∇φ = −M d/r³ + Qd/r⁵ − (5/2)(dᵀQd) d/r⁷.
+#[inline(always)]
+fn add_multipole(f: &mut Field, d: DVec3, r2: f64, m: f64, q: &[f64; 6]) {
+    let inv_r2 = 1.0 / r2;
+    let inv_r = inv_r2.sqrt();
+    let inv_r3 = inv_r * inv_r2;
+    let inv_r5 = inv_r3 * inv_r2;
+    let qd = DVec3::new(
+        q[0] * d.x + q[1] * d.y + q[2] * d.z,
+        q[1] * d.x + q[3] * d.y + q[4] * d.z,
+        q[2] * d.x + q[4] * d.y + q[5] * d.z,
+    );
+    let dqd = d.dot(qd);
+    f.acc += -m * inv_r3 * d + inv_r5 * qd - 2.5 * dqd * inv_r5 * inv_r2 * d;
+    f.potential += -m * inv_r - 0.5 * dqd * inv_r5;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use spmhd_engine::kernels::CubicSpline;
+
+    /// Direct sum of the same softened pair forces.
+    fn direct(pos: &[DVec3], mass: &[f64], h: &[f64], i: usize, soft: &Softening) -> Field {
+        let mut f = Field::default();
+        for j in (0..pos.len()).filter(|&j| j != i) {
+            let dx = pos[i] - pos[j];
+            let r = dx.length();
+            let g = 0.5 * (soft.force(r, h[i]) + soft.force(r, h[j]));
+            f.acc -= (mass[j] * g / r) * dx;
+            f.potential += 0.5 * mass[j] * (soft.potential(r, h[i]) + soft.potential(r, h[j]));
+        }
+        f
+    }
+
+    /// 10⁴ particles: a uniform sphere plus a dense clump (the kind of
+    /// distribution a collapse makes), small smoothing lengths.
+    fn cloud(n: usize) -> (Vec<DVec3>, Vec<f64>, Vec<f64>) {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let mut pos = Vec::with_capacity(n);
+        while pos.len() < n {
+            let x = DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
+            if x.length() <= 1.0 {
+                let clump = pos.len() % 4 == 0;
+                pos.push(if clump { 0.1 * x + DVec3::new(0.3, 0.0, 0.0) } else { x });
+            }
+        }
+        let mass = vec![1.0 / n as f64; n];
+        let h = pos.iter().map(|x| 0.02 + 0.03 * x.length()).collect();
+        (pos, mass, h)
+    }
+
+    #[test]
+    fn tree_forces_match_direct_summation_to_1e_3_rms_at_the_default_angle() {
+        let (pos, mass, h) = cloud(10_000);
+        let soft = Softening::of_kernel::<CubicSpline>();
+        let tree = Octree::build(&pos, &mass, &h, &soft, super::super::DEFAULT_OPENING_ANGLE);
+        let (mut sum2, mut pot2) = (0.0, 0.0);
+        for i in 0..pos.len() {
+            let t = tree.field_at(pos[i], h[i], Some(i as u32), &soft);
+            let d = direct(&pos, &mass, &h, i, &soft);
+            sum2 += ((t.acc - d.acc).length() / d.acc.length()).powi(2);
+            pot2 += ((t.potential - d.potential) / d.potential).powi(2);
+        }
+        let rms = (sum2 / pos.len() as f64).sqrt();
+        let rms_pot = (pot2 / pos.len() as f64).sqrt();
+        eprintln!("rms relative force error {rms:.3e}, potential {rms_pot:.3e}");
+        assert!(rms <= 1e-3, "rms relative force error {rms:.3e}");
+        assert!(rms_pot <= 1e-4, "rms relative potential error {rms_pot:.3e}");
+    }
+
+    #[test]
+    fn a_closed_tree_is_exact_and_momentum_conserving() {
+        // θ → 0 opens every node: the walk is the direct sum, pairs antisymmetric.
+        let (pos, mass, h) = cloud(500);
+        let soft = Softening::of_kernel::<CubicSpline>();
+        let tree = Octree::build(&pos, &mass, &h, &soft, 1e-6);
+        let mut p = DVec3::ZERO;
+        for i in 0..pos.len() {
+            let t = tree.field_at(pos[i], h[i], Some(i as u32), &soft);
+            let d = direct(&pos, &mass, &h, i, &soft);
+            assert!((t.acc - d.acc).length() <= 1e-12 * d.acc.length());
+            p += mass[i] * t.acc;
+        }
+        assert!(p.length() < 1e-13, "net force {p}");
+    }
+}

@@ -1,0 +1,158 @@
+//! Newtonian self-gravity of the gas (seed §2.2.6), G = 1 in the seed's units
+//! (DESIGN §4): a Barnes–Hut [`Octree`] of all fluid particles is built each
+//! evaluation and walked for every rated particle, kernel-softened with the
+//! particle's own smoothing length ([`Softening`]), so gravity and
+//! hydrodynamics soften alike. The box is isolated: no periodic images.
+//!
+//! E_grav = ½ Σ m_i φ_i goes into `Energy.dat` and E_tot. With individual time
+//! steps only the active particles' forces and potentials are evaluated; an
+//! inactive particle's φ is that of its last evaluation (the `E_grav` rows
+//! between block ends are approximate, like its predicted state).
+//!
+//! Boundary ([`Frozen`]) particles neither attract nor are attracted.
+
+use super::octree::Octree;
+use super::softening::Softening;
+use crate::integrator::leapfrog::attach;
+use crate::integrator::{ActiveSet, StateDelta};
+use rayon::prelude::*;
+use spmhd_engine::diagnostics::measure_energies;
+use spmhd_engine::particles::scatter_particles;
+use spmhd_engine::prelude::*;
+
+/// Gravitational potential φ at the particle from its last evaluation (G = 1).
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct GravitationalPotential(pub f64);
+
+/// The run's softening table and opening angle.
+#[derive(Resource, Clone, Debug)]
+pub struct SelfGravity {
+    pub softening: Softening,
+    pub opening_angle: f64,
+}
+
+/// This evaluation's gravity, in the sorted order of the [`ParticleArrays`]
+/// (zero for particles not evaluated).
+#[derive(Resource, Default)]
+struct GravityField {
+    acc: Vec<DVec3>,
+    potential: Vec<f64>,
+}
+
+/// Adds self-gravity with `Gravity.OpeningAngle`.
+pub struct SelfGravityPlugin;
+
+impl Plugin for SelfGravityPlugin {
+    fn build(&self, app: &mut App) {
+        let params = app.world().resource::<Params>();
+        let theta = params.f64("Gravity", "OpeningAngle");
+        let kernel = app.world().resource::<KernelChoice>().0;
+        let softening = spmhd_engine::with_kernel!(kernel, K => Softening::of_kernel::<K>());
+        app.insert_resource(SelfGravity {
+            softening,
+            opening_angle: theta,
+        })
+        .init_resource::<GravityField>()
+        .add_systems(
+            Setup,
+            (attach::<GravitationalPotential>, require_isolated_3d).in_set(SetupSet::Prepare),
+        )
+        .add_systems(Step, accelerate.in_set(StepSet::Sources))
+        .add_systems(
+            Step,
+            kick.in_set(StepSet::Kick)
+                .after(crate::cleaning::kick_cleaning)
+                .run_if(resource_exists::<ActiveSet>),
+        )
+        .add_systems(
+            Step,
+            store_potential
+                .in_set(StepSet::Scatter)
+                .after(scatter_particles),
+        )
+        .add_systems(Measure, report_potential_energy.after(measure_energies));
+        app.world_mut().resource_mut::<RunMetadata>().0.insert(
+            "gravity".into(),
+            serde_json::json!({"self": {"G": 1.0, "opening_angle": theta}}),
+        );
+    }
+}
+
+fn require_isolated_3d(domain: Res<Domain>, mut commands: Commands) {
+    if domain.dim != 3 || domain.periodic.iter().any(|&p| p) {
+        commands.insert_resource(SetupError(format!(
+            "self-gravity needs an isolated 3-D box (no periodic axis); this problem's box is {}-D with periodic axes {:?}",
+            domain.dim, domain.periodic
+        )));
+    }
+}
+
+/// Builds the tree and adds the gravity of every rated fluid particle to its rates.
+fn accelerate(
+    mut arr: ResMut<ParticleArrays>,
+    gravity: Res<SelfGravity>,
+    mut field: ResMut<GravityField>,
+) {
+    let a = &mut *arr;
+    let sources: Vec<usize> = (0..a.len()).filter(|&i| !a.frozen[i]).collect();
+    let pick = |v: &Vec<f64>| sources.iter().map(|&i| v[i]).collect::<Vec<_>>();
+    let pos: Vec<DVec3> = sources.iter().map(|&i| a.pos[i]).collect();
+    let tree = Octree::build(
+        &pos,
+        &pick(&a.mass),
+        &pick(&a.h),
+        &gravity.softening,
+        gravity.opening_angle,
+    );
+    let soft = &gravity.softening;
+    let results: Vec<_> = sources
+        .par_iter()
+        .enumerate()
+        .map(|(t, &i)| {
+            a.rated[i]
+                .then(|| tree.field_at(a.pos[i], a.h[i], Some(t as u32), soft))
+                .unwrap_or_default()
+        })
+        .collect();
+    field.acc.clear();
+    field.acc.resize(a.len(), DVec3::ZERO);
+    field.potential.clear();
+    field.potential.resize(a.len(), 0.0);
+    for (&i, f) in sources.iter().zip(results) {
+        field.acc[i] = f.acc;
+        field.potential[i] = f.potential;
+        a.acc[i] += f.acc;
+    }
+}
+
+/// With individual time steps: gravity kicks each active particle with its own half steps.
+fn kick(field: Res<GravityField>, mut set: ResMut<ActiveSet>) {
+    for (i, &g) in field.acc.iter().enumerate() {
+        let kick = set.own_weights(i).map(|w| StateDelta {
+            v: w * g,
+            ..Default::default()
+        });
+        set.add_kick(i, kick);
+    }
+}
+
+fn store_potential(
+    arr: Res<ParticleArrays>,
+    field: Res<GravityField>,
+    mut q: Query<&mut GravitationalPotential>,
+) {
+    for s in (0..arr.len()).filter(|&s| arr.rated[s] && !arr.frozen[s]) {
+        if let Ok(mut phi) = q.get_mut(arr.entity[s]) {
+            phi.0 = field.potential[s];
+        }
+    }
+}
+
+/// E_grav = ½ Σ m φ, in row order (independent of the thread count).
+fn report_potential_energy(
+    q: Query<(&Mass, &GravitationalPotential), Without<Frozen>>,
+    mut report: ResMut<EnergyReport>,
+) {
+    let e: f64 = q.iter().map(|(m, phi)| 0.5 * m.0 * phi.0).sum();
+    report.extra.push(("E_grav", e));
+}
