@@ -22,7 +22,7 @@
 //! `E_cleaned`, the running integral of −Σ m B·(dB/dt)_clean/ρ, which enters
 //! E_tot and has its own `Energy.dat` column, so E_tot stays conserved.
 
-use crate::eos::AdiabaticIndex;
+use crate::eos::{Gamma, Gammas};
 use crate::gspmhd::force::PairFluxes;
 use crate::gspmhd::pair::fast_speeds;
 use crate::integrator::timestep::Cfl;
@@ -77,7 +77,7 @@ impl Plugin for GlmCleaningPlugin {
 #[allow(clippy::too_many_arguments)]
 pub fn clean_divergence(
     mut arr: ResMut<ParticleArrays>,
-    gamma: Res<AdiabaticIndex>,
+    gamma: Gamma,
     glm: Res<GlmCleaning>,
     fluxes: Res<PairFluxes>,
     clock: Res<SimClock>,
@@ -85,7 +85,7 @@ pub fn clean_divergence(
     individual: Option<Res<ActiveSet>>,
     mut cleaned: ResMut<CleanedEnergy>,
 ) {
-    let c_h = cleaning_speeds(&arr, gamma.0, individual.as_deref().map(|s| (s, cfl.0)));
+    let c_h = cleaning_speeds(&arr, gamma.get(), individual.as_deref().map(|s| (s, cfl.0)));
     let a = &*arr;
     let out: Vec<Option<CleaningRates>> = (0..a.len())
         .into_par_iter()
@@ -114,7 +114,7 @@ pub fn clean_divergence(
 /// and the magnetic energy they remove.
 pub fn kick_cleaning(
     arr: Res<ParticleArrays>,
-    gamma: Res<AdiabaticIndex>,
+    gamma: Gamma,
     glm: Res<GlmCleaning>,
     fluxes: Res<PairFluxes>,
     cfl: Res<Cfl>,
@@ -122,7 +122,7 @@ pub fn kick_cleaning(
     mut cleaned: ResMut<CleanedEnergy>,
 ) {
     let a = &*arr;
-    let c_h = cleaning_speeds(a, gamma.0, Some((&*set, cfl.0)));
+    let c_h = cleaning_speeds(a, gamma.get(), Some((&*set, cfl.0)));
     let s = &*set;
     let kicks: Vec<Option<[CleaningRates; 2]>> = (0..a.len())
         .into_par_iter()
@@ -176,7 +176,7 @@ fn restore_cleaned_energy(from: Res<RestoreFrom>, mut cleaned: ResMut<CleanedEne
 /// the particle's neighbourhood (Δt_i ≤ CFL h_i/v_sig,i, v_sig,i ≥ c_f,i + c_f,j).
 /// Measured on the Sedov-like blast at 128²: mean h|∇·B|/|B| 3.9e-3, against
 /// 4.5e-3 with half this speed.
-fn cleaning_speeds(a: &ParticleArrays, gamma: f64, steps: Option<(&ActiveSet, f64)>) -> Speeds {
+fn cleaning_speeds(a: &ParticleArrays, gamma: Gammas, steps: Option<(&ActiveSet, f64)>) -> Speeds {
     let c = fast_speeds(a, gamma).into_iter().fold(0.0, f64::max);
     let Some((set, cfl)) = steps else {
         return Speeds::Global(c);

@@ -35,7 +35,7 @@ use super::gradients::PrimitiveField;
 use super::pair::{JumpScale, PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::reconstruct;
 use super::shear_switch::balsara_factors;
-use crate::eos::AdiabaticIndex;
+use crate::eos::{Gamma, Gammas};
 use crate::integrator::{ActiveSet, StateDelta};
 use rayon::prelude::*;
 use spmhd_engine::neighbours::{PairList, image_dx};
@@ -121,14 +121,14 @@ const CHUNK: usize = 256;
 pub fn compute_forces(
     mut arr: ResMut<ParticleArrays>,
     field: Res<PrimitiveField>,
-    gamma: Res<AdiabaticIndex>,
+    gamma: Gamma,
     borve: Res<BorveSourceTerm>,
     scaling: Res<JumpScaling>,
     active: Option<Res<ActiveSet>>,
     mut fluxes: ResMut<PairFluxes>,
     mut work: ResMut<WorkCounters>,
 ) {
-    let g = gamma.0;
+    let g = gamma.get();
     let active = active.as_deref();
     let cf = fast_speeds(&arr, g);
     let shear = scaling
@@ -168,13 +168,13 @@ pub fn compute_forces(
 /// touched, each pair's terms weighted by the pair's half steps.
 pub fn kick_forces(
     arr: Res<ParticleArrays>,
-    gamma: Res<AdiabaticIndex>,
+    gamma: Gamma,
     borve: Res<BorveSourceTerm>,
     fluxes: Res<PairFluxes>,
     mut set: ResMut<ActiveSet>,
 ) {
     let a = &*arr;
-    let cf = fast_speeds(a, gamma.0);
+    let cf = fast_speeds(a, gamma.get());
     let s = &*set;
     let kicks: Vec<Option<[Rates; 2]>> = (0..a.len())
         .into_par_iter()
@@ -198,7 +198,7 @@ pub fn kick_forces(
 fn solve_pairs(
     a: &ParticleArrays,
     field: &PrimitiveField,
-    gamma: f64,
+    gamma: Gammas,
     low_mach: bool,
     shear: Option<&[f64]>,
     active: Option<&ActiveSet>,
@@ -243,7 +243,7 @@ fn solve_pairs(
                     low_mach,
                     shear: shear.map_or(1.0, |f| f[i].max(f[j])),
                 };
-                *slot = pair_flux(&mid_i, &mid_j, e, gamma, scale);
+                *slot = pair_flux(&mid_i, &mid_j, e, gamma.pair(i, j), scale);
             }
         }
     });

@@ -4,6 +4,7 @@
 //! the interface traction T*·e (DESIGN §1–2, seed eq. 1.13).
 
 use super::characteristics;
+use crate::eos::Gammas;
 use super::reconstruction::Primitive;
 use super::riemann::{self, LagrangianState};
 use glam::DVec3;
@@ -46,11 +47,11 @@ pub fn fast_speed_max(gamma: f64, p: f64, rho: f64, b2: f64) -> f64 {
 }
 
 /// √(c_s² + v_A²) of every particle in the arrays (sorted order).
-pub fn fast_speeds(arr: &spmhd_engine::particles::ParticleArrays, gamma: f64) -> Vec<f64> {
+pub fn fast_speeds(arr: &spmhd_engine::particles::ParticleArrays, gamma: Gammas) -> Vec<f64> {
     (0..arr.len())
         .map(|i| {
             fast_speed_max(
-                gamma,
+                gamma.of(i),
                 arr.pressure[i],
                 arr.rho[i],
                 arr.b[i].length_squared(),
