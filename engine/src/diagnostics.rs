@@ -25,6 +25,10 @@ pub struct EnergyReport {
     /// Further energy terms plugins add during `Diagnostics` (e.g. E_grav);
     /// they enter E_tot and get their own Energy.dat columns.
     pub extra: Vec<(&'static str, f64)>,
+    /// Further columns that are not energies (e.g. a collapse's central
+    /// density), added by problems during `Measure`; in `Energy.dat` after the
+    /// extra energies and in the recording's diagnostics, not in E_tot.
+    pub diagnostics: Vec<(&'static str, f64)>,
 }
 
 impl EnergyReport {

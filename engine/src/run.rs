@@ -482,7 +482,7 @@ impl OutputFiles {
             "E_kin": r.e_kin, "E_th": r.e_th, "E_mag": r.e_mag, "E_tot": r.e_tot(),
             "E_kin_y": r.e_kin_y, "E_mag_y": r.e_mag_y, "divB_mean": r.divb_mean, "divB_max": r.divb_max,
         });
-        for (k, v) in &r.extra {
+        for (k, v) in r.extra.iter().chain(&r.diagnostics) {
             row[*k] = (*v).into();
         }
         let t = clock.t;

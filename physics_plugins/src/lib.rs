@@ -6,7 +6,8 @@
 //! |---|---|---|
 //! | [`gspmhd::GodunovSpmhdPlugin`] | Density, Gradients, Force (and Kick) | `gspmhd/` |
 //! | [`cleaning::GlmCleaningPlugin`] (reads the pair fluxes of `gspmhd`) | Cleaning (and Kick) | `cleaning.rs` |
-//! | [`eos::ideal::IdealGasPlugin`] | Eos | `eos/ideal.rs` |
+//! | [`eos::ideal::IdealGasPlugin`] (or another EOS, the problem's choice) | Eos | `eos/ideal.rs` |
+//! | [`eos::barotropic::BarotropicPlugin`] (the collapse) | Eos | `eos/barotropic.rs` |
 //! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, Timestep, ClosingKick (and Gather) | `integrator/` |
 //! | [`gravity::ConstantGravityPlugin`] (added by problems that need it) | Sources (and Kick), Diagnostics | `gravity/constant.rs` |
 //! | [`gravity::SelfGravityPlugin`] (added by problems that need it) | Sources (and Kick), Scatter, Diagnostics | `gravity/self_gravity.rs` |
@@ -92,13 +93,13 @@ pub fn declare_params(schema: &mut ParamSchema) {
         );
 }
 
-/// Everything a Godunov SPMHD run with an ideal gas needs.
+/// Everything a Godunov SPMHD run needs but its equation of state (add one
+/// of [`eos`], e.g. [`eos::ideal::IdealGasPlugin`]).
 pub struct GodunovSpmhdPlugins;
 
 impl Plugin for GodunovSpmhdPlugins {
     fn build(&self, app: &mut App) {
         app.add_plugins((
-            eos::ideal::IdealGasPlugin,
             gspmhd::GodunovSpmhdPlugin,
             cleaning::GlmCleaningPlugin,
             integrator::LeapfrogPlugin,

@@ -2,10 +2,12 @@
 //! problem generator): a [`Problem`] declares its parameters and defaults and
 //! adds a plugin that spawns the particles and measures what the problem is for.
 
+pub mod glass;
 pub mod lattice;
 pub mod mhd_alfven;
 pub mod mhd_blast;
 pub mod mhd_box;
+pub mod mhd_collapse;
 pub mod mhd_kh;
 pub mod mhd_ot;
 pub mod mhd_rt;
@@ -23,6 +25,11 @@ pub trait Problem: Sync {
     fn declare_params(&self, schema: &mut ParamSchema);
     /// Adds the problem's plugin (setup, extra physics, diagnostics).
     fn add_to(&self, sim: &mut Simulation);
+    /// Adds the equation of state: an ideal gas with `Hydro.Gamma` unless the
+    /// problem needs another.
+    fn add_eos(&self, sim: &mut Simulation) {
+        sim.add_plugins(spmhd_physics::eos::ideal::IdealGasPlugin);
+    }
     /// The `summary.json` key holding the error against an exact solution,
     /// for problems that have one (used by `engine convergence`).
     fn error_key(&self) -> Option<&'static str> {
@@ -35,13 +42,14 @@ pub trait Problem: Sync {
     }
 }
 
-static PROBLEMS: [&dyn Problem; 7] = [
+static PROBLEMS: [&dyn Problem; 8] = [
     &mhd_alfven::MhdAlfven,
     &mhd_ot::MhdOt,
     &mhd_blast::MhdBlast,
     &mhd_kh::MhdKh,
     &mhd_rt::MhdRt,
     &mhd_box::MhdBox,
+    &mhd_collapse::MhdCollapse,
     &user_ic::UserIc,
 ];
 
@@ -71,6 +79,7 @@ pub fn schema_for(problem: &dyn Problem) -> ParamSchema {
 /// A run of `problem` with the Godunov SPMHD physics.
 pub fn simulation(problem: &dyn Problem, params: Params) -> Simulation {
     let mut sim = Simulation::new(problem.name(), params);
+    problem.add_eos(&mut sim);
     sim.add_plugins(spmhd_physics::GodunovSpmhdPlugins);
     problem.add_to(&mut sim);
     sim

@@ -24,11 +24,12 @@ impl EnergyLog {
     ];
 
     /// Creates the file with a `#` header naming the columns, the report's
-    /// extra energy terms last.
+    /// extra energy terms and the problem's diagnostics last.
     pub fn create(path: &Path, report: &EnergyReport) -> std::io::Result<EnergyLog> {
         let mut out = BufWriter::new(File::create(path)?);
         let mut names: Vec<String> = Self::COLUMNS.iter().map(|s| s.to_string()).collect();
         names.extend(report.extra.iter().map(|e| e.0.to_string()));
+        names.extend(report.diagnostics.iter().map(|e| e.0.to_string()));
         writeln!(
             out,
             "# divB = h|div B|/|B| over magnetised particles; energies are sums of m q (volume integrals)"
@@ -56,6 +57,7 @@ impl EnergyLog {
             dt,
         ];
         vals.extend(r.extra.iter().map(|e| e.1));
+        vals.extend(r.diagnostics.iter().map(|e| e.1));
         let line: Vec<String> = vals.iter().map(|v| format!("{v:.12e}")).collect();
         writeln!(self.out, "{}", line.join(" "))
     }

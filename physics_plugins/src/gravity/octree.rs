@@ -319,7 +319,11 @@ mod tests {
             let x = DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
             if x.length() <= 1.0 {
                 let clump = pos.len() % 4 == 0;
-                pos.push(if clump { 0.1 * x + DVec3::new(0.3, 0.0, 0.0) } else { x });
+                pos.push(if clump {
+                    0.1 * x + DVec3::new(0.3, 0.0, 0.0)
+                } else {
+                    x
+                });
             }
         }
         let mass = vec![1.0 / n as f64; n];
@@ -343,7 +347,10 @@ mod tests {
         let rms_pot = (pot2 / pos.len() as f64).sqrt();
         eprintln!("rms relative force error {rms:.3e}, potential {rms_pot:.3e}");
         assert!(rms <= 1e-3, "rms relative force error {rms:.3e}");
-        assert!(rms_pot <= 1e-4, "rms relative potential error {rms_pot:.3e}");
+        assert!(
+            rms_pot <= 1e-4,
+            "rms relative potential error {rms_pot:.3e}"
+        );
     }
 
     #[test]

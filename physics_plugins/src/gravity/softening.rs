@@ -64,7 +64,11 @@ impl Softening {
         let force = (0..=TABLE_INTERVALS)
             .map(|k| {
                 let q = k as f64 * dq;
-                if k == 0 { 0.0 } else { enclosed[k] / total / (q * q) }
+                if k == 0 {
+                    0.0
+                } else {
+                    enclosed[k] / total / (q * q)
+                }
             })
             .collect();
         let potential = (0..=TABLE_INTERVALS)
@@ -128,8 +132,7 @@ mod tests {
         if q < 1.0 {
             4.0 / 3.0 * q - 1.2 * q.powi(3) + 0.5 * q.powi(4)
         } else if q < 2.0 {
-            8.0 / 3.0 * q - 3.0 * q * q + 1.2 * q.powi(3) - q.powi(4) / 6.0
-                - 1.0 / (15.0 * q * q)
+            8.0 / 3.0 * q - 3.0 * q * q + 1.2 * q.powi(3) - q.powi(4) / 6.0 - 1.0 / (15.0 * q * q)
         } else {
             1.0 / (q * q)
         }
@@ -155,8 +158,14 @@ mod tests {
             let q = r / h;
             let f = cubic_force(q) / (h * h);
             let p = cubic_potential(q) / h;
-            assert!((s.force(r, h) - f).abs() <= 1e-6 * f.abs().max(1e-3), "force at q = {q}");
-            assert!((s.potential(r, h) - p).abs() <= 1e-7 * p.abs(), "potential at q = {q}");
+            assert!(
+                (s.force(r, h) - f).abs() <= 1e-6 * f.abs().max(1e-3),
+                "force at q = {q}"
+            );
+            assert!(
+                (s.potential(r, h) - p).abs() <= 1e-7 * p.abs(),
+                "potential at q = {q}"
+            );
         }
     }
 
@@ -165,15 +174,27 @@ mod tests {
         fn check<K: Kernel>() {
             let s = Softening::of_kernel::<K>();
             let r_edge = K::RADIUS * (1.0 - 1e-9);
-            assert!((s.force(r_edge, 1.0) * r_edge * r_edge - 1.0).abs() < 1e-6, "{}", K::NAME);
-            assert!((s.potential(r_edge, 1.0) * r_edge + 1.0).abs() < 1e-6, "{}", K::NAME);
+            assert!(
+                (s.force(r_edge, 1.0) * r_edge * r_edge - 1.0).abs() < 1e-6,
+                "{}",
+                K::NAME
+            );
+            assert!(
+                (s.potential(r_edge, 1.0) * r_edge + 1.0).abs() < 1e-6,
+                "{}",
+                K::NAME
+            );
             // The force is the derivative of the potential (central differences
             // over many table intervals: error ~ e² Φ'''/6).
             for k in 1..40 {
                 let r = k as f64 * K::RADIUS / 40.0;
                 let e = 1e-2;
                 let dphi = (s.potential(r + e, 1.0) - s.potential(r - e, 1.0)) / (2.0 * e);
-                assert!((dphi - s.force(r, 1.0)).abs() < 1e-4, "{} at r = {r}", K::NAME);
+                assert!(
+                    (dphi - s.force(r, 1.0)).abs() < 1e-4,
+                    "{} at r = {r}",
+                    K::NAME
+                );
             }
         }
         check::<CubicSpline>();

@@ -4,9 +4,9 @@
 //! the interface traction T*·e (DESIGN §1–2, seed eq. 1.13).
 
 use super::characteristics;
-use crate::eos::Gammas;
 use super::reconstruction::Primitive;
 use super::riemann::{self, LagrangianState};
+use crate::eos::Gammas;
 use glam::DVec3;
 use std::ops::{Add, Mul, Sub};
 

@@ -1,0 +1,300 @@
+//! Collapse of a magnetised, rotating cloud core and its outflow (seed §2.2.6).
+//!
+//! Units G = c_s = ρ0 = 1 (seed §2.2.6, DESIGN §4): time 1/√(Gρ0), length
+//! c_s/√(Gρ0), B in √ρ0 c_s (code B carries no √(4π)). A uniform sphere of
+//! radius R0 = √(15/(8πα)) and density 1 at the centre of the isolated box
+//! [0, 5]³ (for the default α = 0.3; the box scales with R0 for other α, so
+//! that it is always 3.54 R0 wide), rotating rigidly about z at Ω0 = 2√(πβ), threaded by B = B0 ẑ with
+//! B0 = √(3Γ/α) (seed eq. 2.17), with α = `Eth2Egrv`, β = `Erot2Egrv`,
+//! Γ = `Emag2Egrv`. Equal-mass particles on a glass sphere ([`glass`]), self-gravity
+//! ([`SelfGravityPlugin`]) and the barotropic EOS P = ρ c_s² √(1 + (ρ/ρ_cri)^{4/3})
+//! (seed eq. 2.16, [`BarotropicPlugin`]). Free-fall time t_ff = √(3π/32).
+//!
+//! Diagnostics per step (`Energy.dat`, recording): `rho_max` (central density),
+//! `t_over_tff`, `L_z` (angular momentum about the centre), and the outflow:
+//! gas moving away from the mid-plane faster than the sound speed,
+//! v_z sign(z − 5/2) > c_s — its mass `outflow_mass` and largest speed
+//! `outflow_vmax` (|v|). The summary adds `rho_max_over_rho0`, `outflow_mass`,
+//! `outflow_vmax` and `t_over_tff` at the end.
+
+use crate::Problem;
+use crate::glass;
+use spmhd_engine::diagnostics::measure_energies;
+use spmhd_engine::params::{
+    Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
+    ParamValue::Str,
+};
+use spmhd_engine::prelude::*;
+use spmhd_physics::eos::barotropic::{Barotropic, BarotropicPlugin};
+use spmhd_physics::gravity::SelfGravityPlugin;
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+pub struct MhdCollapse;
+
+/// Side of the box at the default α = 0.3 (seed): 3.54 R0.
+const BOX: f64 = 5.0;
+const ALPHA_DEFAULT: f64 = 0.3;
+/// Glass relaxation: stop below this rms density fluctuation (the floor of
+/// the method is ≈ 0.65%, reached in ≈ 250 steps).
+const GLASS_TOLERANCE: f64 = 0.0075;
+const GLASS_MAX_STEPS: usize = 2000;
+const GLASS_SEED: u64 = 20261214;
+
+/// The cloud's parameters in code units.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct Cloud {
+    pub radius: f64,
+    pub omega: f64,
+    pub b0: f64,
+    /// Side of the box.
+    pub side: f64,
+    pub centre: DVec3,
+    pub t_ff: f64,
+}
+
+impl Cloud {
+    pub fn from_params(params: &Params) -> Cloud {
+        let alpha = params.f64("Problem", "Eth2Egrv");
+        let beta = params.f64("Problem", "Erot2Egrv");
+        let gamma = params.f64("Problem", "Emag2Egrv");
+        Cloud {
+            radius: (15.0 / (8.0 * PI * alpha)).sqrt(),
+            omega: 2.0 * (PI * beta).sqrt(),
+            b0: (3.0 * gamma / alpha).sqrt(),
+            side: BOX * (ALPHA_DEFAULT / alpha).sqrt(),
+            centre: DVec3::splat(0.5 * BOX * (ALPHA_DEFAULT / alpha).sqrt()),
+            t_ff: (3.0 * PI / 32.0).sqrt(),
+        }
+    }
+
+    pub fn mass(&self) -> f64 {
+        4.0 / 3.0 * PI * self.radius.powi(3)
+    }
+}
+
+impl Problem for MhdCollapse {
+    fn name(&self) -> &'static str {
+        "mhd_collapse"
+    }
+
+    fn summary(&self) -> &'static str {
+        "collapse of a magnetised rotating cloud core, self-gravity, barotropic EOS (seed §2.2.6)"
+    }
+
+    fn declare_params(&self, s: &mut ParamSchema) {
+        s.set_default("Hydro", "SelectKernelType", Int(1))
+            .set_default("Time", "TEnd", Float(0.8))
+            .set_default("IO", "OutputFileNumber", Int(40))
+            .set_default("Time", "IndividualTimeSteps", Bool(true));
+        s.declare(ParamSpec::new(
+            "Mode",
+            "ICFFile",
+            Str("3e5_sphere.bin".into()),
+            "Glass sphere of the initial particles: COUNT_sphere.bin (e.g. 3e5_sphere.bin, 6e5_sphere.bin, 2e4_sphere.bin) is a glass of about COUNT particles, made on first use and cached (see the README); any other value is the path of an .npz with `pos` (N, 3) inside the unit sphere, as `engine glass` writes.",
+        ))
+        .declare(
+            ParamSpec::new("Problem", "Eth2Egrv", Float(0.3), "alpha = E_th/|E_grav| (sets R0).")
+                .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new("Problem", "Erot2Egrv", Float(0.4), "beta = E_rot/|E_grav| (sets Omega0).")
+                .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new("Problem", "Emag2Egrv", Float(0.001), "Gamma = E_mag/|E_grav| (sets B0).")
+                .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "CriticalDensity",
+                Float(1e3),
+                "rho_cri/rho0 of the barotropic EOS, where the gas turns adiabatic (seed eq. 2.16). Physical cores turn at ~1e-13 g/cm^3, ~2e4 rho0 for the default cloud; the default 1e3 stops the collapse earlier (larger first core, longer time steps) so the run stays affordable.",
+            )
+            .check(Check::FloatAbove(0.0)),
+        );
+    }
+
+    fn add_eos(&self, sim: &mut Simulation) {
+        let rho_cri = sim
+            .world()
+            .resource::<Params>()
+            .f64("Problem", "CriticalDensity");
+        sim.add_plugins(BarotropicPlugin(Barotropic {
+            sound_speed: 1.0,
+            critical_density: rho_cri,
+        }));
+    }
+
+    fn add_to(&self, sim: &mut Simulation) {
+        sim.add_plugins((SelfGravityPlugin, CollapsePlugin));
+    }
+}
+
+struct CollapsePlugin;
+
+impl Plugin for CollapsePlugin {
+    fn build(&self, app: &mut App) {
+        let cloud = Cloud::from_params(app.world().resource::<Params>());
+        app.insert_resource(cloud)
+            .add_systems(Setup, spawn.in_set(SetupSet::Spawn))
+            .add_systems(Measure, measure_collapse.after(measure_energies))
+            .add_systems(Finalize, summarise);
+    }
+}
+
+/// Where cached glass spheres live: `$SPMHD_GLASS_DIR`, else
+/// `$XDG_CACHE_HOME/spmhd/glass`, else `~/.cache/spmhd/glass`.
+pub fn glass_cache_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("SPMHD_GLASS_DIR") {
+        return PathBuf::from(d);
+    }
+    let base = std::env::var_os("XDG_CACHE_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+        .unwrap_or_else(|| PathBuf::from("."));
+    base.join("spmhd").join("glass")
+}
+
+/// The particle count of a `COUNT_sphere.bin` name (`3e5`, `20000`), if it is one.
+pub fn cached_glass_count(name: &str) -> Option<usize> {
+    let count = name.strip_suffix("_sphere.bin")?;
+    let n: f64 = count.parse().ok()?;
+    (n.is_finite() && n >= 100.0 && n <= 1e8 && n.fract() == 0.0).then_some(n as usize)
+}
+
+/// The unit glass sphere `Mode.ICFFile` names, made and cached if needed.
+pub fn load_glass(name: &str) -> Result<Vec<DVec3>, String> {
+    let Some(n) = cached_glass_count(name) else {
+        return glass::read_npz(std::path::Path::new(name)).map_err(|e| {
+            format!("Mode.ICFFile = {name:?}: {e} (give COUNT_sphere.bin, e.g. 3e5_sphere.bin, for a cached glass)")
+        });
+    };
+    let dir = glass_cache_dir();
+    let path = dir.join(format!("glass_sphere_{n}.npz"));
+    if path.exists() {
+        return glass::read_npz(&path);
+    }
+    eprintln!(
+        "making the glass sphere of {n} particles ({name}; first use, cached as {})",
+        path.display()
+    );
+    let sphere =
+        glass::make_glass_sphere(n, GLASS_SEED, GLASS_TOLERANCE, GLASS_MAX_STEPS, |s, r| {
+            if s % 50 == 0 {
+                eprintln!(
+                    "  glass step {s}: rms density fluctuation {:.2}%",
+                    100.0 * r
+                );
+            }
+        });
+    if sphere.report.density_rms > 0.01 {
+        return Err(format!(
+            "the glass of {n} particles reached only {:.2}% rms density fluctuation",
+            100.0 * sphere.report.density_rms
+        ));
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    glass::write_npz(&sphere, &path)?;
+    eprintln!(
+        "  done: {} particles, {:.2}% rms after {} steps",
+        sphere.pos.len(),
+        100.0 * sphere.report.density_rms,
+        sphere.report.steps
+    );
+    Ok(sphere.pos)
+}
+
+fn spawn(
+    mut commands: Commands,
+    params: Res<Params>,
+    cloud: Res<Cloud>,
+    mut domain: ResMut<Domain>,
+) {
+    let unit = match load_glass(params.str("Mode", "ICFFile")) {
+        Ok(p) => p,
+        Err(e) => {
+            commands.insert_resource(SetupError(e));
+            return;
+        }
+    };
+    *domain = Domain {
+        dim: 3,
+        lo: DVec3::ZERO,
+        hi: DVec3::splat(cloud.side),
+        periodic: [false; 3],
+    };
+    let c = *cloud;
+    let m = c.mass() / unit.len() as f64;
+    let h = params.f64("Hydro", "KernelEta") * m.cbrt();
+    let b = DVec3::new(0.0, 0.0, c.b0);
+    // E_th = (3/2) M c_s² (seed eq. 2.12); the barotropic P does not use u.
+    let u = 1.5;
+    commands.spawn_batch(unit.into_iter().enumerate().map(move |(id, y)| {
+        let r = c.radius * y;
+        let v = DVec3::new(-c.omega * r.y, c.omega * r.x, 0.0);
+        ParticleBundle::new(id as u64, m, c.centre + r, v, u, b, h)
+    }));
+}
+
+/// The collapse's figures of the current state.
+#[derive(Clone, Copy, Debug, Default)]
+struct CollapseState {
+    rho_max: f64,
+    l_z: f64,
+    outflow_mass: f64,
+    outflow_vmax: f64,
+}
+
+fn collapse_state(
+    q: &Query<(&Mass, &Position, &Velocity, &Density), Without<Frozen>>,
+    c: &Cloud,
+) -> CollapseState {
+    let mut s = CollapseState::default();
+    for (m, x, v, rho) in q {
+        let d = x.0 - c.centre;
+        s.rho_max = s.rho_max.max(rho.0);
+        s.l_z += m.0 * (d.x * v.0.y - d.y * v.0.x);
+        // Away from the mid-plane faster than c_s = 1.
+        if v.0.z * d.z.signum() > 1.0 {
+            s.outflow_mass += m.0;
+            s.outflow_vmax = s.outflow_vmax.max(v.0.length());
+        }
+    }
+    s
+}
+
+fn measure_collapse(
+    q: Query<(&Mass, &Position, &Velocity, &Density), Without<Frozen>>,
+    cloud: Res<Cloud>,
+    clock: Res<SimClock>,
+    mut report: ResMut<EnergyReport>,
+) {
+    let s = collapse_state(&q, &cloud);
+    report.diagnostics.extend([
+        ("t_over_tff", clock.t / cloud.t_ff),
+        ("rho_max", s.rho_max),
+        ("L_z", s.l_z),
+        ("outflow_mass", s.outflow_mass),
+        ("outflow_vmax", s.outflow_vmax),
+    ]);
+}
+
+fn summarise(
+    q: Query<(&Mass, &Position, &Velocity, &Density), Without<Frozen>>,
+    cloud: Res<Cloud>,
+    clock: Res<SimClock>,
+    mut extras: ResMut<SummaryExtras>,
+) {
+    let s = collapse_state(&q, &cloud);
+    for (k, v) in [
+        ("rho_max_over_rho0", s.rho_max),
+        ("outflow_mass", s.outflow_mass),
+        ("outflow_vmax", s.outflow_vmax),
+        ("t_over_tff", clock.t / cloud.t_ff),
+        ("L_z", s.l_z),
+    ] {
+        extras.0.insert(k.into(), v.into());
+    }
+}
