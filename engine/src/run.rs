@@ -295,7 +295,11 @@ impl Simulation {
             self.state.dt_min = self.state.dt_min.min(dt);
             let mut landed = false;
             let remaining = target - t;
-            if dt >= remaining * (1.0 - 1e-12) {
+            // Within round-off of t itself (≈ 1e-16 t per step, summed) a step
+            // lands: a relative test on `remaining` alone missed targets just
+            // ahead after short steps (individual steps then had to take a
+            // sliver of 1e-16).
+            if dt >= remaining - 1e-12 * target.abs().max(remaining) {
                 dt = remaining;
                 landed = true;
             } else if 2.0 * dt > remaining && !limit.exact {

@@ -232,7 +232,10 @@ pub fn read_npz(path: &Path) -> Result<Vec<DVec3>, String> {
         .into_iter()
         .map(|r| DVec3::new(r[0], r[1], r[2]))
         .collect();
-    if let Some(x) = out.iter().find(|x| !(x.length() <= 1.0 + 1e-9)) {
+    if let Some(x) = out
+        .iter()
+        .find(|x| x.length().is_nan() || x.length() > 1.0 + 1e-9)
+    {
         return Err(format!(
             "{}: a particle at {x} lies outside the unit sphere (a glass sphere file holds positions with |x| <= 1)",
             path.display()

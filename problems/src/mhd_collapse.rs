@@ -12,9 +12,12 @@
 //!
 //! Diagnostics per step (`Energy.dat`, recording): `rho_max` (central density),
 //! `t_over_tff`, `L_z` (angular momentum about the centre), and the outflow:
-//! gas moving away from the mid-plane faster than the sound speed,
-//! v_z sign(z − 5/2) > c_s — its mass `outflow_mass` and largest speed
-//! `outflow_vmax` (|v|). The summary adds `rho_max_over_rho0`, `outflow_mass`,
+//! gas within R0/2 of the centre moving away from the mid-plane faster than
+//! the sound speed, v_z sign(z − z_c) > c_s — its mass `outflow_mass` and
+//! largest speed `outflow_vmax` (|v|). (The radius excludes the cloud's
+//! surface: the sphere sits in vacuum, and its outermost particles stream
+//! off supersonically from the start, as an isothermal gas expanding into
+//! vacuum does.) The summary adds `rho_max_over_rho0`, `outflow_mass`,
 //! `outflow_vmax` and `t_over_tff` at the end.
 
 use crate::Problem;
@@ -161,7 +164,7 @@ pub fn glass_cache_dir() -> PathBuf {
 pub fn cached_glass_count(name: &str) -> Option<usize> {
     let count = name.strip_suffix("_sphere.bin")?;
     let n: f64 = count.parse().ok()?;
-    (n.is_finite() && n >= 100.0 && n <= 1e8 && n.fract() == 0.0).then_some(n as usize)
+    ((100.0..=1e8).contains(&n) && n.fract() == 0.0).then_some(n as usize)
 }
 
 /// The unit glass sphere `Mode.ICFFile` names, made and cached if needed.
@@ -256,8 +259,8 @@ fn collapse_state(
         let d = x.0 - c.centre;
         s.rho_max = s.rho_max.max(rho.0);
         s.l_z += m.0 * (d.x * v.0.y - d.y * v.0.x);
-        // Away from the mid-plane faster than c_s = 1.
-        if v.0.z * d.z.signum() > 1.0 {
+        // Away from the mid-plane faster than c_s = 1, inside R0/2.
+        if v.0.z * d.z.signum() > 1.0 && d.length() < 0.5 * c.radius {
             s.outflow_mass += m.0;
             s.outflow_vmax = s.outflow_vmax.max(v.0.length());
         }

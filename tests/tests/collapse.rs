@@ -72,3 +72,109 @@ fn a_pressure_free_sphere_reaches_a_fifth_of_its_radius_on_the_cycloid() {
         "t = {t_cross} against the cycloid's {t_exact}"
     );
 }
+
+/// An n = 1 polytrope (γ = 2, P = Kρ², K = 2R²/π for G = 1) of unit mass and
+/// radius: ρ = (π/4) sin(x)/x with x = πr/R, M(<r) = (sin x − x cos x)/π.
+/// Made by stretching a glass sphere radially so that each particle keeps its
+/// mass fraction.
+struct Polytrope {
+    glass: Vec<DVec3>,
+}
+
+impl Plugin for Polytrope {
+    fn build(&self, app: &mut App) {
+        let glass = self.glass.clone();
+        let spawn =
+            move |mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>| {
+                *domain = Domain {
+                    dim: 3,
+                    lo: DVec3::splat(-3.0),
+                    hi: DVec3::splat(3.0),
+                    periodic: [false; 3],
+                };
+                let pi = std::f64::consts::PI;
+                let k = 2.0 / pi;
+                let m = 1.0 / glass.len() as f64;
+                let eta = params.f64("Hydro", "KernelEta");
+                let particles: Vec<_> = glass
+                    .iter()
+                    .enumerate()
+                    .map(|(id, &y)| {
+                        let f = y.length().powi(3);
+                        // Solve (sin x − x cos x)/π = f for x in (0, π] by bisection.
+                        let (mut lo, mut hi) = (0.0, pi);
+                        for _ in 0..60 {
+                            let x = 0.5 * (lo + hi);
+                            if (x.sin() - x * x.cos()) / pi < f {
+                                lo = x
+                            } else {
+                                hi = x
+                            }
+                        }
+                        let x = 0.5 * (lo + hi);
+                        let r = x / pi;
+                        let rho = 0.25 * pi * if x > 0.0 { x.sin() / x } else { 1.0 };
+                        let pos = if y.length() > 0.0 {
+                            y * (r / y.length())
+                        } else {
+                            y
+                        };
+                        let u = k * rho; // P/((γ − 1)ρ) with P = Kρ², γ = 2
+                        let h = eta * (m / rho.max(0.05)).cbrt();
+                        ParticleBundle::new(id as u64, m, pos, DVec3::ZERO, u, DVec3::ZERO, h)
+                    })
+                    .collect();
+                commands.spawn_batch(particles);
+            };
+        app.add_systems(Setup, spawn.in_set(SetupSet::Spawn));
+    }
+}
+
+/// Gas and gravity together conserve energy: the polytrope over one dynamical
+/// time √(R³/GM) = 1.
+#[test]
+fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
+    let file = glass_file(4000, "polytrope");
+    let glass = glass::read_npz(&file).unwrap();
+    let _ = std::fs::remove_file(&file);
+    let params = spmhd_tests::params(
+        "mhd_collapse",
+        &[
+            "Hydro.Gamma=2",
+            "Time.TEnd=1",
+            "Time.IndividualTimeSteps=false",
+            "IO.OutputFileNumber=1",
+        ],
+    );
+    let mut sim = Simulation::new("polytrope", params);
+    sim.add_plugins(spmhd_physics::eos::ideal::IdealGasPlugin)
+        .add_plugins(spmhd_physics::GodunovSpmhdPlugins)
+        .add_plugins(spmhd_physics::gravity::SelfGravityPlugin)
+        .add_plugins(Polytrope { glass });
+    sim.initialise().expect("setup succeeds");
+    let e_grav = |sim: &Simulation| {
+        let r = sim.world().resource::<EnergyReport>();
+        r.extra
+            .iter()
+            .find(|e| e.0 == "E_grav")
+            .expect("E_grav reported")
+            .1
+    };
+    let e0 = sim.world().resource::<EnergyReport>().e_tot();
+    let grav0 = e_grav(&sim);
+    let mut steps = 0;
+    while sim.world().resource::<SimClock>().t < 1.0 {
+        let t = sim.world().resource::<SimClock>().t;
+        let dt = sim.world().resource::<TimestepLimit>().get().min(1.0 - t);
+        sim.step(dt);
+        steps += 1;
+    }
+    let err = sim.world().resource::<EnergyReport>().e_tot() / e0 - 1.0;
+    eprintln!(
+        "E_grav(0) = {grav0:.5} (exact -0.75); energy error {err:.3e} over {steps} steps; E_grav(1) = {:.5}",
+        e_grav(&sim)
+    );
+    // The SPH density and the kernel softening smooth the centre and the edge.
+    assert!((grav0 / -0.75 - 1.0).abs() < 0.02, "E_grav {grav0}");
+    assert!(err.abs() < 1e-3, "energy error {err:.3e}");
+}

@@ -74,6 +74,8 @@ pub enum Command {
     Scan(commands::scan::ScanArgs),
     /// List the frames and diagnostics of a recording.
     Replay(commands::replay::ReplayArgs),
+    /// Make a glass sphere of equal-mass particles (mhd_collapse's Mode.ICFFile).
+    Glass(commands::glass::GlassArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -93,6 +95,7 @@ pub fn main() -> ExitCode {
         Some(Command::Growth(a)) => commands::growth::run(&a),
         Some(Command::Scan(a)) => commands::scan::run(&a),
         Some(Command::Replay(a)) => commands::replay::run(&a),
+        Some(Command::Glass(a)) => commands::glass::run(&a),
         None => commands::run::run(&cli.run),
     };
     match result {

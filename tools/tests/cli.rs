@@ -132,6 +132,28 @@ fn bad_files_problems_and_overrides_are_refused_with_one_line() {
 }
 
 #[test]
+fn a_missing_glass_file_and_bad_glass_options_are_refused_with_one_line() {
+    assert_bad_input(
+        &[
+            "--problem",
+            "mhd_collapse",
+            "--set",
+            "Mode.ICFFile=/nonexistent/sphere.npz",
+        ],
+        "Mode.ICFFile = \"/nonexistent/sphere.npz\": /nonexistent/sphere.npz:",
+    );
+    let out = scratch().join("glass.npz");
+    let o = engine(&["glass", "--n", "50", "--out", &out.display().to_string()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("error: --n 50: give a particle count"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
 fn print_params_is_a_complete_param_file() {
     let o = engine(&["--problem", "mhd_alfven", "--print-params"]);
     assert!(o.status.success());

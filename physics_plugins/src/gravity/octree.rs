@@ -167,7 +167,7 @@ impl Octree {
         let mut hi = DVec3::splat(f64::NEG_INFINITY);
         let mut soft: f64 = 0.0;
         let mut quad = [0.0; 6];
-        if node.end > node.start {
+        let com = if node.end > node.start {
             let range = node.start as usize..node.end as usize;
             for t in range.clone() {
                 mass += self.mass[t];
@@ -180,6 +180,7 @@ impl Octree {
             for t in range {
                 add_quadrupole(&mut quad, self.mass[t], self.pos[t] - com, &[0.0; 6]);
             }
+            com
         } else {
             let mut children = Vec::with_capacity(8);
             let mut c = k + 1;
@@ -200,8 +201,8 @@ impl Octree {
                 let n = &self.nodes[c];
                 add_quadrupole(&mut quad, n.mass, n.com - com, &n.quad);
             }
-        }
-        let com = if mass > 0.0 { msum / mass } else { centre };
+            com
+        };
         let delta = (com - centre).length();
         let open = side / theta + delta;
         let n = &mut self.nodes[k];

@@ -78,8 +78,13 @@ impl Plugin for SelfGravityPlugin {
     }
 }
 
-fn require_isolated_3d(domain: Res<Domain>, mut commands: Commands) {
-    if domain.dim != 3 || domain.periodic.iter().any(|&p| p) {
+fn require_isolated_3d(
+    domain: Res<Domain>,
+    earlier: Option<Res<SetupError>>,
+    mut commands: Commands,
+) {
+    // A failed spawn leaves the default box: report its error, not this one.
+    if earlier.is_none() && (domain.dim != 3 || domain.periodic.iter().any(|&p| p)) {
         commands.insert_resource(SetupError(format!(
             "self-gravity needs an isolated 3-D box (no periodic axis); this problem's box is {}-D with periodic axes {:?}",
             domain.dim, domain.periodic
@@ -109,9 +114,11 @@ fn accelerate(
         .par_iter()
         .enumerate()
         .map(|(t, &i)| {
-            a.rated[i]
-                .then(|| tree.field_at(a.pos[i], a.h[i], Some(t as u32), soft))
-                .unwrap_or_default()
+            if a.rated[i] {
+                tree.field_at(a.pos[i], a.h[i], Some(t as u32), soft)
+            } else {
+                Default::default()
+            }
         })
         .collect();
     field.acc.clear();
