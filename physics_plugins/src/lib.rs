@@ -11,6 +11,11 @@
 //! | [`integrator::LeapfrogPlugin`] | OpeningKick, Drift, Timestep, ClosingKick (and Gather) | `integrator/` |
 //! | [`gravity::ConstantGravityPlugin`] (added by problems that need it) | Sources (and Kick), Diagnostics | `gravity/constant.rs` |
 //! | [`gravity::SelfGravityPlugin`] (added by problems that need it) | Sources (and Kick), Scatter, Diagnostics | `gravity/self_gravity.rs` |
+//! | [`resistivity::OhmicResistivityPlugin`] (any run, `Physics.Ohmic`) | Sources, Timestep (or ClosingKick with super-steps) | `resistivity/` |
+//!
+//! Optional physics that any problem can switch on from `param.toml` is a
+//! [`extension::PhysicsExtension`]: its keys are declared for every run and it
+//! adds its plugin when they switch it on ([`extension::builtin`]).
 //!
 //! The sets in brackets are used only with individual time steps
 //! ([`integrator::individual`]): the integrator marks the active particles after
@@ -19,9 +24,11 @@
 
 pub mod cleaning;
 pub mod eos;
+pub mod extension;
 pub mod gravity;
 pub mod gspmhd;
 pub mod integrator;
+pub mod resistivity;
 
 use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float};
 use spmhd_engine::prelude::*;

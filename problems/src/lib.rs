@@ -11,10 +11,12 @@ pub mod mhd_collapse;
 pub mod mhd_kh;
 pub mod mhd_ot;
 pub mod mhd_rt;
+pub mod ohmic_decay;
 pub mod user_ic;
 
 use spmhd_engine::params::{ParamSchema, ParamValue, declare_core_params};
 use spmhd_engine::prelude::*;
+use spmhd_physics::extension::PhysicsExtension;
 
 pub trait Problem: Sync {
     /// The `--problem` name.
@@ -42,7 +44,7 @@ pub trait Problem: Sync {
     }
 }
 
-static PROBLEMS: [&dyn Problem; 8] = [
+static PROBLEMS: [&dyn Problem; 9] = [
     &mhd_alfven::MhdAlfven,
     &mhd_ot::MhdOt,
     &mhd_blast::MhdBlast,
@@ -50,37 +52,104 @@ static PROBLEMS: [&dyn Problem; 8] = [
     &mhd_rt::MhdRt,
     &mhd_box::MhdBox,
     &mhd_collapse::MhdCollapse,
+    &ohmic_decay::OhmicDecay,
     &user_ic::UserIc,
 ];
 
+/// The built-in problems.
 pub fn all() -> &'static [&'static dyn Problem] {
     &PROBLEMS
 }
 
+/// A built-in problem by name.
 pub fn find(name: &str) -> Option<&'static dyn Problem> {
-    all().iter().copied().find(|p| p.name() == name)
+    Catalogue::builtin().find(name)
 }
 
-/// Every key a run of `problem` knows, with the problem's defaults.
+/// Every key a run of the built-in `problem` knows, with its defaults.
 pub fn schema_for(problem: &dyn Problem) -> ParamSchema {
-    let mut s = ParamSchema::new();
-    declare_core_params(&mut s);
-    spmhd_physics::declare_params(&mut s);
-    s.set_default(
-        "IO",
-        "OutDir",
-        ParamValue::Str(format!("runs/{}", problem.name())),
-    );
-    s.set_default("IO", "RunName", ParamValue::Str(problem.name().to_string()));
-    problem.declare_params(&mut s);
-    s
+    Catalogue::builtin().schema_for(problem)
 }
 
-/// A run of `problem` with the Godunov SPMHD physics.
+/// A run of `problem` with the Godunov SPMHD physics and the built-in
+/// extensions its parameters switch on.
 pub fn simulation(problem: &dyn Problem, params: Params) -> Simulation {
-    let mut sim = Simulation::new(problem.name(), params);
-    problem.add_eos(&mut sim);
-    sim.add_plugins(spmhd_physics::GodunovSpmhdPlugins);
-    problem.add_to(&mut sim);
-    sim
+    Catalogue::builtin().simulation(problem, params)
+}
+
+/// What an application knows: its problems and its optional physics. The
+/// `engine` binary uses [`Catalogue::builtin`]; an application built on the
+/// engine library adds its own problems and extensions to it.
+#[derive(Clone)]
+pub struct Catalogue {
+    problems: Vec<&'static dyn Problem>,
+    physics: Vec<&'static dyn PhysicsExtension>,
+}
+
+impl Catalogue {
+    /// The built-in problems and physics extensions.
+    pub fn builtin() -> Catalogue {
+        Catalogue {
+            problems: all().to_vec(),
+            physics: spmhd_physics::extension::builtin().to_vec(),
+        }
+    }
+
+    /// Adds a problem (replacing a built-in one of the same name).
+    pub fn with_problem(mut self, problem: &'static dyn Problem) -> Catalogue {
+        self.problems.retain(|p| p.name() != problem.name());
+        self.problems.push(problem);
+        self
+    }
+
+    /// Adds an optional physics extension, declared for every problem.
+    pub fn with_physics(mut self, physics: &'static dyn PhysicsExtension) -> Catalogue {
+        self.physics.retain(|x| x.name() != physics.name());
+        self.physics.push(physics);
+        self
+    }
+
+    pub fn problems(&self) -> &[&'static dyn Problem] {
+        &self.problems
+    }
+
+    pub fn physics(&self) -> &[&'static dyn PhysicsExtension] {
+        &self.physics
+    }
+
+    pub fn find(&self, name: &str) -> Option<&'static dyn Problem> {
+        self.problems.iter().copied().find(|p| p.name() == name)
+    }
+
+    /// Every key a run of `problem` knows: the core's, the physics plugins',
+    /// the extensions' and the problem's (which may change the others' defaults).
+    pub fn schema_for(&self, problem: &dyn Problem) -> ParamSchema {
+        let mut s = ParamSchema::new();
+        declare_core_params(&mut s);
+        spmhd_physics::declare_params(&mut s);
+        for x in &self.physics {
+            x.declare_params(&mut s);
+        }
+        s.set_default(
+            "IO",
+            "OutDir",
+            ParamValue::Str(format!("runs/{}", problem.name())),
+        );
+        s.set_default("IO", "RunName", ParamValue::Str(problem.name().to_string()));
+        problem.declare_params(&mut s);
+        s
+    }
+
+    /// A run of `problem`: its EOS, the Godunov SPMHD plugins, the problem's
+    /// plugin, then each extension that `params` switch on.
+    pub fn simulation(&self, problem: &dyn Problem, params: Params) -> Simulation {
+        let mut sim = Simulation::new(problem.name(), params);
+        problem.add_eos(&mut sim);
+        sim.add_plugins(spmhd_physics::GodunovSpmhdPlugins);
+        problem.add_to(&mut sim);
+        for x in &self.physics {
+            x.add_to(&mut sim);
+        }
+        sim
+    }
 }

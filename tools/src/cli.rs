@@ -41,6 +41,9 @@ pub struct RunArgs {
     /// List the problems and exit.
     #[arg(long)]
     pub list_problems: bool,
+    /// List the optional physics (switched on from param.toml) and exit.
+    #[arg(long)]
+    pub list_physics: bool,
     /// Print the complete effective param.toml of the problem and exit.
     #[arg(long)]
     pub print_params: bool,

@@ -1,11 +1,16 @@
-//! The front end: command-line parsing, progress display and the subcommands.
+//! The front end: command-line parsing, progress display and the subcommands;
+//! and the engine as a library ([`Engine`]): an application of your own with
+//! extra problems and physics plugins and the same command line.
 
+pub mod app;
 pub mod cli;
 pub mod commands;
 pub mod gridding;
 pub mod plot;
 pub mod progress;
 pub mod recording;
+
+pub use app::Engine;
 
 /// A failure of a command: the message (one line) and the exit status.
 #[derive(Debug)]

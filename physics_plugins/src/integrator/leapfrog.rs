@@ -145,7 +145,7 @@ type Kicked = (
     &'static PsiRate,
 );
 
-fn closing_kick(mut q: Query<Kicked, Without<Frozen>>, clock: Res<SimClock>) {
+pub(crate) fn closing_kick(mut q: Query<Kicked, Without<Frozen>>, clock: Res<SimClock>) {
     // The first rate evaluation (dt = 0) must keep what it set up (e.g. u from
     // an initial pressure) instead of restoring the half-step copy.
     if clock.dt == 0.0 {

@@ -105,7 +105,9 @@ const PROFILE_CELLS: usize = 256;
 fn params_of(case: &Case) -> Result<Params, Failure> {
     let problem = crate::commands::run::find_problem(case.problem)?;
     let sets: Vec<String> = case.sets.iter().map(|s| s.to_string()).collect();
-    Ok(spmhd_problems::schema_for(problem).resolve(None, &sets)?)
+    Ok(crate::app::catalogue()
+        .schema_for(problem)
+        .resolve(None, &sets)?)
 }
 
 /// What a to-TEnd case reports of the flow.
@@ -154,7 +156,7 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
             let problem = crate::commands::run::find_problem(case.problem)?;
             let to_end = case.to_end;
             let r = with_threads(Some(threads), move || -> Result<_, Failure> {
-                let mut sim = spmhd_problems::simulation(problem, params);
+                let mut sim = crate::app::catalogue().simulation(problem, params);
                 if to_end {
                     let s = sim.run(Output::None, &mut Silent)?;
                     let updates = s.json["particle_updates"].as_u64().unwrap_or(0);

@@ -121,7 +121,7 @@ pub fn run(a: &ConvergenceArgs) -> Result<(), Failure> {
     for (n, params) in runs {
         let (quiet, overwrite) = (a.quiet, a.overwrite);
         let s = with_threads(a.threads, move || {
-            let mut sim = spmhd_problems::simulation(problem, params);
+            let mut sim = crate::app::catalogue().simulation(problem, params);
             sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
         })??;
         let error = s.f64(key).unwrap_or(f64::NAN);

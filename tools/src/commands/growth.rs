@@ -113,7 +113,7 @@ pub fn analyse(run_dir: &Path, w: Window) -> Result<Growth, Failure> {
     let rec = Recording::open(&recording)?;
     let problem = find_problem(rec.problem())?;
     let text = rec.info["param_toml"].as_str().unwrap_or_default();
-    let schema = spmhd_problems::schema_for(problem);
+    let schema = crate::app::catalogue().schema_for(problem);
     let mut params = schema.defaults();
     schema.apply_toml(&mut params, text, &recording.display().to_string())?;
     let fit = fit_growth(&t, &e, w);

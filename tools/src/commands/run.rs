@@ -1,18 +1,24 @@
 //! `engine --problem NAME [--param FILE] [--set K=V]...`: one run.
 
 use crate::Failure;
+use crate::app::catalogue;
 use crate::cli::{RunArgs, with_threads};
 use crate::progress::Bar;
 use crate::recording::{FrameChoice, Recording};
 use spmhd_engine::params::{ParamValue, Params};
 use spmhd_engine::restart::{RestoreFrom, RunState};
 use spmhd_engine::run::{Output, RunSummary};
-use spmhd_problems::Problem;
+use spmhd_problems::{Catalogue, Problem};
+
+/// Looks a problem up by name in the application's catalogue.
+pub fn find_problem(name: &str) -> Result<&'static dyn Problem, Failure> {
+    find_problem_in(catalogue(), name)
+}
 
 /// Looks a problem up by name; unknown names get the nearest and the list.
-pub fn find_problem(name: &str) -> Result<&'static dyn Problem, Failure> {
-    spmhd_problems::find(name).ok_or_else(|| {
-        let names: Vec<&str> = spmhd_problems::all().iter().map(|p| p.name()).collect();
+pub fn find_problem_in(cat: &Catalogue, name: &str) -> Result<&'static dyn Problem, Failure> {
+    cat.find(name).ok_or_else(|| {
+        let names: Vec<&str> = cat.problems().iter().map(|p| p.name()).collect();
         let near = names
             .iter()
             .map(|n| (strsim::levenshtein(name, n), *n))
@@ -29,13 +35,21 @@ pub fn find_problem(name: &str) -> Result<&'static dyn Problem, Failure> {
 
 /// The effective parameters of a run of `problem`.
 pub fn resolve_params(problem: &dyn Problem, args: &RunArgs) -> Result<Params, Failure> {
-    Ok(spmhd_problems::schema_for(problem).resolve(args.param.as_deref(), &args.set)?)
+    Ok(catalogue()
+        .schema_for(problem)
+        .resolve(args.param.as_deref(), &args.set)?)
 }
 
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if args.list_problems {
-        for p in spmhd_problems::all() {
+        for p in catalogue().problems() {
             println!("{:<14} {}", p.name(), p.summary());
+        }
+        return Ok(());
+    }
+    if args.list_physics {
+        for x in catalogue().physics() {
+            println!("{:<14} {}", x.name(), x.summary());
         }
         return Ok(());
     }
@@ -62,7 +76,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     let (quiet, overwrite) = (args.quiet, args.overwrite);
     let summary = with_threads(args.threads, move || {
-        let mut sim = spmhd_problems::simulation(problem, params);
+        let mut sim = catalogue().simulation(problem, params);
         sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
     })??;
     report(name, &summary, quiet)
@@ -87,7 +101,7 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
             recording.display()
         ))
     })?;
-    let schema = spmhd_problems::schema_for(problem);
+    let schema = catalogue().schema_for(problem);
     let mut params = schema.defaults();
     let text = rec.info["param_toml"].as_str().unwrap_or_default();
     schema.apply_toml(&mut params, text, &recording.display().to_string())?;
@@ -116,7 +130,7 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
     let (quiet, overwrite) = (args.quiet, args.overwrite);
     let name = problem.name();
     let summary = with_threads(args.threads, move || {
-        let mut sim = spmhd_problems::simulation(problem, params);
+        let mut sim = catalogue().simulation(problem, params);
         sim.resume_from(from);
         sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
     })??;

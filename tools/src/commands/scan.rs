@@ -137,7 +137,8 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
         if !(a.reuse && dir.join("summary.json").exists()) {
             let (quiet, overwrite) = (a.quiet, a.overwrite);
             with_threads(a.threads, move || {
-                spmhd_problems::simulation(problem, params)
+                crate::app::catalogue()
+                    .simulation(problem, params)
                     .run(Output::Files { overwrite }, &mut Bar::new(quiet))
             })??;
         }

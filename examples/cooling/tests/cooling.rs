@@ -1,0 +1,78 @@
+//! The example plugin through the library API: a uniform box at rest cools as
+//! u(t) = u_eq + (u0 − u_eq) e^{−t/t_cool}, and E_tot (with E_radiated) holds.
+
+use spmhd_engine::prelude::*;
+use spmhd_example_cooling::NewtonianCooling;
+use spmhd_tools::Engine;
+
+const SETS: [&str; 7] = [
+    "Problem.Dim=2",
+    "Mode.NParticles=16",
+    "Problem.InitialFieldStrength=0",
+    "Problem.Pressure=1",
+    "Cooling.Enabled=true",
+    "Cooling.EquilibriumEnergy=0.5",
+    "Time.TEnd=0.1",
+];
+
+/// Largest |u/u_exact − 1| over the particles at TEnd, and the energy error.
+fn cooled(extra: &[&str]) -> (f64, f64) {
+    let engine = Engine::new().physics(&NewtonianCooling);
+    let sets: Vec<&str> = SETS.iter().chain(extra).copied().collect();
+    let mut sim = engine
+        .simulation("mhd_box", &sets)
+        .expect("valid parameters");
+    let t_cool = engine
+        .params("mhd_box", &sets)
+        .unwrap()
+        .f64("Cooling", "Time");
+    let summary = sim
+        .run(Output::None, &mut Silent)
+        .expect("the run succeeds");
+    let t = summary.f64("t_end").unwrap();
+    let u0 = 1.0 / (5.0 / 3.0 - 1.0);
+    let exact = 0.5 + (u0 - 0.5) * (-t / t_cool).exp();
+    let world = sim.world_mut();
+    let err = world
+        .query::<&InternalEnergy>()
+        .iter(world)
+        .map(|u| (u.0 / exact - 1.0).abs())
+        .fold(0.0, f64::max);
+    (err, summary.f64("energy_rel_error").unwrap())
+}
+
+#[test]
+fn cooling_converges_at_second_order_and_books_its_energy() {
+    // Two cooling times, 20 and 40 steps.
+    let (coarse, e1) = cooled(&["Cooling.Time=0.05", "Cooling.StepFraction=0.1"]);
+    let (fine, e2) = cooled(&["Cooling.Time=0.05", "Cooling.StepFraction=0.05"]);
+    eprintln!(
+        "max |u/u_exact - 1|: {coarse:.3e} (dt = t_cool/10), {fine:.3e} (t_cool/20); energy errors {e1:.1e}, {e2:.1e}"
+    );
+    assert!(coarse < 3e-3, "{coarse:.2e}");
+    assert!(coarse / fine > 3.5, "order: ratio {:.2}", coarse / fine);
+    assert!(e1.max(e2) < 1e-12, "energy error {:.2e}", e1.max(e2));
+}
+
+#[test]
+fn cooling_with_individual_time_steps() {
+    let (err, energy) = cooled(&["Cooling.Time=0.5", "Time.IndividualTimeSteps=true"]);
+    eprintln!("individual steps: max |u/u_exact - 1| = {err:.2e}, energy error {energy:.2e}");
+    assert!(err < 1e-4, "u error {err:.2e}");
+    assert!(energy < 1e-12, "energy error {energy:.2e}");
+}
+
+#[test]
+fn the_extension_is_off_unless_enabled_and_its_keys_are_checked() {
+    let engine = Engine::new().physics(&NewtonianCooling);
+    let quiet = [
+        "Mode.NParticles=8",
+        "Time.TEnd=0.01",
+        "Problem.InitialFieldStrength=0",
+    ];
+    let s = engine.run_in_memory("mhd_box", &quiet).unwrap();
+    assert!(s.f64("energy_rel_error").unwrap() < 1e-12);
+    assert_eq!(s.json.get("E_radiated"), None);
+    let bad = engine.params("mhd_box", &["Cooling.Time=0"]).unwrap_err();
+    assert!(bad.message.contains("Cooling.Time"), "{}", bad.message);
+}

@@ -1,0 +1,267 @@
+//! Ohmic resistivity: dB/dt ∋ η∇²B with its Joule heating in the energy
+//! equation, for any problem (`[Physics] Ohmic = true`).
+//!
+//! * [`diffusion`]: the SPH operator (Brookshaw 1985 Laplacian with the
+//!   mean kernel gradient, as in the SPMHD resistivity of Price 2012, JCP 231,
+//!   759, §4.6, and Tsukamoto, Iwasaki & Inutsuka 2013, MNRAS 434, 2593) and a
+//!   heating term that returns exactly the magnetic energy the operator removes.
+//! * Explicit (default): the terms are added to the rates in `Sources` and the
+//!   step obeys dt ≤ C h²/η (`Physics.OhmicCourant`).
+//! * Super-time-stepping (`Physics.OhmicSTS`): the diffusion is split off and
+//!   integrated after each ideal-MHD step with [`super_steps`] (Alexiades,
+//!   Amiez & Gremaud 1996; ν = `OhmicSTSNu`, at most `OhmicSTSMaxSubsteps`
+//!   sub-steps before the step itself is limited), as Tsukamoto et al. 2013 do.
+//!
+//! η is uniform (`Physics.OhmicEta`, code units of length²/time). Individual
+//! time steps are not supported yet (the run stops with a setup error).
+
+pub mod diffusion;
+pub mod super_steps;
+
+use crate::extension::PhysicsExtension;
+use crate::integrator::leapfrog::closing_kick;
+use diffusion::{explicit_step, field_rate, heating_rate};
+use rayon::prelude::*;
+use spmhd_engine::params::{
+    Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
+};
+use spmhd_engine::prelude::*;
+use super_steps::SuperSteps;
+
+/// The extension that declares the `[Physics] Ohmic*` keys and adds
+/// [`OhmicResistivityPlugin`] when `Physics.Ohmic` is true.
+pub struct Ohmic;
+
+impl PhysicsExtension for Ohmic {
+    fn name(&self) -> &'static str {
+        "ohmic"
+    }
+
+    fn summary(&self) -> &'static str {
+        "Ohmic resistivity eta nabla^2 B with Joule heating (Physics.Ohmic = true, Physics.OhmicEta)"
+    }
+
+    fn declare_params(&self, s: &mut ParamSchema) {
+        s.declare(ParamSpec::new(
+            "Physics",
+            "Ohmic",
+            Bool(false),
+            "Ohmic resistivity: dB/dt += eta nabla^2 B, with the Joule heating in du/dt (global time steps only).",
+        ))
+        .declare(
+            ParamSpec::new(
+                "Physics",
+                "OhmicEta",
+                Float(0.01),
+                "Uniform resistivity eta (code units: length^2/time).",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Physics",
+                "OhmicCourant",
+                Float(diffusion::DEFAULT_COURANT),
+                "C of the explicit diffusion step dt = C min h^2/eta (also the base step of the super-steps).",
+            )
+            .check(Check::FloatAboveAtMost(0.0, 1.0)),
+        )
+        .declare(ParamSpec::new(
+            "Physics",
+            "OhmicSTS",
+            Bool(false),
+            "Integrate the diffusion by super-time-stepping after each MHD step instead of limiting the step to C h^2/eta.",
+        ))
+        .declare(
+            ParamSpec::new(
+                "Physics",
+                "OhmicSTSNu",
+                Float(0.01),
+                "nu of the super-steps (0 < nu < 1): smaller is longer super-steps, less damping of the stiff modes.",
+            )
+            .check(Check::FloatAboveAtMost(0.0, 0.999)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Physics",
+                "OhmicSTSMaxSubsteps",
+                Int(5),
+                "Sub-steps per super-step before the MHD step itself is limited.",
+            )
+            .check(Check::IntAtLeast(1)),
+        );
+    }
+
+    fn add_to(&self, sim: &mut Simulation) {
+        let p = sim.world().resource::<Params>();
+        if !p.bool("Physics", "Ohmic") {
+            return;
+        }
+        let plugin = OhmicResistivityPlugin(Resistivity {
+            eta: p.f64("Physics", "OhmicEta"),
+            courant: p.f64("Physics", "OhmicCourant"),
+            super_steps: p.bool("Physics", "OhmicSTS").then(|| SuperSteps {
+                nu: p.f64("Physics", "OhmicSTSNu"),
+                max_substeps: p.usize("Physics", "OhmicSTSMaxSubsteps"),
+            }),
+        });
+        sim.add_plugins(plugin);
+    }
+}
+
+/// Adds Ohmic diffusion with the given settings.
+pub struct OhmicResistivityPlugin(pub Resistivity);
+
+/// Ohmic diffusion with resistivity `eta`, explicit or super-time-stepped.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct Resistivity {
+    pub eta: f64,
+    /// C of the explicit step C h²/η.
+    pub courant: f64,
+    /// Split off and super-time-stepped if set.
+    pub super_steps: Option<SuperSteps>,
+}
+
+impl Plugin for OhmicResistivityPlugin {
+    fn build(&self, app: &mut App) {
+        let r = self.0;
+        app.insert_resource(r)
+            .add_systems(Setup, require_global_steps.in_set(SetupSet::Prepare));
+        if r.super_steps.is_some() {
+            app.add_systems(
+                Step,
+                (
+                    limit_super_step.in_set(StepSet::Timestep),
+                    diffuse_split
+                        .in_set(StepSet::ClosingKick)
+                        .after(closing_kick),
+                ),
+            );
+        } else {
+            app.add_systems(
+                Step,
+                (
+                    add_rates.in_set(StepSet::Sources),
+                    limit_explicit_step.in_set(StepSet::Timestep),
+                ),
+            );
+        }
+        let sts = r
+            .super_steps
+            .map(|s| serde_json::json!({"nu": s.nu, "max_substeps": s.max_substeps}));
+        app.world_mut().resource_mut::<RunMetadata>().0.insert(
+            "ohmic".into(),
+            serde_json::json!({"eta": r.eta, "courant": r.courant, "super_steps": sts}),
+        );
+    }
+}
+
+fn require_global_steps(
+    params: Res<Params>,
+    earlier: Option<Res<SetupError>>,
+    mut commands: Commands,
+) {
+    if earlier.is_none() && params.bool("Time", "IndividualTimeSteps") {
+        commands.insert_resource(SetupError(
+            "Physics.Ohmic = true needs Time.IndividualTimeSteps = false (Ohmic diffusion has no individual-step integration yet)".into(),
+        ));
+    }
+}
+
+/// Explicit: η∇²B and its heating join the rates of every fluid particle.
+fn add_rates(mut arr: ResMut<ParticleArrays>, ohmic: Res<Resistivity>, clock: Res<SimClock>) {
+    if clock.relaxing || ohmic.eta == 0.0 {
+        return;
+    }
+    let a = &*arr;
+    let rates: Vec<(DVec3, f64)> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| {
+            if a.frozen[i] {
+                return (DVec3::ZERO, 0.0);
+            }
+            (
+                field_rate(a, &a.b, ohmic.eta, i),
+                heating_rate(a, &a.b, &a.b, ohmic.eta, i),
+            )
+        })
+        .collect();
+    for (i, (db, du)) in rates.into_iter().enumerate() {
+        arr.dbdt[i] += db;
+        arr.dudt[i] += du;
+    }
+}
+
+fn limit_explicit_step(
+    arr: Res<ParticleArrays>,
+    ohmic: Res<Resistivity>,
+    mut limit: ResMut<TimestepLimit>,
+) {
+    limit.propose(
+        explicit_step(&arr, ohmic.eta, ohmic.courant),
+        "the Ohmic diffusion condition",
+    );
+}
+
+fn limit_super_step(
+    arr: Res<ParticleArrays>,
+    ohmic: Res<Resistivity>,
+    mut limit: ResMut<TimestepLimit>,
+) {
+    let sts = ohmic.super_steps.expect("added with super-steps only");
+    let dt = explicit_step(&arr, ohmic.eta, ohmic.courant);
+    limit.propose(
+        sts.longest(dt),
+        "the Ohmic super-step condition (OhmicSTSMaxSubsteps)",
+    );
+}
+
+/// Super-time-stepping: after the ideal-MHD step, diffuse B over the step's dt
+/// in sub-steps on the positions and densities of t + dt (the arrays of this
+/// step's evaluation), heating each particle by exactly the magnetic energy
+/// its sub-step removes (see [`diffusion::heating_rate`]).
+fn diffuse_split(
+    arr: Res<ParticleArrays>,
+    ohmic: Res<Resistivity>,
+    clock: Res<SimClock>,
+    mut q: Query<(&mut MagneticField, &mut InternalEnergy)>,
+) {
+    if clock.dt == 0.0 || clock.relaxing || ohmic.eta == 0.0 {
+        return;
+    }
+    let a = &*arr;
+    let sts = ohmic.super_steps.expect("added with super-steps only");
+    let mut b: Vec<DVec3> = a
+        .entity
+        .iter()
+        .map(|&e| q.get(e).expect("gathered particle").0.0)
+        .collect();
+    let mut du = vec![0.0; a.len()];
+    let base = explicit_step(a, ohmic.eta, ohmic.courant);
+    for tau in sts.substeps(clock.dt, base) {
+        let new: Vec<DVec3> = (0..a.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|i| {
+                if a.frozen[i] {
+                    b[i]
+                } else {
+                    b[i] + tau * field_rate(a, &b, ohmic.eta, i)
+                }
+            })
+            .collect();
+        let mid: Vec<DVec3> = b.iter().zip(&new).map(|(o, n)| 0.5 * (*o + *n)).collect();
+        du.par_iter_mut()
+            .enumerate()
+            .with_min_len(64)
+            .filter(|(i, _)| !a.frozen[*i])
+            .for_each(|(i, du)| *du += tau * heating_rate(a, &b, &mid, ohmic.eta, i));
+        b = new;
+    }
+    for (s, &e) in a.entity.iter().enumerate() {
+        let (mut field, mut u) = q.get_mut(e).expect("gathered particle");
+        field.0 = b[s];
+        u.0 += du[s];
+    }
+}
