@@ -38,7 +38,7 @@ pub struct RunState {
 }
 
 /// Scalars plugins keep across a restart (e.g. the energy removed by cleaning),
-/// written in `Measure` and read back from [`RestoreFrom::values`] in `Setup`.
+/// written in `Measure` and read back from `RestoreFrom::value` in `Setup`.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct RestartValues(pub BTreeMap<String, f64>);
 

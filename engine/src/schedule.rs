@@ -25,6 +25,42 @@
 //! After every step (and whenever the run loop needs figures, e.g. on resume)
 //! the [`Measure`] schedule fills the `EnergyReport`: the core's
 //! `measure_energies` first, then plugins' extra terms `.after(measure_energies)`.
+//!
+//! A rate plugin adds to the arrays' rates in `Sources` (here a uniform heating
+//! rate; with global time steps the integrator's kicks apply it, with individual
+//! ones a plugin also adds its kicks in `Kick`, see `spmhd_physics::integrator`):
+//!
+//! ```
+//! use spmhd_engine::prelude::*;
+//!
+//! #[derive(Resource)]
+//! struct Heating(f64);
+//!
+//! struct HeatingPlugin(f64);
+//!
+//! impl Plugin for HeatingPlugin {
+//!     fn build(&self, app: &mut App) {
+//!         app.insert_resource(Heating(self.0))
+//!             .add_systems(Step, heat.in_set(StepSet::Sources));
+//!     }
+//! }
+//!
+//! fn heat(mut arr: ResMut<ParticleArrays>, rate: Res<Heating>) {
+//!     let a = &mut *arr;
+//!     for (du, &frozen) in a.dudt.iter_mut().zip(&a.frozen) {
+//!         if !frozen {
+//!             *du += rate.0;
+//!         }
+//!     }
+//! }
+//!
+//! // The core alone; a run adds the physics and a problem plugin (see
+//! // `spmhd_problems::Catalogue::simulation`).
+//! let mut schema = ParamSchema::new();
+//! spmhd_engine::params::declare_core_params(&mut schema);
+//! let mut sim = Simulation::new("example", schema.defaults());
+//! sim.add_plugins(HeatingPlugin(0.1));
+//! ```
 
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::ScheduleLabel;

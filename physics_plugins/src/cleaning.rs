@@ -6,7 +6,7 @@
 //!
 //! with (∇·B)_i and (∇ψ)_i in the difference form and c_h the largest fast
 //! magnetosonic speed (with individual time steps: the largest the particle's
-//! own step resolves, see [`cleaning_speeds`], the larger of the two in a pair's ψ*). The
+//! own step resolves, see `cleaning_speeds`, the larger of the two in a pair's ψ*). The
 //! interface value is the solution of the (B∥, ψ) Riemann problem (Dedner et al. 2002, eq. 42): ψ* = ψ̄ − (c_h/2)[B·e],
 //! with ψ̄ taken in the energy-conjugate symmetric form (ψ_i a_i + ψ_j a_j)/(a_i + a_j)
 //! and [B·e] the jump of the states the pair's Riemann problem reconstructed to

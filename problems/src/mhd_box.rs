@@ -1,7 +1,7 @@
 //! A uniform periodic MHD box, optionally perturbed at random: the test bed of
 //! conservation tests and the 3-D benchmark (`box3d`: 64³ with the cubic spline).
 //!
-//! Unit box [0,1]^d on a square/cubic lattice of `NParticles` per side; ρ = 1,
+//! Unit box \[0,1\]^d on a square/cubic lattice of `NParticles` per side; ρ = 1,
 //! P = `Problem.Pressure`, B = B0 (cos α, sin α, 0) with α = 30°. The random
 //! perturbations (fixed `Problem.Seed`) jitter positions by `PositionJitter`
 //! lattice spacings and add uniform random velocities and fields of amplitude

@@ -10,7 +10,7 @@
 //! A regular square lattice (`NParticles` along y, a quarter of that along x)
 //! with masses m = ρ(y) Δ². The walls are six rows of frozen particles beyond
 //! y = 0 and y = 1 that continue the hydrostatic profile; every particle's u is
-//! set from the hydrostatic pressure and its SPH density ([`InitialPressure`]).
+//! set from the hydrostatic pressure and its SPH density (`InitialPressure`).
 //!
 //! Linear theory (seed eq. 2.7): Γ² = gk ((ρ_h − ρ_l)/(ρ_h + ρ_l) − 2B0²k/(g(ρ_h + ρ_l))),
 //! k = 2π/L_x; stable for B0 ≥ 0.0997.

@@ -1,7 +1,7 @@
 //! Resistive decay of a sinusoidal field: the test problem of the Ohmic
 //! resistivity extension (`spmhd_physics::resistivity`).
 //!
-//! Unit box [0,1]², periodic, square lattice of `NParticles` per side; ρ = 1,
+//! Unit box \[0,1\]², periodic, square lattice of `NParticles` per side; ρ = 1,
 //! P = `Problem.Pressure`, v = 0, B = (0, B0 sin kx, 0) with k = 2π `Problem.Modes`.
 //! B0 = `Problem.InitialFieldStrength` = 0.01 makes the magnetic pressure 2e-5 of
 //! the gas pressure, so the field hardly moves the gas and only diffuses:

@@ -53,7 +53,7 @@ pub struct RunArgs {
     /// Continue a run from a snapshot of its recording (see --frame).
     #[arg(long, value_name = "RUN.mcap", conflicts_with = "problem")]
     pub resume: Option<PathBuf>,
-    /// Start from the particles of an .npz (problem user_ic; box in [Domain]).
+    /// Start from the particles of an .npz (problem user_ic; box in `[Domain]`).
     #[arg(long, value_name = "FILE.npz", conflicts_with_all = ["problem", "resume"])]
     pub ic: Option<PathBuf>,
     /// With --resume: the snapshot to continue from, its index or `last`.

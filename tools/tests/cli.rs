@@ -154,6 +154,26 @@ fn a_missing_glass_file_and_bad_glass_options_are_refused_with_one_line() {
 }
 
 #[test]
+fn optional_physics_is_listed_and_its_limits_are_refused_with_one_line() {
+    let o = engine(&["--list-physics"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.starts_with("ohmic "), "{out}");
+    assert_bad_input(
+        &[
+            "--problem",
+            "ohmic_decay",
+            "--set",
+            "Time.IndividualTimeSteps=true",
+        ],
+        "Physics.Ohmic = true needs Time.IndividualTimeSteps = false",
+    );
+    assert_bad_input(
+        &["--problem", "mhd_ot", "--set", "Physics.OhmicEta=-1"],
+        "Physics.OhmicEta = -1",
+    );
+}
+
+#[test]
 fn print_params_is_a_complete_param_file() {
     let o = engine(&["--problem", "mhd_alfven", "--print-params"]);
     assert!(o.status.success());

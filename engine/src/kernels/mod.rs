@@ -7,7 +7,7 @@
 //! | 5 | Gaussian exp(−r²/h²), truncated at 3h and renormalised | 3h | the seed's default |
 //!
 //! A kernel is `W(r, h) = σ_d h^−d f(r/h)`. Neighbour loops are generic over
-//! [`Kernel`] so the shape function inlines; [`with_kernel!`] dispatches once per loop.
+//! [`Kernel`] so the shape function inlines; [`with_kernel!`](crate::with_kernel) dispatches once per loop.
 
 mod cubic_spline;
 mod gaussian;

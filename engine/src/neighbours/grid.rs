@@ -140,7 +140,7 @@ impl CellGrid {
     }
 
     /// Calls `f(j, shift_code, dx, r²)` for every particle image j with
-    /// |dx| < radius, dx = image_dx(x, pos[j], shift). `pos` is in sorted order.
+    /// |dx| < radius, dx = image_dx(x, pos_j, shift) with pos_j = `pos[j]`. `pos` is in sorted order.
     /// The order of calls is deterministic.
     #[inline]
     pub fn for_each_within<F: FnMut(u32, u16, DVec3, f64)>(

@@ -1,6 +1,6 @@
 //! The interface state of one particle pair and the fluxes it gives:
-//! longitudinal Riemann problem ([`riemann`](super::riemann)) plus transverse
-//! characteristics ([`characteristics`](super::characteristics)), combined into
+//! longitudinal Riemann problem ([`super::riemann`]) plus transverse
+//! characteristics ([`super::characteristics`]), combined into
 //! the interface traction T*·e (DESIGN §1–2, seed eq. 1.13).
 
 use super::characteristics;
@@ -94,7 +94,7 @@ fn pair_mach(l: &Primitive, r: &Primitive, gamma: f64) -> f64 {
 /// How a pair's normal-velocity jump is scaled before the longitudinal problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JumpScale {
-    /// Multiply by [`pair_mach`] (`Hydro.LowMachCorrection`).
+    /// Multiply by `pair_mach` (`Hydro.LowMachCorrection`).
     pub low_mach: bool,
     /// A further factor in [0, 1], the pair's shear switch (1 = none). It also
     /// scales the transverse-velocity jump that the characteristics turn into
@@ -126,7 +126,7 @@ where
 
 /// Solves the pair problem between reconstructed states `l` and `r`, e from L to R.
 /// With `scale.low_mach`, the normal velocities enter the longitudinal problem with
-/// their jump scaled by [`pair_mach`]: the interface pressure's dissipative part
+/// their jump scaled by `pair_mach`: the interface pressure's dissipative part
 /// ρc Δv∥ becomes ~ρ |Δv| Δv∥, so slow shear and buoyant flows (KH, RT) are not
 /// damped at the sound speed while shocks (|Δv| ≳ c) are solved as before.
 /// `scale.shear` multiplies the jump further (the Balsara switch of the pair),
