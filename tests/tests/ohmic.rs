@@ -75,15 +75,70 @@ fn resistivity_switched_on_in_the_blast_wave_dissipates_field_into_heat() {
 }
 
 #[test]
-fn resistivity_refuses_individual_time_steps_naming_the_keys() {
+fn super_steps_refuse_individual_time_steps_naming_the_keys() {
     let p = spmhd_problems::find("ohmic_decay").unwrap();
-    let params = spmhd_tests::params("ohmic_decay", &["Time.IndividualTimeSteps=true"]);
+    let params = spmhd_tests::params(
+        "ohmic_decay",
+        &["Time.IndividualTimeSteps=true", "Physics.OhmicSTS=true"],
+    );
     let err = spmhd_problems::simulation(p, params)
         .initialise()
         .unwrap_err();
     let msg = err.to_string();
     assert!(
-        msg.contains("Physics.Ohmic") && msg.contains("Time.IndividualTimeSteps"),
+        msg.contains("Physics.OhmicSTS") && msg.contains("Time.IndividualTimeSteps"),
         "{msg}"
     );
+}
+
+#[test]
+fn resistivity_with_individual_time_steps_keeps_the_energy_balance() {
+    // The blast's steps span several bins: the pair kicks must still return
+    // the field's energy as heat.
+    let sets = [
+        "Mode.NParticles=32",
+        "Time.TEnd=0.005",
+        "Time.IndividualTimeSteps=true",
+        "Physics.Ohmic=true",
+        "Physics.OhmicEta=0.01",
+    ];
+    let ideal = run("mhd_blast", &sets[..3]);
+    let resistive = run("mhd_blast", &sets);
+    let (e0, e1) = (
+        ideal.f64("energy_rel_error").unwrap(),
+        resistive.f64("energy_rel_error").unwrap(),
+    );
+    eprintln!("blast, individual steps: energy error ideal {e0:.2e}, resistive {e1:.2e}");
+    assert!(
+        e1 < 1e-3 && e1 < 2.0 * e0 + 1e-6,
+        "energy error {e1:.2e} against {e0:.2e} ideal"
+    );
+    assert_eq!(resistive.json["n_negative"], 0);
+}
+
+#[test]
+fn every_lattice_problem_runs_with_resistivity_switched_on() {
+    for (problem, n) in [
+        ("mhd_alfven", "16"),
+        ("mhd_ot", "32"),
+        ("mhd_kh", "32"),
+        ("mhd_rt", "32"),
+        ("mhd_box", "16"),
+    ] {
+        let sets = [
+            &format!("Mode.NParticles={n}")[..],
+            "Mode.RelaxationSteps=0",
+            "Time.TEnd=0.01",
+            "Physics.Ohmic=true",
+            "Physics.OhmicEta=0.001",
+        ];
+        let s = run(problem, &sets);
+        let err = s.f64("energy_rel_error").unwrap();
+        eprintln!(
+            "{problem}: {} steps, energy error {err:.2e}",
+            s.json["steps"]
+        );
+        assert_eq!(s.json["n_negative"], 0, "{problem}");
+        assert!(err < 1e-3, "{problem}: energy error {err:.2e}");
+    }
 }

@@ -164,8 +164,10 @@ fn optional_physics_is_listed_and_its_limits_are_refused_with_one_line() {
             "ohmic_decay",
             "--set",
             "Time.IndividualTimeSteps=true",
+            "--set",
+            "Physics.OhmicSTS=true",
         ],
-        "Physics.Ohmic = true needs Time.IndividualTimeSteps = false",
+        "Physics.OhmicSTS = true needs Time.IndividualTimeSteps = false",
     );
     assert_bad_input(
         &["--problem", "mhd_ot", "--set", "Physics.OhmicEta=-1"],

@@ -13,7 +13,8 @@ use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float};
 use spmhd_engine::prelude::*;
 use spmhd_physics::extension::PhysicsExtension;
-use spmhd_physics::integrator::{ActiveSet, StateDelta};
+use spmhd_physics::integrator::individual::AssignSteps;
+use spmhd_physics::integrator::{ActiveSet, ParticleStepLimits, StateDelta};
 
 /// Declares the `[Cooling]` keys and adds
 /// [`CoolingPlugin`] when `Cooling.Enabled` is true.
@@ -101,7 +102,19 @@ impl Plugin for CoolingPlugin {
         app.insert_resource(self.0)
             .init_resource::<Radiated>()
             .add_systems(Step, cool.in_set(StepSet::Sources))
-            .add_systems(Step, limit_step.in_set(StepSet::Timestep))
+            .add_systems(
+                Step,
+                limit_step
+                    .in_set(StepSet::Timestep)
+                    .run_if(not(resource_exists::<ActiveSet>)),
+            )
+            .add_systems(
+                Step,
+                limit_particle_steps
+                    .in_set(StepSet::Timestep)
+                    .before(AssignSteps)
+                    .run_if(resource_exists::<ActiveSet>),
+            )
             .add_systems(
                 Step,
                 kick.in_set(StepSet::Kick)
@@ -144,10 +157,21 @@ fn cool(
     }
 }
 
-/// A fraction of the cooling time per step. (With individual time steps the
-/// particles' steps come from the integrator alone: keep t_cool long there.)
+/// A fraction of the cooling time per step.
 fn limit_step(law: Res<CoolingLaw>, mut limit: ResMut<TimestepLimit>) {
     limit.propose(law.step_fraction * law.time, "the cooling time");
+}
+
+/// With individual time steps: the same for each active particle.
+fn limit_particle_steps(
+    arr: Res<ParticleArrays>,
+    law: Res<CoolingLaw>,
+    set: Res<ActiveSet>,
+    mut limits: ResMut<ParticleStepLimits>,
+) {
+    for i in (0..arr.len()).filter(|&i| set.active[i]) {
+        limits.propose(i, law.step_fraction * law.time);
+    }
 }
 
 /// With individual time steps: the energy of a particle's last opening half

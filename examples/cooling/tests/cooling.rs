@@ -56,9 +56,18 @@ fn cooling_converges_at_second_order_and_books_its_energy() {
 
 #[test]
 fn cooling_with_individual_time_steps() {
-    let (err, energy) = cooled(&["Cooling.Time=0.5", "Time.IndividualTimeSteps=true"]);
-    eprintln!("individual steps: max |u/u_exact - 1| = {err:.2e}, energy error {energy:.2e}");
-    assert!(err < 1e-4, "u error {err:.2e}");
+    // The cooling limit (t_cool/10) is shorter than the CFL step: the same
+    // steps, and so the same error, as the global run.
+    let ind = ["Cooling.Time=0.05", "Time.IndividualTimeSteps=true"];
+    let (err, energy) = cooled(&ind);
+    let (global, _) = cooled(&ind[..1]);
+    eprintln!(
+        "individual steps: max |u/u_exact - 1| = {err:.2e} (global {global:.2e}), energy error {energy:.2e}"
+    );
+    assert!(
+        (err / global - 1.0).abs() < 0.05,
+        "u error {err:.2e} against {global:.2e}"
+    );
     assert!(energy < 1e-12, "energy error {energy:.2e}");
 }
 

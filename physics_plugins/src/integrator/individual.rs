@@ -24,6 +24,7 @@
 
 use super::active_set::{ActiveSet, StateDelta};
 use super::leapfrog::{HalfStepState, attach};
+use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
 use spmhd_engine::particles::gather_particles;
 use spmhd_engine::prelude::*;
@@ -69,6 +70,11 @@ impl Block {
     }
 }
 
+/// The step assignment, in `StepSet::Timestep`: plugins propose their
+/// [`ParticleStepLimits`] `.before(AssignSteps)`.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct AssignSteps;
+
 /// Per-particle bins in sorted order, during a step.
 #[derive(Resource, Default)]
 struct SortedBins {
@@ -81,6 +87,7 @@ pub(super) fn add_systems(app: &mut App) {
     app.init_resource::<Block>()
         .init_resource::<ActiveSet>()
         .init_resource::<SortedBins>()
+        .init_resource::<ParticleStepLimits>()
         .add_systems(Setup, attach::<TimeBin>.in_set(SetupSet::Prepare))
         .add_systems(Step, begin_step.in_set(StepSet::OpeningKick))
         .add_systems(Step, drift_and_predict.in_set(StepSet::Drift))
@@ -88,7 +95,10 @@ pub(super) fn add_systems(app: &mut App) {
             Step,
             mark_active.in_set(StepSet::Gather).after(gather_particles),
         )
-        .add_systems(Step, assign_steps.in_set(StepSet::Timestep))
+        .add_systems(
+            Step,
+            assign_steps.in_set(StepSet::Timestep).in_set(AssignSteps),
+        )
         .add_systems(Step, apply_kicks.in_set(StepSet::ClosingKick));
 }
 
@@ -232,7 +242,8 @@ fn bin_for(dt: f64, block_dt: f64) -> u32 {
 }
 
 /// New steps for the active particles (and wake-ups), the next step of the
-/// run loop, and the time to every particle's next evaluation.
+/// run loop, and the time to every particle's next evaluation. Plugins'
+/// [`ParticleStepLimits`] are proposed before it ([`AssignSteps`]).
 #[allow(clippy::too_many_arguments)]
 fn assign_steps(
     arr: Res<ParticleArrays>,
@@ -243,6 +254,7 @@ fn assign_steps(
     mut set: ResMut<ActiveSet>,
     mut bins: ResMut<SortedBins>,
     mut limit: ResMut<TimestepLimit>,
+    mut limits: ResMut<ParticleStepLimits>,
 ) {
     let n = arr.len();
     let set = &mut *set;
@@ -250,12 +262,13 @@ fn assign_steps(
     let wanted: Vec<f64> = (0..n)
         .map(|i| {
             if set.active[i] {
-                particle_timestep(&arr, i, cfl.0)
+                particle_timestep(&arr, i, cfl.0).min(limits.get(i))
             } else {
                 f64::INFINITY
             }
         })
         .collect();
+    limits.clear();
     let fluid = || (0..n).filter(|&i| !arr.frozen[i]);
     let sync = fluid().all(|i| set.active[i]);
     if sync {

@@ -4,7 +4,9 @@
 pub mod active_set;
 pub mod individual;
 pub mod leapfrog;
+pub mod step_limits;
 pub mod timestep;
 
 pub use active_set::{ActiveSet, StateDelta};
 pub use leapfrog::{HalfStepState, LeapfrogPlugin};
+pub use step_limits::ParticleStepLimits;

@@ -23,28 +23,50 @@ use spmhd_engine::prelude::*;
 /// 0.1 leaves room for the 3-D kernels.
 pub const DEFAULT_COURANT: f64 = 0.1;
 
-/// η∇²B of particle i for the field `b` (in sorted order).
+/// dB_i/dt and du_i/dt of particle i for the field `b` and the heating's
+/// pair products (X_i − X_j)·(B_i − B_j) with `x` (both in sorted order), once
+/// for each of the `W` weights `weights(j)` of pair (i, j) (pairs with all
+/// weights zero are skipped): 1 for the rates, the pair's half steps for the
+/// kicks of individual time steps.
 #[inline]
-pub fn field_rate(a: &ParticleArrays, b: &[DVec3], eta: f64, i: usize) -> DVec3 {
-    let bi = b[i];
-    let mut sum = DVec3::ZERO;
+pub fn ohmic_terms<const W: usize>(
+    a: &ParticleArrays,
+    b: &[DVec3],
+    x: &[DVec3],
+    eta: f64,
+    i: usize,
+    weights: impl Fn(usize) -> [f64; W],
+) -> [(DVec3, f64); W] {
+    let (bi, xi) = (b[i], x[i]);
+    let mut db = [DVec3::ZERO; W];
+    let mut du = [0.0; W];
     for k in a.pairs.range(i) {
         let j = a.pairs.neighbours[k] as usize;
-        sum += (a.mass[j] / a.rho[j] * pair_factor(a, k)) * (bi - b[j]);
+        let w = weights(j);
+        if w == [0.0; W] {
+            continue;
+        }
+        let c = a.mass[j] / a.rho[j] * pair_factor(a, k);
+        let dbij = bi - b[j];
+        let heat = c * (xi - x[j]).dot(dbij);
+        for q in 0..W {
+            db[q] += (w[q] * c) * dbij;
+            du[q] += w[q] * heat;
+        }
     }
-    -2.0 * eta * sum
+    std::array::from_fn(|q| (-2.0 * eta * db[q], eta * du[q] / a.rho[i]))
 }
 
-/// The Joule heating du_i/dt for the pair products (X_i − X_j)·(B_i − B_j).
+/// The rates [`ohmic_terms`] with unit weight.
 #[inline]
-pub fn heating_rate(a: &ParticleArrays, b: &[DVec3], x: &[DVec3], eta: f64, i: usize) -> f64 {
-    let (bi, xi) = (b[i], x[i]);
-    let mut sum = 0.0;
-    for k in a.pairs.range(i) {
-        let j = a.pairs.neighbours[k] as usize;
-        sum += a.mass[j] / a.rho[j] * pair_factor(a, k) * (xi - x[j]).dot(bi - b[j]);
-    }
-    eta * sum / a.rho[i]
+pub fn ohmic_rates(
+    a: &ParticleArrays,
+    b: &[DVec3],
+    x: &[DVec3],
+    eta: f64,
+    i: usize,
+) -> (DVec3, f64) {
+    ohmic_terms(a, b, x, eta, i, |_| [1.0])[0]
 }
 
 /// F_ij of entry k: the same bitwise from both sides of the pair.

@@ -12,15 +12,20 @@
 //!   Amiez & Gremaud 1996; ν = `OhmicSTSNu`, at most `OhmicSTSMaxSubsteps`
 //!   sub-steps before the step itself is limited), as Tsukamoto et al. 2013 do.
 //!
-//! η is uniform (`Physics.OhmicEta`, code units of length²/time). Individual
-//! time steps are not supported yet (the run stops with a setup error).
+//! * Individual time steps (explicit only): the pair terms are kicked with the
+//!   pair's half steps like the MHD force (`integrator::active_set`), and each
+//!   particle's step obeys C h_i²/η (`integrator::ParticleStepLimits`).
+//!
+//! η is uniform (`Physics.OhmicEta`, code units of length²/time).
 
 pub mod diffusion;
 pub mod super_steps;
 
 use crate::extension::PhysicsExtension;
+use crate::integrator::individual::AssignSteps;
 use crate::integrator::leapfrog::closing_kick;
-use diffusion::{explicit_step, field_rate, heating_rate};
+use crate::integrator::{ActiveSet, ParticleStepLimits, StateDelta};
+use diffusion::{explicit_step, ohmic_rates, ohmic_terms};
 use rayon::prelude::*;
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
@@ -46,7 +51,7 @@ impl PhysicsExtension for Ohmic {
             "Physics",
             "Ohmic",
             Bool(false),
-            "Ohmic resistivity: dB/dt += eta nabla^2 B, with the Joule heating in du/dt (global time steps only).",
+            "Ohmic resistivity: dB/dt += eta nabla^2 B, with the Joule heating in du/dt.",
         ))
         .declare(
             ParamSpec::new(
@@ -70,7 +75,7 @@ impl PhysicsExtension for Ohmic {
             "Physics",
             "OhmicSTS",
             Bool(false),
-            "Integrate the diffusion by super-time-stepping after each MHD step instead of limiting the step to C h^2/eta.",
+            "Integrate the diffusion by super-time-stepping after each MHD step instead of limiting the step to C h^2/eta (global time steps only).",
         ))
         .declare(
             ParamSpec::new(
@@ -125,26 +130,47 @@ pub struct Resistivity {
 impl Plugin for OhmicResistivityPlugin {
     fn build(&self, app: &mut App) {
         let r = self.0;
-        app.insert_resource(r)
-            .add_systems(Setup, require_global_steps.in_set(SetupSet::Prepare));
-        if r.super_steps.is_some() {
-            app.add_systems(
-                Step,
-                (
-                    limit_super_step.in_set(StepSet::Timestep),
-                    diffuse_split
-                        .in_set(StepSet::ClosingKick)
-                        .after(closing_kick),
-                ),
-            );
-        } else {
-            app.add_systems(
-                Step,
-                (
-                    add_rates.in_set(StepSet::Sources),
-                    limit_explicit_step.in_set(StepSet::Timestep),
-                ),
-            );
+        let individual = app
+            .world()
+            .resource::<Params>()
+            .bool("Time", "IndividualTimeSteps");
+        app.insert_resource(r);
+        match (r.super_steps, individual) {
+            (Some(_), _) => {
+                app.add_systems(Setup, refuse_individual_steps.in_set(SetupSet::Prepare))
+                    .add_systems(
+                        Step,
+                        (
+                            limit_super_step.in_set(StepSet::Timestep),
+                            diffuse_split
+                                .in_set(StepSet::ClosingKick)
+                                .after(closing_kick),
+                        ),
+                    );
+            }
+            (None, false) => {
+                app.add_systems(
+                    Step,
+                    (
+                        add_rates.in_set(StepSet::Sources),
+                        limit_explicit_step.in_set(StepSet::Timestep),
+                    ),
+                );
+            }
+            (None, true) => {
+                app.add_systems(
+                    Step,
+                    (
+                        add_rates.in_set(StepSet::Sources),
+                        limit_particle_steps
+                            .in_set(StepSet::Timestep)
+                            .before(AssignSteps),
+                        kick_ohmic
+                            .in_set(StepSet::Kick)
+                            .after(crate::cleaning::kick_cleaning),
+                    ),
+                );
+            }
         }
         let sts = r
             .super_steps
@@ -156,40 +182,84 @@ impl Plugin for OhmicResistivityPlugin {
     }
 }
 
-fn require_global_steps(
+fn refuse_individual_steps(
     params: Res<Params>,
     earlier: Option<Res<SetupError>>,
     mut commands: Commands,
 ) {
     if earlier.is_none() && params.bool("Time", "IndividualTimeSteps") {
         commands.insert_resource(SetupError(
-            "Physics.Ohmic = true needs Time.IndividualTimeSteps = false (Ohmic diffusion has no individual-step integration yet)".into(),
+            "Physics.OhmicSTS = true needs Time.IndividualTimeSteps = false (super-steps are split off the global step; explicit resistivity works with individual steps)".into(),
         ));
     }
 }
 
-/// Explicit: η∇²B and its heating join the rates of every fluid particle.
+/// Explicit: η∇²B and its heating join the rates of every evaluated fluid
+/// particle (with individual steps these only predict; the kicks integrate).
 fn add_rates(mut arr: ResMut<ParticleArrays>, ohmic: Res<Resistivity>, clock: Res<SimClock>) {
     if clock.relaxing || ohmic.eta == 0.0 {
         return;
     }
     let a = &*arr;
-    let rates: Vec<(DVec3, f64)> = (0..a.len())
+    let rates: Vec<Option<(DVec3, f64)>> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| (a.rated[i] && !a.frozen[i]).then(|| ohmic_rates(a, &a.b, &a.b, ohmic.eta, i)))
+        .collect();
+    for (i, r) in rates.into_iter().enumerate() {
+        if let Some((db, du)) = r {
+            arr.dbdt[i] += db;
+            arr.dudt[i] += du;
+        }
+    }
+}
+
+/// With individual time steps: every touched particle's pair kicks, with the
+/// pair's half steps, so each pair's field change and heating balance.
+fn kick_ohmic(
+    arr: Res<ParticleArrays>,
+    ohmic: Res<Resistivity>,
+    clock: Res<SimClock>,
+    mut set: ResMut<ActiveSet>,
+) {
+    if clock.relaxing || ohmic.eta == 0.0 {
+        return;
+    }
+    let (a, s) = (&*arr, &*set);
+    let kicks: Vec<Option<[(DVec3, f64); 2]>> = (0..a.len())
         .into_par_iter()
         .with_min_len(64)
         .map(|i| {
-            if a.frozen[i] {
-                return (DVec3::ZERO, 0.0);
-            }
-            (
-                field_rate(a, &a.b, ohmic.eta, i),
-                heating_rate(a, &a.b, &a.b, ohmic.eta, i),
-            )
+            (a.near[i] && !a.frozen[i])
+                .then(|| ohmic_terms(a, &a.b, &a.b, ohmic.eta, i, |j| s.pair_weights(i, j)))
         })
         .collect();
-    for (i, (db, du)) in rates.into_iter().enumerate() {
-        arr.dbdt[i] += db;
-        arr.dudt[i] += du;
+    for (i, k) in kicks.into_iter().enumerate() {
+        if let Some(halves) = k {
+            set.add_kick(
+                i,
+                halves.map(|(b, u)| StateDelta {
+                    b,
+                    u,
+                    ..Default::default()
+                }),
+            );
+        }
+    }
+}
+
+/// With individual time steps: each active particle's own C h_i²/η.
+fn limit_particle_steps(
+    arr: Res<ParticleArrays>,
+    ohmic: Res<Resistivity>,
+    set: Res<ActiveSet>,
+    mut limits: ResMut<ParticleStepLimits>,
+) {
+    if ohmic.eta == 0.0 {
+        return;
+    }
+    for i in (0..arr.len()).filter(|&i| set.active[i] && !arr.frozen[i]) {
+        limits.propose(i, ohmic.courant * arr.h[i] * arr.h[i] / ohmic.eta);
     }
 }
 
@@ -220,7 +290,7 @@ fn limit_super_step(
 /// Super-time-stepping: after the ideal-MHD step, diffuse B over the step's dt
 /// in sub-steps on the positions and densities of t + dt (the arrays of this
 /// step's evaluation), heating each particle by exactly the magnetic energy
-/// its sub-step removes (see [`diffusion::heating_rate`]).
+/// its sub-step removes (see [`diffusion`]).
 fn diffuse_split(
     arr: Res<ParticleArrays>,
     ohmic: Res<Resistivity>,
@@ -247,7 +317,7 @@ fn diffuse_split(
                 if a.frozen[i] {
                     b[i]
                 } else {
-                    b[i] + tau * field_rate(a, &b, ohmic.eta, i)
+                    b[i] + tau * ohmic_rates(a, &b, &b, ohmic.eta, i).0
                 }
             })
             .collect();
@@ -256,7 +326,7 @@ fn diffuse_split(
             .enumerate()
             .with_min_len(64)
             .filter(|(i, _)| !a.frozen[*i])
-            .for_each(|(i, du)| *du += tau * heating_rate(a, &b, &mid, ohmic.eta, i));
+            .for_each(|(i, du)| *du += tau * ohmic_rates(a, &b, &mid, ohmic.eta, i).1);
         b = new;
     }
     for (s, &e) in a.entity.iter().enumerate() {

@@ -72,7 +72,11 @@ mod tests {
         // Every mode the explicit step resolves (λ Δt_expl ∈ [0, 2]) is damped.
         for k in 0..=2000 {
             let lambda = 2.0 * k as f64 / 2000.0;
-            let g: f64 = s.cycle(n as usize, 1.0).iter().map(|t| 1.0 - t * lambda).product();
+            let g: f64 = s
+                .cycle(n as usize, 1.0)
+                .iter()
+                .map(|t| 1.0 - t * lambda)
+                .product();
             assert!(g.abs() <= 1.0 + 1e-12, "λ = {lambda}: |G| = {}", g.abs());
         }
         let sub = s.substeps(7.3, 1.0);
