@@ -2,6 +2,7 @@
 //! problem generator): a [`Problem`] declares its parameters and defaults and
 //! adds a plugin that spawns the particles and measures what the problem is for.
 
+pub mod collapse_units;
 pub mod glass;
 pub mod lattice;
 pub mod mhd_alfven;

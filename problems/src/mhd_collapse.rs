@@ -19,8 +19,15 @@
 //! off supersonically from the start, as an isothermal gas expanding into
 //! vacuum does.) The summary adds `rho_max_over_rho0`, `outflow_mass`,
 //! `outflow_vmax` and `t_over_tff` at the end.
+//!
+//! The same in physical units ([`PhysicalUnits`], from `Problem.CloudMass`
+//! in M☉ and `Problem.SoundSpeed` in km/s): columns `t_yr`, `rho_max_cgs`
+//! (g cm⁻³), `outflow_mass_msun`, `outflow_vmax_kms`, and in the summary
+//! `t_yr`, `rho_max_cgs`, `outflow_mass_msun`, `outflow_vmax_kms` and the
+//! `units` themselves (also in `/run/info` as `physical_units`, for plots).
 
 use crate::Problem;
+use crate::collapse_units::PhysicalUnits;
 use crate::glass;
 use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::params::{
@@ -54,6 +61,8 @@ pub struct Cloud {
     pub side: f64,
     pub centre: DVec3,
     pub t_ff: f64,
+    /// One code unit of each quantity in cgs.
+    pub units: PhysicalUnits,
 }
 
 impl Cloud {
@@ -68,6 +77,11 @@ impl Cloud {
             side: BOX * (ALPHA_DEFAULT / alpha).sqrt(),
             centre: DVec3::splat(0.5 * BOX * (ALPHA_DEFAULT / alpha).sqrt()),
             t_ff: (3.0 * PI / 32.0).sqrt(),
+            units: PhysicalUnits::of_cloud(
+                alpha,
+                params.f64("Problem", "CloudMass"),
+                params.f64("Problem", "SoundSpeed"),
+            ),
         }
     }
 
@@ -111,6 +125,24 @@ impl Problem for MhdCollapse {
         .declare(
             ParamSpec::new(
                 "Problem",
+                "CloudMass",
+                Float(1.0),
+                "M0 in solar masses: sets the physical units of the diagnostics and plots only (the run is in code units).",
+            )
+            .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "SoundSpeed",
+                Float(0.188),
+                "c_s in km/s (10 K at mean molecular weight 2.34): physical units only, as CloudMass.",
+            )
+            .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
                 "CriticalDensity",
                 Float(1e3),
                 "rho_cri/rho0 of the barotropic EOS, where the gas turns adiabatic (seed eq. 2.16). Physical cores turn at ~1e-13 g/cm^3, ~2e4 rho0 for the default cloud; the default 1e3 stops the collapse earlier (larger first core, longer time steps) so the run stays affordable.",
@@ -140,6 +172,10 @@ struct CollapsePlugin;
 impl Plugin for CollapsePlugin {
     fn build(&self, app: &mut App) {
         let cloud = Cloud::from_params(app.world().resource::<Params>());
+        app.world_mut()
+            .resource_mut::<RunMetadata>()
+            .0
+            .insert("physical_units".into(), cloud.units.to_json());
         app.insert_resource(cloud)
             .add_systems(Setup, spawn.in_set(SetupSet::Spawn))
             .add_systems(Measure, measure_collapse.after(measure_energies))
@@ -275,12 +311,17 @@ fn measure_collapse(
     mut report: ResMut<EnergyReport>,
 ) {
     let s = collapse_state(&q, &cloud);
+    let u = &cloud.units;
     report.diagnostics.extend([
         ("t_over_tff", clock.t / cloud.t_ff),
         ("rho_max", s.rho_max),
         ("L_z", s.l_z),
         ("outflow_mass", s.outflow_mass),
         ("outflow_vmax", s.outflow_vmax),
+        ("t_yr", clock.t * u.time_yr()),
+        ("rho_max_cgs", s.rho_max * u.density_g_cm3),
+        ("outflow_mass_msun", s.outflow_mass * u.mass_msun()),
+        ("outflow_vmax_kms", s.outflow_vmax * u.velocity_kms()),
     ]);
 }
 
@@ -291,13 +332,19 @@ fn summarise(
     mut extras: ResMut<SummaryExtras>,
 ) {
     let s = collapse_state(&q, &cloud);
+    let u = &cloud.units;
     for (k, v) in [
         ("rho_max_over_rho0", s.rho_max),
         ("outflow_mass", s.outflow_mass),
         ("outflow_vmax", s.outflow_vmax),
         ("t_over_tff", clock.t / cloud.t_ff),
         ("L_z", s.l_z),
+        ("t_yr", clock.t * u.time_yr()),
+        ("rho_max_cgs", s.rho_max * u.density_g_cm3),
+        ("outflow_mass_msun", s.outflow_mass * u.mass_msun()),
+        ("outflow_vmax_kms", s.outflow_vmax * u.velocity_kms()),
     ] {
         extras.0.insert(k.into(), v.into());
     }
+    extras.0.insert("units".into(), u.to_json());
 }

@@ -444,3 +444,58 @@ fn export_writes_the_asked_grid() {
         "rho is (NY, NX) = (10, 20)"
     );
 }
+
+#[test]
+fn collapse_runs_report_physical_units_and_plot_the_meridional_slice() {
+    let dir = scratch();
+    let run = dir.join("run");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_engine"))
+        .env("SPMHD_GLASS_DIR", dir.join("glass"))
+        .args([
+            "--problem",
+            "mhd_collapse",
+            "--set",
+            "Mode.ICFFile=1e3_sphere.bin",
+            "--set",
+            "Time.TEnd=0.005",
+            "--set",
+            "IO.OutputFileNumber=1",
+            "--set",
+            &format!("IO.OutDir={}", run.display()),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    // ρ0 of the default cloud (M0 = 1 Msun, c_s = 0.188 km/s, α = 0.3): 5.3e-18 g/cm³.
+    let rho0 = summary["units"]["density_g_cm3"].as_f64().unwrap();
+    assert!((rho0 / 5.25e-18 - 1.0).abs() < 0.02, "rho0 = {rho0}");
+    let ratio =
+        summary["rho_max_cgs"].as_f64().unwrap() / summary["rho_max_over_rho0"].as_f64().unwrap();
+    assert!((ratio / rho0 - 1.0).abs() < 1e-12);
+    let (rec, out) = (run.join("mhd_collapse.mcap"), dir.join("plots"));
+    for t in ["0", "1"] {
+        let res = engine(&[
+            "plot",
+            &rec.display().to_string(),
+            "--type",
+            t,
+            "--size",
+            "800x400",
+            "--out",
+            &out.display().to_string(),
+        ]);
+        assert!(
+            res.status.success(),
+            "{}",
+            String::from_utf8_lossy(&res.stderr)
+        );
+        assert_real_png(
+            &out.join(format!("mhd_collapse_type{t}_0001.png")),
+            (800, 400),
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}

@@ -77,6 +77,77 @@ pub fn contour_lines(spec: &GridSpec, a: &[f64], levels: usize) -> Vec<Vec<(f64,
     out
 }
 
+/// The poloidal flux Ψ of an axisymmetric field in a plane through its axis
+/// x = `axis` (plot x is the signed cylindrical radius R, plot y is z):
+/// Ψ(R, z) = ∫₀^R R′ B_z dR′, integrated outwards from the axis along each
+/// row. Its contours are the poloidal field lines exactly where the field is
+/// axisymmetric (the Cartesian A_z would bend them: ∂B_x/∂x + ∂B_z/∂z ≠ 0 in
+/// the plane).
+pub fn axisymmetric_flux(spec: &GridSpec, bz: &[f64], axis: f64) -> Vec<f64> {
+    let nx = spec.nx;
+    let dx = (spec.xmax - spec.xmin) / nx as f64;
+    let x: Vec<f64> = spec.x();
+    let f = |j: usize, i: usize| {
+        let b = bz[j * nx + i];
+        if b.is_finite() {
+            (x[i] - axis).abs() * b
+        } else {
+            0.0
+        }
+    };
+    let start = x.iter().position(|&xi| xi >= axis).unwrap_or(nx).min(nx);
+    let mut psi = vec![0.0; nx * spec.ny];
+    for j in 0..spec.ny {
+        // The first cells on either side: from the axis to their centres.
+        if start < nx {
+            psi[j * nx + start] = 0.5 * (x[start] - axis) * f(j, start);
+        }
+        if start > 0 {
+            psi[j * nx + start - 1] = 0.5 * (axis - x[start - 1]) * f(j, start - 1);
+        }
+        for i in start + 1..nx {
+            psi[j * nx + i] = psi[j * nx + i - 1] + 0.5 * dx * (f(j, i - 1) + f(j, i));
+        }
+        for i in (0..start.saturating_sub(1)).rev() {
+            psi[j * nx + i] = psi[j * nx + i + 1] + 0.5 * dx * (f(j, i + 1) + f(j, i));
+        }
+    }
+    psi
+}
+
+/// The parts of `lines` over cells where `valid` holds (e.g. where any
+/// particle's kernel reaches), split where they leave them.
+pub fn clip_to_cells(
+    spec: &GridSpec,
+    lines: Vec<Vec<(f64, f64)>>,
+    valid: &[bool],
+) -> Vec<Vec<(f64, f64)>> {
+    let dx = (spec.xmax - spec.xmin) / spec.nx as f64;
+    let dy = (spec.ymax - spec.ymin) / spec.ny as f64;
+    let ok = |(x, y): (f64, f64)| {
+        let i = (((x - spec.xmin) / dx) as usize).min(spec.nx - 1);
+        let j = (((y - spec.ymin) / dy) as usize).min(spec.ny - 1);
+        valid[j * spec.nx + i]
+    };
+    let mut out = Vec::new();
+    for line in lines {
+        let mut run = Vec::new();
+        for p in line {
+            if ok(p) {
+                run.push(p);
+            } else if run.len() > 1 {
+                out.push(std::mem::take(&mut run));
+            } else {
+                run.clear();
+            }
+        }
+        if run.len() > 1 {
+            out.push(run);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,6 +177,29 @@ mod tests {
                     "segment not along B: {w:?}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn uniform_axial_field_has_flux_b_r_squared_over_two() {
+        let spec = GridSpec {
+            nx: 50,
+            ny: 10,
+            xmin: 0.0,
+            xmax: 5.0,
+            ymin: 0.0,
+            ymax: 1.0,
+            z: 0.0,
+        };
+        let axis = 2.5;
+        let psi = axisymmetric_flux(&spec, &vec![0.3; 500], axis);
+        for (i, x) in spec.x().into_iter().enumerate() {
+            let exact = 0.3 * (x - axis).powi(2) / 2.0;
+            assert!(
+                (psi[3 * 50 + i] - exact).abs() < 1e-12,
+                "x = {x}: {} against {exact}",
+                psi[150 + i]
+            );
         }
     }
 }

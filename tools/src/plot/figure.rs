@@ -16,13 +16,49 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
 /// Width of a colour bar with its labels, in pixels.
 pub const BAR_WIDTH: u32 = 90;
 
-/// Plot region of a figure: x and y extent.
+/// Plot region of a figure: x and y extent, and how its axes are labelled.
 #[derive(Clone, Copy, Debug)]
 pub struct Bounds {
     pub xmin: f64,
     pub xmax: f64,
     pub ymin: f64,
     pub ymax: f64,
+    pub axes: Axes,
+}
+
+/// Axis names, and tick labels (v − origin) · scale (e.g. au from the centre).
+#[derive(Clone, Copy, Debug)]
+pub struct Axes {
+    pub names: [&'static str; 2],
+    pub origin: [f64; 2],
+    pub scale: f64,
+}
+
+impl Default for Axes {
+    fn default() -> Self {
+        Axes {
+            names: ["x", "y"],
+            origin: [0.0; 2],
+            scale: 1.0,
+        }
+    }
+}
+
+impl Axes {
+    fn relabelled(&self) -> bool {
+        self.origin != [0.0; 2] || self.scale != 1.0
+    }
+
+    fn tick(&self, v: f64, axis: usize) -> String {
+        let t = (v - self.origin[axis]) * self.scale;
+        if t.abs() >= 100.0 {
+            format!("{t:.0}")
+        } else {
+            let s = format!("{t:.3}");
+            let s = s.trim_end_matches('0').trim_end_matches('.');
+            if s == "-0" { "0".into() } else { s.into() }
+        }
+    }
 }
 
 impl Bounds {
@@ -32,6 +68,7 @@ impl Bounds {
             xmax: spec.xmax,
             ymin: spec.ymin,
             ymax: spec.ymax,
+            axes: Axes::default(),
         }
     }
 
@@ -73,17 +110,19 @@ fn axes<'a, DB: DrawingBackend>(
         .y_label_area_size(52)
         .build_cartesian_2d(b.xmin..b.xmax, b.ymin..b.ymax)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x")
-        .y_desc("y")
+    let (x_tick, y_tick) = (|v: &f64| b.axes.tick(*v, 0), |v: &f64| b.axes.tick(*v, 1));
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh()
+        .x_desc(b.axes.names[0])
+        .y_desc(b.axes.names[1])
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
         .x_labels(6)
-        .y_labels(6)
-        .draw()
-        .map_err(err)?;
+        .y_labels(6);
+    if b.axes.relabelled() {
+        mesh.x_label_formatter(&x_tick).y_label_formatter(&y_tick);
+    }
+    mesh.draw().map_err(err)?;
     Ok(chart)
 }
 
@@ -130,13 +169,18 @@ pub fn scatter_panel<DB: DrawingBackend>(
 pub fn map_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     spec: &GridSpec,
+    axes_of: Axes,
     values: &[f64],
     caption: &str,
     overlay: &Overlay,
 ) -> PlotResult {
     let (map, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(BAR_WIDTH));
     let (lo, hi) = range(values.iter().copied());
-    let mut chart = axes(&map, Bounds::of(spec), caption)?;
+    let bounds = Bounds {
+        axes: axes_of,
+        ..Bounds::of(spec)
+    };
+    let mut chart = axes(&map, bounds, caption)?;
     let dx = (spec.xmax - spec.xmin) / spec.nx as f64;
     let dy = (spec.ymax - spec.ymin) / spec.ny as f64;
     chart

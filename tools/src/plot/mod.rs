@@ -4,7 +4,9 @@
 //! * type 0: particles coloured by ρ (left) and |B| (right), with colour bars;
 //! * type 1: the same fields mapped to a grid, with field lines (contours of A_z)
 //!   and velocity arrows;
-//! * `mhd_alfven`, type 0: B_z along ξ against the exact solution, and the B_z map.
+//! * `mhd_alfven`, type 0: B_z along ξ against the exact solution, and the B_z map;
+//! * `mhd_collapse`, types 0 and 1: the plane through the centre y = y_c seen as
+//!   x–z, log ρ (left) and B_φ (right), in au, g cm⁻³ and μG (`plot/collapse.rs`).
 //!
 //! `--param plot.toml` accepts the seed's plot file: `[Mode] PlotType, WriteMode,
 //! ShowTime`, `[TargetFiles] FileStart, FileEnd` and per-problem sections
@@ -12,6 +14,7 @@
 //! DataDir, PlotType, Xmin, Xmax, Ymin, Ymax, GridSize`. WriteMode 0 (pdf) and 1
 //! (eps) are written as SVG, and the command says so.
 
+mod collapse;
 mod fieldlines;
 mod figure;
 mod seed_toml;
@@ -53,6 +56,36 @@ pub struct PlotArgs {
     /// Figure size in pixels, WxH [default: from the box's aspect ratio].
     #[arg(long, value_name = "WxH")]
     pub size: Option<FigureSize>,
+    /// Plot region in code units, XMIN:XMAX:YMIN:YMAX (for mhd_collapse the
+    /// x–z plane) [default: the whole box].
+    #[arg(long, value_name = "X0:X1:Y0:Y1")]
+    pub region: Option<Region>,
+}
+
+/// `--region X0:X1:Y0:Y1`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Region(pub [f64; 4]);
+
+impl std::str::FromStr for Region {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || {
+            format!(
+                "'{s}' is not a region: use XMIN:XMAX:YMIN:YMAX with XMIN < XMAX and YMIN < YMAX, e.g. 2:3:2:3"
+            )
+        };
+        let v: Vec<f64> = s
+            .split(':')
+            .map(|t| t.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| bad())?;
+        match v[..] {
+            [x0, x1, y0, y1] if x0 < x1 && y0 < y1 && v.iter().all(|x| x.is_finite()) => {
+                Ok(Region([x0, x1, y0, y1]))
+            }
+            _ => Err(bad()),
+        }
+    }
 }
 
 /// `--size WxH`.
@@ -131,7 +164,10 @@ pub fn run(a: &PlotArgs) -> Result<(), Failure> {
             .grid
             .or(section.as_ref().and_then(|s| s.grid_size))
             .unwrap_or(200),
-        region: section.as_ref().map(|s| s.region).unwrap_or([None; 4]),
+        region: match a.region {
+            Some(Region(r)) => r.map(Some),
+            None => section.as_ref().map(|s| s.region).unwrap_or([None; 4]),
+        },
         size: a.size,
     };
     if opts.plot_type > 2 {
@@ -192,16 +228,16 @@ pub fn render(
 
 /// What a figure shows, computed before drawing.
 enum Content {
+    /// Particles (plot coordinates in x, y) coloured by two fields with their captions.
     Particles {
         pos: Vec<glam::DVec3>,
         side: Vec<f64>,
-        rho: Vec<f64>,
-        bmag: Vec<f64>,
+        panels: [(Vec<f64>, String); 2],
     },
+    /// Two gridded fields with captions; field lines on both, arrows on the first.
     Maps {
         spec: GridSpec,
-        rho: Vec<f64>,
-        bmag: Vec<f64>,
+        panels: [(Vec<f64>, String); 2],
         overlay: Overlay,
     },
     Alfven {
@@ -264,6 +300,17 @@ impl Figure {
                 panels,
                 x_range: (spec.xmin, spec.xmax),
             }
+        } else if rec.problem() == "mhd_collapse" {
+            let (content, axes) = collapse::content(rec, snap, spec, opts.plot_type)?;
+            title = collapse::title(rec, snap, opts.show_time);
+            return Ok(Figure {
+                title,
+                bounds: Bounds {
+                    axes,
+                    ..Bounds::of(&spec)
+                },
+                content,
+            });
         } else if rec.problem() == "mhd_alfven" && opts.plot_type == 0 {
             alfven_content(rec, snap, spec)?
         } else if opts.plot_type == 0 {
@@ -278,8 +325,10 @@ impl Figure {
             Content::Particles {
                 pos: pos.clone(),
                 side,
-                rho,
-                bmag: values("bmag")?,
+                panels: [
+                    (rho, style::label("rho").to_string()),
+                    (values("bmag")?, style::label("bmag").to_string()),
+                ],
             }
         } else {
             let names: Vec<String> = ["rho", "bmag", "Bx", "By", "vx", "vy"]
@@ -294,8 +343,10 @@ impl Figure {
             };
             Content::Maps {
                 spec,
-                rho: get("rho"),
-                bmag: get("bmag"),
+                panels: [
+                    (get("rho"), "density ρ, field lines, velocity".to_string()),
+                    (get("bmag"), "|B|, field lines".to_string()),
+                ],
                 overlay,
             }
         };
@@ -331,38 +382,23 @@ impl Figure {
                     figure::profile_panel(cell, points, &[], label, ("x", label), *x_range)?;
                 }
             }
-            Content::Particles {
-                pos,
-                side,
-                rho,
-                bmag,
-            } => {
-                figure::scatter_panel(&left, self.bounds, pos, side, rho, style::label("rho"))?;
-                figure::scatter_panel(&right, self.bounds, pos, side, bmag, style::label("bmag"))?;
+            Content::Particles { pos, side, panels } => {
+                for (area, (v, caption)) in [&left, &right].into_iter().zip(panels) {
+                    figure::scatter_panel(area, self.bounds, pos, side, v, caption)?;
+                }
             }
             Content::Maps {
                 spec,
-                rho,
-                bmag,
+                panels: [(first, c1), (second, c2)],
                 overlay,
             } => {
-                figure::map_panel(
-                    &left,
-                    spec,
-                    rho,
-                    "density ρ, field lines, velocity",
-                    overlay,
-                )?;
-                figure::map_panel(
-                    &right,
-                    spec,
-                    bmag,
-                    "|B|, field lines",
-                    &Overlay {
-                        lines: overlay.lines.clone(),
-                        arrows: Vec::new(),
-                    },
-                )?;
+                let axes = self.bounds.axes;
+                figure::map_panel(&left, spec, axes, first, c1, overlay)?;
+                let lines_only = Overlay {
+                    lines: overlay.lines.clone(),
+                    arrows: Vec::new(),
+                };
+                figure::map_panel(&right, spec, axes, second, c2, &lines_only)?;
             }
             Content::Alfven {
                 points,
@@ -379,7 +415,8 @@ impl Figure {
                     ("ξ = x cos θ + y sin θ (mod 1)", "B_z"),
                     (0.0, 1.0),
                 )?;
-                figure::map_panel(&right, spec, bz, "B_z", &Overlay::default())?;
+                let axes = self.bounds.axes;
+                figure::map_panel(&right, spec, axes, bz, "B_z", &Overlay::default())?;
             }
         }
         figure::present(root)
