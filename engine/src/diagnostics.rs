@@ -20,7 +20,8 @@ pub struct EnergyReport {
     pub divb_max: f64,
     /// Σ m v.
     pub momentum: DVec3,
-    /// Particles with ρ ≤ 0, P < 0 or u < 0 (or not finite) now.
+    /// Particles with ρ ≤ 0, P < 0 or u < 0 (or not finite) now; u only
+    /// where the pressure depends on it (not with [`PassiveInternalEnergy`]).
     pub n_negative: u64,
     /// Further energy terms plugins add during `Diagnostics` (e.g. E_grav);
     /// they enter E_tot and get their own Energy.dat columns.
@@ -41,6 +42,12 @@ impl EnergyReport {
     }
 }
 
+/// Inserted by an equation of state whose pressure does not depend on u (a
+/// barotropic gas): u is then only the integrated work, with no natural
+/// zero, and its sign is not a failure.
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct PassiveInternalEnergy;
+
 /// Extra `summary.json` entries, filled by problems in the `Finalize` schedule.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct SummaryExtras(pub BTreeMap<String, serde_json::Value>);
@@ -59,7 +66,16 @@ type MeasuredState = (
 
 /// Sums in row order (fixed for a given setup), so the figures do not depend
 /// on the thread count.
-pub fn measure_energies(q: Query<MeasuredState>, mut report: ResMut<EnergyReport>) {
+pub fn measure_energies(
+    q: Query<MeasuredState>,
+    passive_u: Option<Res<PassiveInternalEnergy>>,
+    mut report: ResMut<EnergyReport>,
+) {
+    let u_floor = if passive_u.is_some() {
+        f64::NEG_INFINITY
+    } else {
+        0.0
+    };
     let mut r = EnergyReport::default();
     let mut n_mag = 0usize;
     let mut divb_sum = 0.0;
@@ -67,7 +83,7 @@ pub fn measure_energies(q: Query<MeasuredState>, mut report: ResMut<EnergyReport
         if frozen {
             continue;
         }
-        if !(rho.0 > 0.0 && p.0 >= 0.0 && u.0 >= 0.0) {
+        if !(rho.0 > 0.0 && p.0 >= 0.0 && u.0 >= u_floor && u.0.is_finite()) {
             r.n_negative += 1;
         }
         let (m, v, b) = (m.0, v.0, b.0);

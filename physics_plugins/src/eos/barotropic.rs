@@ -8,10 +8,14 @@
 //! P does not depend on u: u is still integrated by the scheme's energy
 //! equation (compression work plus shock heating), so Σ m u is the work done on
 //! the gas and E_tot stays a check of the integration, though a real
-//! isothermal gas radiates that energy away.
+//! isothermal gas radiates that energy away. Expanding gas (the cloud's
+//! surface streaming into vacuum) does work out of u, which then falls below
+//! zero: u has no natural zero here, so its sign is not counted in
+//! `n_negative` ([`PassiveInternalEnergy`]).
 
 use super::{AdiabaticIndex, EffectiveGamma};
 use rayon::prelude::*;
+use spmhd_engine::diagnostics::PassiveInternalEnergy;
 use spmhd_engine::prelude::*;
 
 /// The EOS's constants (code units).
@@ -43,6 +47,7 @@ impl Plugin for BarotropicPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(self.0)
             .insert_resource(AdiabaticIndex(1.0))
+            .insert_resource(PassiveInternalEnergy)
             .init_resource::<EffectiveGamma>()
             .add_systems(Step, barotropic_eos.in_set(StepSet::Eos));
         let meta = &mut app.world_mut().resource_mut::<RunMetadata>().0;
