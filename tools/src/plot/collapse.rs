@@ -7,7 +7,7 @@
 //! centre and the colours in g cm⁻³ and μG when the recording carries the
 //! run's `physical_units`, in code units otherwise.
 
-use super::figure::Axes;
+use super::figure::{Axes, Bounds};
 use super::{Content, Overlay, arrows, fieldlines};
 use crate::Failure;
 use crate::gridding::{GridSpec, grid_fields};
@@ -97,14 +97,14 @@ fn swap(v: DVec3) -> DVec3 {
     DVec3::new(v.x, v.z, v.y)
 }
 
-/// The figure's content and axes; `spec` is the region in (x, z) with its
-/// plane at the box centre.
+/// The figure's content and its bounds in drawing coordinates; `spec` is the
+/// region in code-unit (x, z) with its plane at the box centre.
 pub(super) fn content(
     rec: &Recording,
     snap: &Snapshot,
     spec: GridSpec,
     plot_type: u8,
-) -> Result<(Content, Axes), Failure> {
+) -> Result<(Content, Bounds), Failure> {
     let (c, u) = (centre(rec), units(rec));
     let (pos, vel, b) = (vec3(snap, "pos")?, vec3(snap, "vel")?, vec3(snap, "B")?);
     let (mass, rho, h) = (
@@ -116,12 +116,25 @@ pub(super) fn content(
     let physical = u.length != 1.0;
     let axes = Axes {
         names: if physical {
-            ["x [au]", "z [au]"]
+            ["x − x_c [au]", "z − z_c [au]"]
         } else {
-            ["x", "z"]
+            ["x − x_c", "z − z_c"]
         },
-        origin: [c.x, c.z],
-        scale: u.length,
+    };
+    // Drawing coordinates: from the centre, in au (or code units).
+    let draw = |(x, z): (f64, f64)| ((x - c.x) * u.length, (z - c.z) * u.length);
+    let (x0, y0) = draw((spec.xmin, spec.ymin));
+    let (x1, y1) = draw((spec.xmax, spec.ymax));
+    let shown = GridSpec {
+        xmin: x0,
+        xmax: x1,
+        ymin: y0,
+        ymax: y1,
+        ..spec
+    };
+    let bounds = Bounds {
+        axes,
+        ..Bounds::of(&shown)
     };
     let (rho_caption, bphi_caption) = if physical {
         ("log₁₀ ρ [g cm⁻³]", "B_φ [μG]")
@@ -134,8 +147,17 @@ pub(super) fn content(
             .filter(|&i| (pos[i].y - c.y).abs() <= h[i])
             .collect();
         let content = Content::Particles {
-            pos: near.iter().map(|&i| swap(pos[i])).collect(),
-            side: near.iter().map(|&i| (mass[i] / rho[i]).cbrt()).collect(),
+            pos: near
+                .iter()
+                .map(|&i| {
+                    let (x, z) = draw((pos[i].x, pos[i].z));
+                    DVec3::new(x, z, 0.0)
+                })
+                .collect(),
+            side: near
+                .iter()
+                .map(|&i| (mass[i] / rho[i]).cbrt() * u.length)
+                .collect(),
             panels: [
                 (
                     near.iter().map(|&i| log_rho(rho[i])).collect(),
@@ -147,7 +169,7 @@ pub(super) fn content(
                 ),
             ],
         };
-        return Ok((content, axes));
+        return Ok((content, bounds));
     }
     // Only the particles whose kernels reach the plane, in swapped axes.
     let radius = rec.kernel().radius();
@@ -179,12 +201,19 @@ pub(super) fn content(
     let psi = fieldlines::axisymmetric_flux(&spec, &get("By"), c.x);
     // No lines across the vacuum, where Ψ is only carried along the rows.
     let gas: Vec<bool> = get("rho").iter().map(|r| r.is_finite()).collect();
+    let lines = fieldlines::clip_to_cells(&spec, fieldlines::contour_lines(&spec, &psi, 16), &gas);
     let overlay = Overlay {
-        lines: fieldlines::clip_to_cells(&spec, fieldlines::contour_lines(&spec, &psi, 16), &gas),
-        arrows: arrows(&spec, &get("vx"), &get("vy")),
+        lines: lines
+            .into_iter()
+            .map(|l| l.into_iter().map(draw).collect())
+            .collect(),
+        arrows: arrows(&spec, &get("vx"), &get("vy"))
+            .into_iter()
+            .map(|(a, b)| (draw(a), draw(b)))
+            .collect(),
     };
     let content = Content::Maps {
-        spec,
+        spec: shown,
         panels: [
             (
                 get("rho").into_iter().map(log_rho).collect(),
@@ -197,5 +226,5 @@ pub(super) fn content(
         ],
         overlay,
     };
-    Ok((content, axes))
+    Ok((content, bounds))
 }

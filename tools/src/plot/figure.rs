@@ -26,38 +26,15 @@ pub struct Bounds {
     pub axes: Axes,
 }
 
-/// Axis names, and tick labels (v − origin) · scale (e.g. au from the centre).
+/// Axis names.
 #[derive(Clone, Copy, Debug)]
 pub struct Axes {
     pub names: [&'static str; 2],
-    pub origin: [f64; 2],
-    pub scale: f64,
 }
 
 impl Default for Axes {
     fn default() -> Self {
-        Axes {
-            names: ["x", "y"],
-            origin: [0.0; 2],
-            scale: 1.0,
-        }
-    }
-}
-
-impl Axes {
-    fn relabelled(&self) -> bool {
-        self.origin != [0.0; 2] || self.scale != 1.0
-    }
-
-    fn tick(&self, v: f64, axis: usize) -> String {
-        let t = (v - self.origin[axis]) * self.scale;
-        if t.abs() >= 100.0 {
-            format!("{t:.0}")
-        } else {
-            let s = format!("{t:.3}");
-            let s = s.trim_end_matches('0').trim_end_matches('.');
-            if s == "-0" { "0".into() } else { s.into() }
-        }
+        Axes { names: ["x", "y"] }
     }
 }
 
@@ -110,20 +87,37 @@ fn axes<'a, DB: DrawingBackend>(
         .y_label_area_size(52)
         .build_cartesian_2d(b.xmin..b.xmax, b.ymin..b.ymax)
         .map_err(err)?;
-    let (x_tick, y_tick) = (|v: &f64| b.axes.tick(*v, 0), |v: &f64| b.axes.tick(*v, 1));
-    let mut mesh = chart.configure_mesh();
-    mesh.disable_mesh()
+    let (x_tick, y_tick) = (
+        |v: &f64| tick_label(*v, b.xmax - b.xmin),
+        |v: &f64| tick_label(*v, b.ymax - b.ymin),
+    );
+    chart
+        .configure_mesh()
+        .disable_mesh()
         .x_desc(b.axes.names[0])
         .y_desc(b.axes.names[1])
+        .x_label_formatter(&x_tick)
+        .y_label_formatter(&y_tick)
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
         .x_labels(6)
-        .y_labels(6);
-    if b.axes.relabelled() {
-        mesh.x_label_formatter(&x_tick).y_label_formatter(&y_tick);
-    }
-    mesh.draw().map_err(err)?;
+        .y_labels(6)
+        .draw()
+        .map_err(err)?;
     Ok(chart)
+}
+
+/// A tick value with the decimals its axis span needs (0.25 on a unit axis,
+/// 2000 on one of 6000 au), trailing zeros dropped.
+fn tick_label(v: f64, span: f64) -> String {
+    let decimals = (2.0 - span.abs().log10().floor()).clamp(0.0, 6.0) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" { "0".into() } else { s.into() }
 }
 
 /// Particles coloured by `values`, each a square of its own size `side`

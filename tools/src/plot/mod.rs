@@ -301,14 +301,10 @@ impl Figure {
                 x_range: (spec.xmin, spec.xmax),
             }
         } else if rec.problem() == "mhd_collapse" {
-            let (content, axes) = collapse::content(rec, snap, spec, opts.plot_type)?;
-            title = collapse::title(rec, snap, opts.show_time);
+            let (content, bounds) = collapse::content(rec, snap, spec, opts.plot_type)?;
             return Ok(Figure {
-                title,
-                bounds: Bounds {
-                    axes,
-                    ..Bounds::of(&spec)
-                },
+                title: collapse::title(rec, snap, opts.show_time),
+                bounds,
                 content,
             });
         } else if rec.problem() == "mhd_alfven" && opts.plot_type == 0 {
