@@ -246,6 +246,13 @@ impl Simulation {
         let n = self.n_particles();
         let n_boundary = self.n_boundary();
         let resumed = self.world().contains_resource::<RestoreFrom>();
+        if resumed {
+            // The recorded output index counts the recorded TEnd and
+            // OutputFileNumber; a resume may change them: the next output is
+            // the first one after t (with them unchanged, the recorded one).
+            let t = self.world().resource::<SimClock>().t;
+            self.state.next_out = (1..=n_out).find(|&k| t_out(k) > t).unwrap_or(n_out);
+        }
 
         let mut files = match output {
             Output::Files { .. } => Some(OutputFiles::create(self, &params)?),

@@ -5,7 +5,7 @@
 
 use ndarray::{Array1, Array2};
 use ndarray_npy::NpzWriter;
-use spmhd_tools::recording::Recording;
+use spmhd_tools::recording::{FrameChoice, Recording};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -144,6 +144,58 @@ fn resume_from_the_middle_is_bitwise_the_uninterrupted_run() {
     assert!(
         String::from_utf8_lossy(&r.stderr).contains("--frame 99: the recording has frames 0..6")
     );
+}
+
+#[test]
+fn resume_with_another_end_time_lands_on_its_outputs() {
+    // The recorded output index belongs to the recorded TEnd: resuming from
+    // t = 0.15 with TEnd = 0.2 (outputs every 0.0333) once took a negative step
+    // to the recorded next output at 0.2 × 4/6 = 0.133 (individual steps panicked).
+    let dir = scratch();
+    let full = dir.join("full");
+    let set = format!("IO.OutDir={}", full.display());
+    let r = engine(&[
+        "--problem",
+        "mhd_alfven",
+        "--set",
+        "Mode.NParticles=16",
+        "--set",
+        "Time.TEnd=0.3",
+        "--set",
+        "IO.OutputFileNumber=6",
+        "--set",
+        &set,
+        "--quiet",
+    ]);
+    assert!(r.status.success());
+    let out = dir.join("resumed");
+    let set = format!("IO.OutDir={}", out.display());
+    let r = engine(&[
+        "--resume",
+        &full.join("mhd_alfven.mcap").display().to_string(),
+        "--frame",
+        "3",
+        "--set",
+        "Time.TEnd=0.2",
+        "--set",
+        "Time.IndividualTimeSteps=true",
+        "--set",
+        &set,
+        "--quiet",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let rec = Recording::open(&out.join("mhd_alfven.mcap")).unwrap();
+    let times: Vec<f64> = rec
+        .frames(FrameChoice::All)
+        .unwrap()
+        .iter()
+        .map(|(_, s)| s.time)
+        .collect();
+    let want = [0.2 * 5.0 / 6.0, 0.2];
+    assert_eq!(times.len(), 2, "{times:?}");
+    for (t, w) in times.iter().zip(want) {
+        assert!((t - w).abs() < 1e-12, "{times:?}");
+    }
 }
 
 #[test]

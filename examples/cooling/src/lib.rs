@@ -191,16 +191,15 @@ fn kick(
         if !set.active[i] || arr.frozen[i] {
             continue;
         }
-        let du = law.rate(arr.u[i]);
-        let [close, open] = set.own_weights(i).map(|w| StateDelta {
-            u: w * du,
+        let rate = StateDelta {
+            u: law.rate(arr.u[i]),
             ..Default::default()
-        });
+        };
+        let [close, open] = set.kick_own(i, rate);
         radiated.total -= arr.mass[i] * (close.u + open.u);
         if let Ok(mut o) = opened.get_mut(arr.entity[i]) {
             o.0 = arr.mass[i] * open.u;
         }
-        set.add_kick(i, [close, open]);
     }
 }
 

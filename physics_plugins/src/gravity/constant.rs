@@ -45,11 +45,13 @@ fn accelerate(mut arr: ResMut<ParticleArrays>, g: Res<ConstantGravity>) {
 /// With individual time steps: g kicks each active particle with its own half steps.
 fn kick(arr: Res<ParticleArrays>, g: Res<ConstantGravity>, mut set: ResMut<ActiveSet>) {
     for i in (0..arr.len()).filter(|&i| !arr.frozen[i]) {
-        let kick = set.own_weights(i).map(|w| StateDelta {
-            v: w * g.0,
-            ..Default::default()
-        });
-        set.add_kick(i, kick);
+        set.kick_own(
+            i,
+            StateDelta {
+                v: g.0,
+                ..Default::default()
+            },
+        );
     }
 }
 

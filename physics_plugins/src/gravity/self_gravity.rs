@@ -135,11 +135,13 @@ fn accelerate(
 /// With individual time steps: gravity kicks each active particle with its own half steps.
 fn kick(field: Res<GravityField>, mut set: ResMut<ActiveSet>) {
     for (i, &g) in field.acc.iter().enumerate() {
-        let kick = set.own_weights(i).map(|w| StateDelta {
-            v: w * g,
-            ..Default::default()
-        });
-        set.add_kick(i, kick);
+        set.kick_own(
+            i,
+            StateDelta {
+                v: g,
+                ..Default::default()
+            },
+        );
     }
 }
 

@@ -25,6 +25,18 @@ pub struct StateDelta {
     pub psi: f64,
 }
 
+impl StateDelta {
+    /// This change scaled by `w` (a rate times a half step).
+    pub fn scaled(&self, w: f64) -> StateDelta {
+        StateDelta {
+            v: w * self.v,
+            u: w * self.u,
+            b: w * self.b,
+            psi: w * self.psi,
+        }
+    }
+}
+
 impl std::ops::AddAssign for StateDelta {
     fn add_assign(&mut self, o: StateDelta) {
         self.v += o.v;
@@ -83,6 +95,15 @@ impl ActiveSet {
     pub fn step_of(&self, i: usize) -> f64 {
         let finite = |t: f64| if t.is_finite() { t } else { 0.0 };
         finite(self.since[i]).max(finite(self.until[i]))
+    }
+
+    /// Kicks particle i with a term of its own (`rate`: the rates of that term
+    /// alone, e.g. an acceleration in `v`) over its own half steps, if it is
+    /// active; returns the two halves applied (zero otherwise).
+    pub fn kick_own(&mut self, i: usize, rate: StateDelta) -> [StateDelta; 2] {
+        let halves = self.own_weights(i).map(|w| rate.scaled(w));
+        self.add_kick(i, halves);
+        halves
     }
 
     /// Adds particle i's kick halves, summed with the weights of
