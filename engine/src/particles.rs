@@ -6,7 +6,7 @@
 use crate::components::*;
 use crate::domain::Domain;
 use crate::kernels::KernelChoice;
-use crate::neighbours::{CellGrid, PairList};
+use crate::neighbours::{CellGrid, NeighbourTree, PairList, Search};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -50,6 +50,9 @@ pub struct ParticleArrays {
     /// keep those of their last evaluation.
     pub rated: Vec<bool>,
     pub grid: CellGrid,
+    /// The octree of a box with no periodic axis (None otherwise): searches
+    /// use it instead of the grid ([`search`](Self::search)).
+    pub tree: Option<NeighbourTree>,
     pub pairs: PairList,
     /// sorted index of ECS query row r at the last gather.
     sorted_of_row: Vec<u32>,
@@ -64,6 +67,11 @@ impl ParticleArrays {
         self.pos.is_empty()
     }
 
+    /// The neighbour search of this step: the tree if the box has one, else the grid.
+    pub fn search(&self) -> Search<'_> {
+        Search::of(&self.grid, self.tree.as_ref())
+    }
+
     /// Whether every particle is rated (a global step).
     pub fn all_rated(&self) -> bool {
         self.rated.iter().all(|&r| r)
@@ -73,13 +81,13 @@ impl ParticleArrays {
     /// `radius`·max(h_i, h_j) of one (the pair-list criterion), with the current h.
     pub fn mark_near(&mut self, radius: f64) {
         let h_max = self.h.iter().copied().fold(0.0, f64::max);
-        let (pos, h, grid) = (&self.pos, &self.h, &self.grid);
+        let (pos, h, search) = (&self.pos, &self.h, self.search());
         let found: Vec<u32> = (0..self.len())
             .into_par_iter()
             .filter(|&i| self.rated[i])
             .flat_map_iter(|i| {
                 let mut js = Vec::new();
-                grid.for_each_within(pos, pos[i], radius * h[i].max(h_max), |j, _, _, r2| {
+                search.for_each_pair_candidate(pos, pos[i], h[i], h_max, radius, |j, _, _, r2| {
                     let r = radius * h[i].max(h[j as usize]);
                     if r2 < r * r {
                         js.push(j);
@@ -205,6 +213,8 @@ pub fn gather_particles(
         v.resize(n, DVec3::ZERO);
     }
     a.pairs.clear();
+    // Boxes without periodic axes get the octree (h may span decades there).
+    a.tree = (!domain.periodic.iter().any(|&p| p)).then(|| NeighbourTree::build(&a.pos, &a.h));
 }
 
 /// Builds the pair list (and its kernel gradients) from the solved smoothing
@@ -215,8 +225,13 @@ pub fn build_pair_list(
     domain: Res<Domain>,
 ) {
     let a = &mut *arr;
+    // The density solve changed h since the tree was built.
+    if let Some(tree) = a.tree.as_mut() {
+        tree.refresh_h(&a.h);
+    }
+    let search = Search::of(&a.grid, a.tree.as_ref());
     crate::with_kernel!(kernel.0, K => {
-        a.pairs.rebuild(&a.grid, &a.pos, &a.h, &a.near, &crate::kernels::KernelEval::<K>::new(domain.dim))
+        a.pairs.rebuild(search, &a.pos, &a.h, &a.near, &crate::kernels::KernelEval::<K>::new(domain.dim))
     });
 }
 

@@ -26,3 +26,22 @@ fn one_and_two_threads_give_the_same_state() {
         );
     }
 }
+
+/// The isolated box's octree search, self-gravity and individual steps: a
+/// small collapse on 1 and 2 threads.
+#[test]
+fn a_collapse_on_one_and_two_threads_gives_the_same_state() {
+    let path = std::env::temp_dir().join(format!(
+        "spmhd_test_glass_threads_{}.npz",
+        std::process::id()
+    ));
+    let g = spmhd_problems::glass::make_glass_sphere(1500, 5, 0.02, 300, |_, _| {});
+    spmhd_problems::glass::write_npz(&g, &path).unwrap();
+    let ic = format!("Mode.ICFFile={}", path.display());
+    let sets = vec![&ic[..], "Time.TEnd=0.05"];
+    let a = run_on_threads("mhd_collapse", &sets, 1);
+    let b = run_on_threads("mhd_collapse", &sets, 2);
+    std::fs::remove_file(&path).ok();
+    assert!(a.json["steps"].as_u64().unwrap() > 5);
+    assert_eq!(a.json["final_state_hash"], b.json["final_state_hash"]);
+}

@@ -1,11 +1,67 @@
 //! Neighbour search on spatially sorted particles: a cell grid with periodic
-//! images ([`CellGrid`]) and the per-step pair list built from it ([`PairList`]).
+//! images ([`CellGrid`]), an octree for boxes without periodic axes
+//! ([`NeighbourTree`]), one of them chosen per run ([`Search`]), and the
+//! per-step pair list built from it ([`PairList`]).
 
 mod grid;
 mod pairs;
+mod tree;
 
 pub use grid::{CellGrid, image_dx};
 pub use pairs::PairList;
+pub use tree::NeighbourTree;
+
+use glam::DVec3;
+
+/// The search structure of a step: the cell grid (any box; its cells are as
+/// wide as the largest kernel) or, in a box with no periodic axis, the octree
+/// (cost independent of how widely h varies).
+#[derive(Clone, Copy, Debug)]
+pub enum Search<'a> {
+    Grid(&'a CellGrid),
+    Tree(&'a NeighbourTree),
+}
+
+impl<'a> Search<'a> {
+    /// The tree if there is one, else the grid.
+    pub fn of(grid: &'a CellGrid, tree: Option<&'a NeighbourTree>) -> Search<'a> {
+        tree.map_or(Search::Grid(grid), Search::Tree)
+    }
+
+    /// `f(j, image code, dx, r²)` for every particle image with |dx| < radius,
+    /// in a fixed order.
+    #[inline]
+    pub fn for_each_within<F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        radius: f64,
+        f: F,
+    ) {
+        match self {
+            Search::Grid(g) => g.for_each_within(pos, x, radius, f),
+            Search::Tree(t) => t.for_each_within(pos, x, radius, f),
+        }
+    }
+
+    /// A superset (in a fixed order) of the particle images j with
+    /// |dx| < radius·max(h, h_j), `h_max` being the largest h_j.
+    #[inline]
+    pub fn for_each_pair_candidate<F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        h: f64,
+        h_max: f64,
+        radius: f64,
+        f: F,
+    ) {
+        match self {
+            Search::Grid(g) => g.for_each_within(pos, x, radius * h.max(h_max), f),
+            Search::Tree(t) => t.for_each_pair_candidate(pos, x, h, radius, f),
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests;

@@ -1,3 +1,4 @@
+use super::Search;
 use super::grid::CellGrid;
 use crate::kernels::{Kernel, KernelEval};
 use glam::DVec3;
@@ -197,13 +198,13 @@ impl PairList {
 
     /// Builds the list from sorted positions and smoothing lengths.
     pub fn build<K: Kernel>(
-        grid: &CellGrid,
+        search: Search<'_>,
         pos: &[DVec3],
         h: &[f64],
         kernel: &KernelEval<K>,
     ) -> PairList {
         let mut list = PairList::default();
-        list.rebuild(grid, pos, h, &vec![true; pos.len()], kernel);
+        list.rebuild(search, pos, h, &vec![true; pos.len()], kernel);
         list
     }
 
@@ -228,7 +229,7 @@ impl PairList {
     /// page fault per 4 KiB every step (measured: 15% of a box3d step).
     pub fn rebuild<K: Kernel>(
         &mut self,
-        grid: &CellGrid,
+        search: Search<'_>,
         pos: &[DVec3],
         h: &[f64],
         rows: &[bool],
@@ -254,10 +255,12 @@ impl PairList {
                         continue;
                     }
                     let hi = h[i];
-                    grid.for_each_within(
+                    search.for_each_pair_candidate(
                         pos,
                         pos[i],
-                        radius * hi.max(h_max),
+                        hi,
+                        h_max,
+                        radius,
                         |j, code, _dx, r2| {
                             if j as usize == i && code == CellGrid::NO_SHIFT {
                                 return;

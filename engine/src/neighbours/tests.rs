@@ -141,7 +141,7 @@ fn pair_list_is_symmetric() {
     let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
     let sh: Vec<f64> = perm.iter().map(|&p| h[p as usize]).collect();
     let list = PairList::build(
-        &grid,
+        Search::Grid(&grid),
         &sp,
         &sh,
         &crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2),
@@ -204,12 +204,20 @@ fn rebuilding_a_used_list_equals_a_fresh_build() {
     let narrow: Vec<f64> = (0..sp.len())
         .map(|i| 0.02 + 0.01 * (i % 3) as f64)
         .collect();
-    let mut used = PairList::build(&grid, &sp, &wide, &kern);
+    let mut used = PairList::build(Search::Grid(&grid), &sp, &wide, &kern);
     used.clear();
     assert_eq!(used.total_pairs(), 0);
-    used.rebuild(&grid, &sp, &narrow, &vec![true; sp.len()], &kern);
-    let fresh = PairList::build(&grid, &sp, &narrow, &kern);
-    assert!(fresh.total_pairs() < PairList::build(&grid, &sp, &wide, &kern).total_pairs());
+    used.rebuild(
+        Search::Grid(&grid),
+        &sp,
+        &narrow,
+        &vec![true; sp.len()],
+        &kern,
+    );
+    let fresh = PairList::build(Search::Grid(&grid), &sp, &narrow, &kern);
+    assert!(
+        fresh.total_pairs() < PairList::build(Search::Grid(&grid), &sp, &wide, &kern).total_pairs()
+    );
     assert_eq!(used.offsets, fresh.offsets);
     assert_eq!(used.neighbours, fresh.neighbours);
     assert_eq!(used.images, fresh.images);
@@ -235,9 +243,9 @@ fn a_list_of_some_rows_matches_the_full_list_there() {
         .map(|i| 0.03 + 0.01 * (i % 3) as f64)
         .collect();
     let rows: Vec<bool> = (0..sp.len()).map(|i| i % 3 != 0).collect();
-    let full = PairList::build(&grid, &sp, &h, &kern);
+    let full = PairList::build(Search::Grid(&grid), &sp, &h, &kern);
     let mut part = PairList::default();
-    part.rebuild(&grid, &sp, &h, &rows, &kern);
+    part.rebuild(Search::Grid(&grid), &sp, &h, &rows, &kern);
     let mut unmatched = 0;
     for i in 0..sp.len() {
         if !rows[i] {
@@ -262,4 +270,55 @@ fn a_list_of_some_rows_matches_the_full_list_there() {
         }
     }
     assert!(unmatched > 0, "the mask leaves some pairs half-listed");
+}
+
+/// A cloud with a dense core in an isolated box: h from 0.002 to 0.3.
+fn clumpy_isolated(n: usize) -> (Domain, Vec<DVec3>, Vec<f64>) {
+    let domain = Domain {
+        dim: 3,
+        lo: DVec3::ZERO,
+        hi: DVec3::splat(5.0),
+        periodic: [false; 3],
+    };
+    let u = pseudo_random_positions(&domain, n);
+    let c = DVec3::splat(2.5);
+    let (mut pos, mut h) = (Vec::new(), Vec::new());
+    for (i, x) in u.iter().enumerate() {
+        // Squeeze radially: r ∝ s³ puts most particles near the centre.
+        let d = (*x - c) / 2.5;
+        let s = d.length().min(1.0);
+        let r = 2.0 * s * s * s;
+        pos.push(c + d.normalize_or_zero() * r);
+        h.push(0.002 + 0.3 * s * s * s + 1e-4 * (i % 7) as f64);
+    }
+    (domain, pos, h)
+}
+
+#[test]
+fn the_octree_finds_the_same_pairs_and_neighbours_as_the_grid() {
+    let (domain, pos, h) = clumpy_isolated(3000);
+    let h_max = h.iter().cloned().fold(0.0, f64::max);
+    let (grid, perm) = CellGrid::build(&domain, &pos, 2.0 * h_max * 0.55);
+    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+    let sh: Vec<f64> = perm.iter().map(|&p| h[p as usize]).collect();
+    let tree = NeighbourTree::build(&sp, &sh);
+    let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(3);
+    let from_grid = PairList::build(Search::Grid(&grid), &sp, &sh, &kern);
+    let from_tree = PairList::build(Search::Tree(&tree), &sp, &sh, &kern);
+    assert!(from_grid.total_pairs() > 20 * sp.len());
+    assert_eq!(from_grid.offsets, from_tree.offsets);
+    assert_eq!(from_grid.neighbours, from_tree.neighbours);
+    assert_eq!(from_grid.inv_r, from_tree.inv_r);
+    assert_eq!(from_grid.pair_of, from_tree.pair_of);
+    // Plain radius searches: the same set (in another order).
+    for i in (0..sp.len()).step_by(37) {
+        for radius in [2.0 * sh[i], 0.5] {
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            grid.for_each_within(&sp, sp[i], radius, |j, _, _, _| a.push(j));
+            tree.for_each_within(&sp, sp[i], radius, |j, _, _, _| b.push(j));
+            a.sort();
+            b.sort();
+            assert_eq!(a, b, "particle {i}, radius {radius}");
+        }
+    }
 }

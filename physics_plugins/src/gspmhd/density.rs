@@ -50,7 +50,7 @@ fn solve_where<K: Kernel>(
     let k = KernelEval::<K>::new(dim);
     let n = arr.len();
     let a = &*arr;
-    let (pos, mass, h0, grid) = (&a.pos, &a.mass, &a.h, &a.grid);
+    let (pos, mass, h0, search) = (&a.pos, &a.mass, &a.h, a.search());
     let out: Vec<Option<(f64, f64, f64)>> = (0..n)
         .into_par_iter()
         .with_min_len(64)
@@ -60,7 +60,7 @@ fn solve_where<K: Kernel>(
             }
             let collect = |radius: f64, buf: &mut Vec<f64>| {
                 buf.clear();
-                grid.for_each_within(pos, pos[i], radius, |_, _, _, r2| buf.push(r2.sqrt()));
+                search.for_each_within(pos, pos[i], radius, |_, _, _, r2| buf.push(r2.sqrt()));
             };
             let (h, n, omega) = solve_one(&k, dim, eta, h0[i], collect, buf);
             Some((h, mass[i] * n, omega))

@@ -1,0 +1,185 @@
+//! An octree over the sorted particles, for neighbour search in boxes with no
+//! periodic axis, where h can span orders of magnitude (a cloud collapsing in
+//! vacuum): a uniform grid has cells as wide as the largest kernel, so a
+//! dense core falls into a few cells and every search there visits all of
+//! them. Each node keeps the tight bounding box of its particles and their
+//! largest h, so a search for the pairs |x_i − x_j| < R·max(h_i, h_j) opens
+//! only nodes within R·max(h_i, node's largest h) of x_i.
+//!
+//! Nodes are stored depth first with the index past their subtree (`skip`),
+//! so a walk needs no stack; it visits the particles in a fixed order.
+
+use super::grid::{CellGrid, image_dx};
+use glam::DVec3;
+
+/// Particles per leaf: enough to amortise a node test, few enough to prune.
+const LEAF: usize = 12;
+/// Deeper than this only coincident particles remain: keep them in one leaf.
+const MAX_DEPTH: u32 = 48;
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    lo: DVec3,
+    hi: DVec3,
+    h_max: f64,
+    /// The node's particles are `order[start..end]`.
+    start: u32,
+    end: u32,
+    /// Index of the next node outside this subtree.
+    skip: u32,
+    leaf: bool,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourTree {
+    nodes: Vec<Node>,
+    /// Sorted particle indices in tree order.
+    order: Vec<u32>,
+}
+
+impl NeighbourTree {
+    /// Builds the tree over `pos` (sorted order) with smoothing lengths `h`.
+    pub fn build(pos: &[DVec3], h: &[f64]) -> NeighbourTree {
+        let mut t = NeighbourTree {
+            nodes: Vec::with_capacity(2 * pos.len() / LEAF + 1),
+            order: (0..pos.len() as u32).collect(),
+        };
+        if !pos.is_empty() {
+            t.split(pos, 0, pos.len(), 0);
+            t.refresh_h(h);
+        }
+        t
+    }
+
+    /// Appends the node of `order[start..end]` and its subtree.
+    fn split(&mut self, pos: &[DVec3], start: usize, end: usize, depth: u32) {
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for &j in &self.order[start..end] {
+            lo = lo.min(pos[j as usize]);
+            hi = hi.max(pos[j as usize]);
+        }
+        let me = self.nodes.len();
+        let leaf = end - start <= LEAF || depth >= MAX_DEPTH || lo == hi;
+        self.nodes.push(Node {
+            lo,
+            hi,
+            h_max: 0.0,
+            start: start as u32,
+            end: end as u32,
+            skip: 0,
+            leaf,
+        });
+        if !leaf {
+            // Eight octants about the box's centre, by a counting sort.
+            let c = 0.5 * (lo + hi);
+            let octant = |x: DVec3| {
+                (x.x >= c.x) as usize | ((x.y >= c.y) as usize) << 1 | ((x.z >= c.z) as usize) << 2
+            };
+            let mut count = [0usize; 8];
+            for &j in &self.order[start..end] {
+                count[octant(pos[j as usize])] += 1;
+            }
+            let mut first = [0usize; 9];
+            for o in 0..8 {
+                first[o + 1] = first[o] + count[o];
+            }
+            let mut fill = first;
+            let mut sorted = vec![0u32; end - start];
+            for &j in &self.order[start..end] {
+                let o = octant(pos[j as usize]);
+                sorted[fill[o]] = j;
+                fill[o] += 1;
+            }
+            self.order[start..end].copy_from_slice(&sorted);
+            for o in 0..8 {
+                if count[o] > 0 {
+                    self.split(pos, start + first[o], start + first[o + 1], depth + 1);
+                }
+            }
+        }
+        self.nodes[me].skip = self.nodes.len() as u32;
+    }
+
+    /// Sets every node's largest h from `h` (after the density solve changed
+    /// them; the geometry is that of the build).
+    pub fn refresh_h(&mut self, h: &[f64]) {
+        // Children follow their parent: one backward sweep sees them first.
+        for k in (0..self.nodes.len()).rev() {
+            let n = self.nodes[k];
+            let h_max = if n.leaf {
+                self.order[n.start as usize..n.end as usize]
+                    .iter()
+                    .map(|&j| h[j as usize])
+                    .fold(0.0, f64::max)
+            } else {
+                let mut m = 0.0f64;
+                let mut c = k + 1;
+                while c < n.skip as usize {
+                    m = m.max(self.nodes[c].h_max);
+                    c = self.nodes[c].skip as usize;
+                }
+                m
+            };
+            self.nodes[k].h_max = h_max;
+        }
+    }
+
+    /// Calls `f(j, NO_SHIFT, dx, r²)` for every particle j of a node that
+    /// `reach(node h_max)` of x reaches, with r² below that reach squared;
+    /// the caller applies its exact criterion.
+    #[inline]
+    fn walk<F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        reach: impl Fn(f64) -> f64,
+        mut f: F,
+    ) {
+        let mut k = 0;
+        while k < self.nodes.len() {
+            let n = &self.nodes[k];
+            let r = reach(n.h_max);
+            let d = (n.lo - x).max(x - n.hi).max(DVec3::ZERO);
+            if d.length_squared() >= r * r {
+                k = n.skip as usize;
+                continue;
+            }
+            if n.leaf {
+                for &j in &self.order[n.start as usize..n.end as usize] {
+                    let dx = image_dx(x, pos[j as usize], DVec3::ZERO);
+                    let r2 = dx.length_squared();
+                    if r2 < r * r {
+                        f(j, CellGrid::NO_SHIFT, dx, r2);
+                    }
+                }
+                k = n.skip as usize;
+            } else {
+                k += 1;
+            }
+        }
+    }
+
+    /// Every particle with |x − x_j| < radius.
+    pub fn for_each_within<F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        radius: f64,
+        f: F,
+    ) {
+        self.walk(pos, x, |_| radius, f);
+    }
+
+    /// A superset of the particles j with |x − x_j| < `radius`·max(`h`, h_j):
+    /// those within `radius`·max(`h`, largest h of j's leaf).
+    pub fn for_each_pair_candidate<F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        h: f64,
+        radius: f64,
+        f: F,
+    ) {
+        self.walk(pos, x, |h_node| radius * h.max(h_node), f);
+    }
+}
