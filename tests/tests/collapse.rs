@@ -9,9 +9,14 @@ use std::path::PathBuf;
 /// A glass sphere of about `n` particles in a temporary file (the cache of
 /// `COUNT_sphere.bin` names is not touched).
 fn glass_file(n: usize, tag: &str) -> PathBuf {
+    glass_file_to(n, tag, 0.0075, 1000)
+}
+
+/// The same, relaxed to `tolerance` (at most `steps` steps).
+fn glass_file_to(n: usize, tag: &str, tolerance: f64, steps: usize) -> PathBuf {
     let path =
         std::env::temp_dir().join(format!("spmhd_test_glass_{tag}_{}.npz", std::process::id()));
-    let g = glass::make_glass_sphere(n, 11, 0.0075, 1000, |_, _| {});
+    let g = glass::make_glass_sphere(n, 11, tolerance, steps, |_, _| {});
     glass::write_npz(&g, &path).unwrap();
     path
 }
@@ -70,6 +75,39 @@ fn a_pressure_free_sphere_reaches_a_fifth_of_its_radius_on_the_cycloid() {
     assert!(
         err.abs() < 0.02,
         "t = {t_cross} against the cycloid's {t_exact}"
+    );
+}
+
+/// The seed's cloud at 2e4 particles, with the rotation of the seed's listed
+/// Ω0 = 2.2e-13 s⁻¹ (β ≈ 0.01; at β = 0.4 rotation holds the centre near 14 ρ0):
+/// the centre reaches 10³ ρ0 before 1.1 t_ff, with the octree neighbour search,
+/// individual time steps and the barotropic EOS (measured: t = 0.529 = 0.975 t_ff,
+/// 197 steps, on a glass of 0.75%).
+#[test]
+fn a_small_collapse_reaches_a_thousand_times_the_initial_density() {
+    let file = glass_file_to(20_000, "core", 0.02, 400);
+    let ic = format!("Mode.ICFFile={}", file.display());
+    let mut sim = initialised("mhd_collapse", &[&ic, "Problem.Erot2Egrv=0.01"]);
+    let _ = std::fs::remove_file(&file);
+    let t_ff = (3.0 * std::f64::consts::PI / 32.0).sqrt();
+    let rho_max = |sim: &Simulation| {
+        let r = sim.world().resource::<EnergyReport>();
+        r.diagnostics.iter().find(|d| d.0 == "rho_max").unwrap().1
+    };
+    let mut steps = 0;
+    while rho_max(&sim) < 1e3 {
+        let t = sim.world().resource::<SimClock>().t;
+        assert!(t < 1.1 * t_ff, "rho_max = {} at t = {t}", rho_max(&sim));
+        let dt = sim.world().resource::<TimestepLimit>().get();
+        sim.step(dt);
+        steps += 1;
+        assert_eq!(sim.world().resource::<EnergyReport>().n_negative, 0);
+    }
+    let t = sim.world().resource::<SimClock>().t;
+    eprintln!(
+        "rho_max = {:.0} rho0 at t = {t:.4} = {:.3} t_ff after {steps} steps",
+        rho_max(&sim),
+        t / t_ff
     );
 }
 
