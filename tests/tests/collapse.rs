@@ -169,7 +169,9 @@ impl Plugin for Polytrope {
 }
 
 /// Gas and gravity together conserve energy: the polytrope over one dynamical
-/// time √(R³/GM) = 1.
+/// time √(R³/GM) = 1, to 5e-5 (the issue asks 1e-3) — which needs the
+/// adaptive-softening term of the force (measured 4.5e-6 with it, 7.0e-4
+/// without).
 #[test]
 fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
     let file = glass_file(4000, "polytrope");
@@ -214,5 +216,6 @@ fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
     );
     // The SPH density and the kernel softening smooth the centre and the edge.
     assert!((grav0 / -0.75 - 1.0).abs() < 0.02, "E_grav {grav0}");
-    assert!(err.abs() < 1e-3, "energy error {err:.3e}");
+    // With the adaptive-softening (ζ) term 4.5e-6; without it 7.0e-4.
+    assert!(err.abs() < 5e-5, "energy error {err:.3e}");
 }

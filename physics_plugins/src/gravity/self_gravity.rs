@@ -10,6 +10,16 @@
 //! between block ends are approximate, like its predicted state).
 //!
 //! Boundary ([`Frozen`]) particles neither attract nor are attracted.
+//!
+//! Adaptive softening (Price & Monaghan 2007, §2.3): h_i varies with ρ_i, so
+//! the softened potential energy depends on the positions through h as well;
+//! its gradient adds, over the SPH neighbours,
+//!
+//! a_i ∋ ½ Σ_j [m_i ζ_i/Ω_i |W′(h_i)| + (m_j²/m_i) ζ_j/Ω_j |W′(h_j)|] e_ij,
+//! ζ_i = (∂h_i/∂ρ_i) Σ_j m_j ∂φ(r_ij, h_i)/∂h_i,  ∂h/∂ρ = −h/(3ρ),
+//!
+//! (with the pair weights of the engine's number-density ρ_i = m_i Σ_j W_ij(h_i)),
+//! without which the total energy drifts as the core's h shrinks.
 
 use super::octree::Octree;
 use super::softening::Softening;
@@ -17,6 +27,7 @@ use crate::integrator::leapfrog::attach;
 use crate::integrator::{ActiveSet, StateDelta};
 use rayon::prelude::*;
 use spmhd_engine::diagnostics::measure_energies;
+use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::particles::scatter_particles;
 use spmhd_engine::prelude::*;
 
@@ -121,15 +132,58 @@ fn accelerate(
             }
         })
         .collect();
+    let zeta = zeta(a, soft);
     field.acc.clear();
     field.acc.resize(a.len(), DVec3::ZERO);
     field.potential.clear();
     field.potential.resize(a.len(), 0.0);
     for (&i, f) in sources.iter().zip(results) {
-        field.acc[i] = f.acc;
+        if !a.rated[i] {
+            continue;
+        }
+        let g = f.acc + softening_gradient(a, &zeta, i);
+        field.acc[i] = g;
         field.potential[i] = f.potential;
-        a.acc[i] += f.acc;
+        a.acc[i] += g;
     }
+}
+
+/// ζ_i of every fluid particle with a pair list (zero otherwise).
+fn zeta(a: &ParticleArrays, soft: &Softening) -> Vec<f64> {
+    (0..a.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| {
+            if a.frozen[i] || !a.near[i] {
+                return 0.0;
+            }
+            let mut sum = 0.0;
+            for k in a.pairs.range(i) {
+                let j = a.pairs.neighbours[k] as usize;
+                if !a.frozen[j] {
+                    sum += a.mass[j] * soft.potential_dh(1.0 / a.pairs.inv_r[k], a.h[i]);
+                }
+            }
+            -a.h[i] / (3.0 * a.rho[i]) * sum
+        })
+        .collect()
+}
+
+/// The ζ term of particle i's acceleration.
+fn softening_gradient(a: &ParticleArrays, zeta: &[f64], i: usize) -> DVec3 {
+    let mi = a.mass[i];
+    let ci = mi * zeta[i] / a.omega[i];
+    let mut acc = DVec3::ZERO;
+    for k in a.pairs.range(i) {
+        let j = a.pairs.neighbours[k] as usize;
+        if a.frozen[j] {
+            continue;
+        }
+        let cj = a.mass[j] * a.mass[j] / mi * zeta[j] / a.omega[j];
+        let e = image_dx(a.pos[i], a.pos[j], DVec3::ZERO) * a.pairs.inv_r[k];
+        acc += (0.5 * (ci * a.pairs.grad_i[k] + cj * a.pairs.grad_j[k])) * e;
+    }
+    acc
 }
 
 /// With individual time steps: gravity kicks each active particle with its own half steps.

@@ -110,6 +110,18 @@ impl Softening {
         }
     }
 
+    /// ∂φ/∂h per unit G m at fixed r: −[Φ(q) + q g(q)]/h² (Φ′ = g), zero beyond
+    /// the support, where φ = −1/r does not depend on h.
+    #[inline(always)]
+    pub fn potential_dh(&self, r: f64, h: f64) -> f64 {
+        let q = r / h;
+        if q >= self.radius {
+            0.0
+        } else {
+            -(self.lookup(&self.potential, q) + q * self.lookup(&self.force, q)) / (h * h)
+        }
+    }
+
     /// φ per unit G m (negative), at separation r for smoothing length h.
     #[inline(always)]
     pub fn potential(&self, r: f64, h: f64) -> f64 {
@@ -126,6 +138,21 @@ impl Softening {
 mod tests {
     use super::*;
     use spmhd_engine::kernels::{CubicSpline, Gaussian, WendlandC2};
+
+    #[test]
+    fn the_h_derivative_of_the_potential_matches_finite_differences() {
+        let s = Softening::of_kernel::<CubicSpline>();
+        for &(r, h) in &[(0.3, 1.0), (1.1, 0.8), (0.05, 0.4), (1.9, 1.0)] {
+            let d = 1e-6 * h;
+            let fd = (s.potential(r, h + d) - s.potential(r, h - d)) / (2.0 * d);
+            let an = s.potential_dh(r, h);
+            assert!(
+                (an - fd).abs() < 1e-4 * (1.0 + fd.abs()),
+                "r {r} h {h}: {an} against {fd}"
+            );
+        }
+        assert_eq!(s.potential_dh(2.5, 1.0), 0.0);
+    }
 
     /// Price & Monaghan (2007), appendix: the cubic spline's closed forms (h = 1).
     fn cubic_force(q: f64) -> f64 {
