@@ -45,14 +45,22 @@ impl NeighbourTree {
             order: (0..pos.len() as u32).collect(),
         };
         if !pos.is_empty() {
-            t.split(pos, 0, pos.len(), 0);
+            t.split(pos, &mut Vec::with_capacity(pos.len()), 0, pos.len(), 0);
             t.refresh_h(h);
         }
         t
     }
 
     /// Appends the node of `order[start..end]` and its subtree.
-    fn split(&mut self, pos: &[DVec3], start: usize, end: usize, depth: u32) {
+    /// `scratch` is the counting sort's buffer, shared down the recursion.
+    fn split(
+        &mut self,
+        pos: &[DVec3],
+        scratch: &mut Vec<u32>,
+        start: usize,
+        end: usize,
+        depth: u32,
+    ) {
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for &j in &self.order[start..end] {
             lo = lo.min(pos[j as usize]);
@@ -84,16 +92,23 @@ impl NeighbourTree {
                 first[o + 1] = first[o] + count[o];
             }
             let mut fill = first;
-            let mut sorted = vec![0u32; end - start];
+            scratch.clear();
+            scratch.resize(end - start, 0);
             for &j in &self.order[start..end] {
                 let o = octant(pos[j as usize]);
-                sorted[fill[o]] = j;
+                scratch[fill[o]] = j;
                 fill[o] += 1;
             }
-            self.order[start..end].copy_from_slice(&sorted);
+            self.order[start..end].copy_from_slice(scratch);
             for o in 0..8 {
                 if count[o] > 0 {
-                    self.split(pos, start + first[o], start + first[o + 1], depth + 1);
+                    self.split(
+                        pos,
+                        scratch,
+                        start + first[o],
+                        start + first[o + 1],
+                        depth + 1,
+                    );
                 }
             }
         }

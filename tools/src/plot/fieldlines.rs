@@ -59,22 +59,34 @@ pub fn contour_lines(spec: &GridSpec, a: &[f64], levels: usize) -> Vec<Vec<(f64,
     let mut out = Vec::new();
     for l in &lines {
         for ls in &l.geometry().0 {
-            let mut run: Vec<(f64, f64)> = Vec::new();
-            for c in &ls.0 {
-                if inside(c.x, c.y) {
-                    run.push((c.x, c.y));
-                } else if run.len() > 1 {
-                    out.push(std::mem::take(&mut run));
-                } else {
-                    run.clear();
-                }
-            }
-            if run.len() > 1 {
-                out.push(run);
-            }
+            push_runs(&mut out, ls.0.iter().map(|c| (c.x, c.y)), |(x, y)| {
+                inside(x, y)
+            });
         }
     }
     out
+}
+
+/// Appends to `out` the runs of at least two consecutive points of `line` that
+/// satisfy `keep`.
+fn push_runs(
+    out: &mut Vec<Vec<(f64, f64)>>,
+    line: impl IntoIterator<Item = (f64, f64)>,
+    keep: impl Fn((f64, f64)) -> bool,
+) {
+    let mut run = Vec::new();
+    for p in line {
+        if keep(p) {
+            run.push(p);
+        } else if run.len() > 1 {
+            out.push(std::mem::take(&mut run));
+        } else {
+            run.clear();
+        }
+    }
+    if run.len() > 1 {
+        out.push(run);
+    }
 }
 
 /// The poloidal flux Ψ of an axisymmetric field in a plane through its axis
@@ -131,19 +143,7 @@ pub fn clip_to_cells(
     };
     let mut out = Vec::new();
     for line in lines {
-        let mut run = Vec::new();
-        for p in line {
-            if ok(p) {
-                run.push(p);
-            } else if run.len() > 1 {
-                out.push(std::mem::take(&mut run));
-            } else {
-                run.clear();
-            }
-        }
-        if run.len() > 1 {
-            out.push(run);
-        }
+        push_runs(&mut out, line, ok);
     }
     out
 }
