@@ -14,6 +14,7 @@ pub mod mhd_ot;
 pub mod mhd_rt;
 pub mod ohmic_decay;
 pub mod user_ic;
+pub mod vortex_sheet;
 
 use spmhd_engine::params::{ParamSchema, ParamValue, declare_core_params};
 use spmhd_engine::prelude::*;
@@ -41,6 +42,11 @@ pub trait Problem: Sync {
     /// Linear-theory growth rate Γ of the problem's instability for `params`
     /// (amplitudes grow as e^{Γt}), for problems that are instabilities.
     fn linear_growth_rate(&self, _params: &Params) -> Option<f64> {
+        None
+    }
+    /// The same rate with compressibility kept, for problems whose theory has
+    /// it (0 where that theory says stable).
+    fn compressible_growth_rate(&self, _params: &Params) -> Option<f64> {
         None
     }
 }

@@ -11,9 +11,12 @@
 //!
 //! Linear theory (Chandrasekhar 1961; seed eq. 2.2):
 //! Γ = k √(Δv² ρ_hρ_l/(ρ_h+ρ_l)² − 2B0²/(ρ_h+ρ_l)), stable for B0 ≥ 0.577.
+//! With compressibility kept ([`vortex_sheet`](crate::vortex_sheet)) the rate is
+//! lower: 5.57 instead of 5.92 at B0 = 0 and the seed's P = 2.5.
 
 use crate::Problem;
 use crate::lattice;
+use crate::vortex_sheet::{Layer, fastest_mode};
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
 };
@@ -92,6 +95,18 @@ impl Problem for MhdKh {
         let (r1, r2) = (RHO_HIGH, RHO_LOW);
         let s = SHEAR * SHEAR * r1 * r2 / ((r1 + r2) * (r1 + r2)) - 2.0 * b0 * b0 / (r1 + r2);
         Some(if s > 0.0 { K * s.sqrt() } else { 0.0 })
+    }
+
+    fn compressible_growth_rate(&self, p: &Params) -> Option<f64> {
+        let b0 = p.f64("Problem", "InitialFieldStrength");
+        let (p0, gamma) = (p.f64("Problem", "Pressure"), p.f64("Hydro", "Gamma"));
+        let layer = |rho: f64, u: f64| Layer {
+            rho,
+            u,
+            sound_speed: (gamma * p0 / rho).sqrt(),
+        };
+        let layers = [layer(RHO_LOW, -0.5 * SHEAR), layer(RHO_HIGH, 0.5 * SHEAR)];
+        Some(fastest_mode(layers, b0, K).map_or(0.0, |m| m.growth))
     }
 }
 

@@ -96,6 +96,8 @@ pub struct Growth {
     pub fitted: Option<f64>,
     pub points: usize,
     pub theory: Option<f64>,
+    /// The same with compressibility kept, where the problem has it.
+    pub theory_compressible: Option<f64>,
     pub b0: Option<f64>,
     pub t: Vec<f64>,
     pub e_kin_y: Vec<f64>,
@@ -121,6 +123,7 @@ pub fn analyse(run_dir: &Path, w: Window) -> Result<Growth, Failure> {
         fitted: fit.map(|f| f.0),
         points: fit.map(|f| f.1).unwrap_or(0),
         theory: problem.linear_growth_rate(&params),
+        theory_compressible: problem.compressible_growth_rate(&params),
         b0: rec.param("Problem", "InitialFieldStrength"),
         t,
         e_kin_y: e,
@@ -156,6 +159,16 @@ pub fn run(a: &GrowthArgs) -> Result<(), Failure> {
         (Some(f), Some(th)) if th > 0.0 => println!("ratio fitted/theory = {:.3}", f / th),
         (_, Some(_)) => println!("ratio fitted/theory: - (theory says stable)"),
         _ => println!("ratio: - (no linear theory for this problem)"),
+    }
+    if let Some(c) = g.theory_compressible {
+        let ratio = g
+            .fitted
+            .filter(|_| c > 0.0)
+            .map(|f| format!(", ratio fitted/compressible = {:.3}", f / c));
+        println!(
+            "compressible linear theory Γ = {c:.4}{}",
+            ratio.unwrap_or_default()
+        );
     }
     if g.fitted.is_none() {
         return Err(Failure::input(format!(

@@ -107,6 +107,7 @@ struct Row {
     fitted: Option<f64>,
     athena: Option<f64>,
     theory: Option<f64>,
+    theory_compressible: Option<f64>,
     growth_max: f64,
     run: (Vec<f64>, Vec<f64>),
     reference: Option<(Vec<f64>, Vec<f64>)>,
@@ -159,6 +160,7 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
             fitted: g.fitted,
             athena,
             theory: g.theory,
+            theory_compressible: g.theory_compressible,
             growth_max,
             run: (g.t, g.e_kin_y),
             reference,
@@ -174,15 +176,15 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
             .map(|t| format!(" {:>12}", format!("E_ky/ath@{t}")))
             .collect();
     println!(
-        "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16}{at_head}",
-        "B0", "Γ_fit", "Γ_athena", "Γ_theory", "fit/athena", "max E_ky/E_ky0"
+        "{:>6} {:>10} {:>10} {:>10} {:>10} {:>12} {:>16}{at_head}",
+        "B0", "Γ_fit", "Γ_athena", "Γ_theory", "Γ_comp", "fit/athena", "max E_ky/E_ky0"
     );
     let at_csv: String =
         a.at.iter()
             .map(|t| format!(",ekiny_over_athena_at_{t}"))
             .collect();
     let mut csv = format!(
-        "B0,gamma_fit,gamma_athena,gamma_theory,fit_over_athena,max_ekiny_over_initial{at_csv}\n"
+        "B0,gamma_fit,gamma_athena,gamma_theory,gamma_theory_compressible,fit_over_athena,max_ekiny_over_initial{at_csv}\n"
     );
     for r in &rows {
         let ratio = match (r.fitted, r.athena) {
@@ -192,22 +194,24 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
         let at = ratios_at(&r.run, &r.reference, &a.at);
         let at_cols: String = at.iter().map(|v| format!(" {:>12}", fmt(*v))).collect();
         println!(
-            "{:>6} {:>10} {:>10} {:>10} {:>12} {:>16.3}{at_cols}",
+            "{:>6} {:>10} {:>10} {:>10} {:>10} {:>12} {:>16.3}{at_cols}",
             r.b0,
             fmt(r.fitted),
             fmt(r.athena),
             fmt(r.theory),
+            fmt(r.theory_compressible),
             fmt(ratio),
             r.growth_max
         );
         let c = |v: Option<f64>| v.map(|v| format!("{v:.6}")).unwrap_or_default();
         let at_csv: String = at.iter().map(|v| format!(",{}", c(*v))).collect();
         csv.push_str(&format!(
-            "{},{},{},{},{},{:.6}{at_csv}\n",
+            "{},{},{},{},{},{},{:.6}{at_csv}\n",
             r.b0,
             c(r.fitted),
             c(r.athena),
             c(r.theory),
+            c(r.theory_compressible),
             c(ratio),
             r.growth_max
         ));
