@@ -44,9 +44,8 @@ fn dispersion(layers: &[Layer; 2], b0: f64, k: f64, w: Complex64) -> Complex64 {
             let om = w - k * l.u;
             let om2 = om * om;
             let m2 = k * k - om2 * om2 / ((cs2 + va2) * om2 - k * k * cs2 * va2);
-            let m = m2.sqrt();
-            let m = if m.re < 0.0 { -m } else { m };
-            l.rho * (om2 - k * k * va2) / m
+            // The principal root has Re m ≥ 0: the branch that decays away from the sheet.
+            l.rho * (om2 - k * k * va2) / m2.sqrt()
         })
         .sum()
 }
