@@ -8,6 +8,8 @@
 //! ≈ 1/(√2 N) in the dense layer, so the density jumps at the sheets
 //! (N = `NParticles`). u is set from the pressure and the SPH density
 //! ([`InitialPressure`]), so the sheets start in exact pressure balance.
+//! The velocity jump is a tanh layer of width `ShearLayerWidth` (default 1/256,
+//! one light-gas spacing at the default N; 0 gives the seed's sharp jump).
 //!
 //! Linear theory (Chandrasekhar 1961; seed eq. 2.2):
 //! Γ = k √(Δv² ρ_hρ_l/(ρ_h+ρ_l)² − 2B0²/(ρ_h+ρ_l)), stable for B0 ≥ 0.577.
@@ -30,6 +32,9 @@ const RHO_HIGH: f64 = 2.0;
 const RHO_LOW: f64 = 1.0;
 const SHEAR: f64 = 1.0;
 const K: f64 = 4.0 * PI;
+/// Default δ of the velocity jump: one light-gas spacing at the default N = 256
+/// (see [`shear_velocity`]).
+const SHEAR_LAYER_WIDTH: f64 = 1.0 / 256.0;
 
 impl Problem for MhdKh {
     fn name(&self) -> &'static str {
@@ -83,6 +88,15 @@ impl Problem for MhdKh {
                 "w of the v_y perturbation.",
             )
             .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "ShearLayerWidth",
+                Float(SHEAR_LAYER_WIDTH),
+                "delta of v_x = +-1/2 tanh(d/delta) across each sheet (length units; 1/256, one light-gas spacing at the default N); 0 = the seed's sharp jump.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
         );
     }
 
@@ -107,6 +121,22 @@ impl Problem for MhdKh {
         };
         let layers = [layer(RHO_LOW, -0.5 * SHEAR), layer(RHO_HIGH, 0.5 * SHEAR)];
         Some(fastest_mode(layers, b0, K).map_or(0.0, |m| m.growth))
+    }
+}
+
+/// v_x at height y: +½ in the dense layer, −½ outside, the jumps at y = ¼ and
+/// ¾ spread as tanh over `delta` (sharp for 0). A sharp vortex sheet is unstable
+/// at every wavelength with a rate ∝ k: at N = 256 the modes of 2–8 spacings,
+/// seeded by the particle noise, grow at Γ ≈ 70–80 and fill E_kin,y before the
+/// seeded mode (README, KH). A tanh layer is stable for kδ ≳ 1, so δ of one
+/// spacing stops them, and slows the seeded k = 4π by only ~kδ = 0.05.
+fn shear_velocity(y: f64, delta: f64) -> f64 {
+    if delta > 0.0 {
+        0.5 * SHEAR * (((y - 0.25) / delta).tanh() - ((y - 0.75) / delta).tanh() - 1.0)
+    } else if (y - 0.5).abs() <= 0.25 {
+        0.5 * SHEAR
+    } else {
+        -0.5 * SHEAR
     }
 }
 
@@ -145,6 +175,7 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
         params.f64("Problem", "PerturbationAmplitude"),
         params.f64("Problem", "PerturbationWidth"),
     );
+    let delta = params.f64("Problem", "ShearLayerWidth");
     let gamma = params.f64("Hydro", "Gamma");
     let eta = params.f64("Hydro", "KernelEta");
     let particles: Vec<_> = pos
@@ -155,7 +186,7 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
             let rho = if dense { RHO_HIGH } else { RHO_LOW };
             let bump = |yc: f64| (-(x.y - yc) * (x.y - yc) / (w * w)).exp();
             let vy = -amp * (K * x.x).sin() * (bump(0.75) + bump(0.25));
-            let vx = if dense { 0.5 * SHEAR } else { -0.5 * SHEAR };
+            let vx = shear_velocity(x.y, delta);
             let h = eta * (mass / rho).sqrt();
             let u = p0 / ((gamma - 1.0) * rho);
             (
@@ -173,4 +204,23 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
         })
         .collect();
     commands.spawn_batch(particles);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shear_velocity;
+
+    #[test]
+    fn shear_profile_is_the_sharp_jump_far_from_the_sheets_and_zero_on_them() {
+        for delta in [0.0, 0.004] {
+            assert_eq!(shear_velocity(0.5, delta), 0.5);
+            assert_eq!(shear_velocity(0.02, delta), -0.5);
+            assert_eq!(shear_velocity(0.98, delta), -0.5);
+        }
+        assert!(shear_velocity(0.25, 0.004).abs() < 1e-12);
+        assert!(shear_velocity(0.75, 0.004).abs() < 1e-12);
+        // One δ into the dense layer: ½ tanh(1).
+        let v = shear_velocity(0.254, 0.004);
+        assert!((v - 0.5 * 1f64.tanh()).abs() < 1e-12, "{v}");
+    }
 }
