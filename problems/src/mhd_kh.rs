@@ -127,9 +127,9 @@ impl Problem for MhdKh {
 /// v_x at height y: +½ in the dense layer, −½ outside, the jumps at y = ¼ and
 /// ¾ spread as tanh over `delta` (sharp for 0). A sharp vortex sheet is unstable
 /// at every wavelength with a rate ∝ k: at N = 256 the modes of 2–8 spacings,
-/// seeded by the particle noise, grow at Γ ≈ 70–80 and fill E_kin,y before the
-/// seeded mode (README, KH). A tanh layer is stable for kδ ≳ 1, so δ of one
-/// spacing stops them, and slows the seeded k = 4π by only ~kδ = 0.05.
+/// seeded by the particle noise, grow at Γ ≈ 70–80 and by t ≈ 0.2 hold a third
+/// of the seeded mode's initial E_kin,y (README, KH). A tanh layer is stable
+/// for kδ ≳ 1, so δ of one spacing stops them; the seeded k = 4π has kδ = 0.05.
 fn shear_velocity(y: f64, delta: f64) -> f64 {
     if delta > 0.0 {
         0.5 * SHEAR * (((y - 0.25) / delta).tanh() - ((y - 0.75) / delta).tanh() - 1.0)
