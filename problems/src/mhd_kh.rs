@@ -124,6 +124,11 @@ impl Problem for MhdKh {
     }
 }
 
+/// The dense layer |y − ½| ≤ ¼: where ρ = ρ_h and, for a sharp jump, v_x = +½.
+fn in_dense_layer(y: f64) -> bool {
+    (y - 0.5).abs() <= 0.25
+}
+
 /// v_x at height y: +½ in the dense layer, −½ outside, the jumps at y = ¼ and
 /// ¾ spread as tanh over `delta` (sharp for 0). A sharp vortex sheet is unstable
 /// at every wavelength with a rate ∝ k: at N = 256 the modes of 2–8 spacings,
@@ -133,7 +138,7 @@ impl Problem for MhdKh {
 fn shear_velocity(y: f64, delta: f64) -> f64 {
     if delta > 0.0 {
         0.5 * SHEAR * (((y - 0.25) / delta).tanh() - ((y - 0.75) / delta).tanh() - 1.0)
-    } else if (y - 0.5).abs() <= 0.25 {
+    } else if in_dense_layer(y) {
         0.5 * SHEAR
     } else {
         -0.5 * SHEAR
@@ -182,8 +187,11 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
         .into_iter()
         .enumerate()
         .map(|(id, x)| {
-            let dense = (x.y - 0.5).abs() <= 0.25;
-            let rho = if dense { RHO_HIGH } else { RHO_LOW };
+            let rho = if in_dense_layer(x.y) {
+                RHO_HIGH
+            } else {
+                RHO_LOW
+            };
             let bump = |yc: f64| (-(x.y - yc) * (x.y - yc) / (w * w)).exp();
             let vy = -amp * (K * x.x).sin() * (bump(0.75) + bump(0.25));
             let vx = shear_velocity(x.y, delta);
