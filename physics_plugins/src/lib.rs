@@ -71,9 +71,27 @@ pub fn declare_params(schema: &mut ParamSchema) {
                 "Hydro",
                 "BalsaraFloor",
                 Float(0.0),
-                "With BalsaraSwitch: lower bound of the Balsara factor, so that particle-scale noise on shear layers is still damped.",
+                "With BalsaraSwitch: lower bound of the Balsara factor of the normal-velocity jump, so that particle-scale noise on shear layers is still damped.",
             )
             .check(Check::FloatRange(0.0, 1.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "BalsaraFloorTransverse",
+                Float(0.0),
+                "With BalsaraSwitch: lower bound of the Balsara factor of the transverse-velocity jump, whose dissipation is an Alfvenic shear viscosity ~ |B.e| sqrt(rho) growing with the field.",
+            )
+            .check(Check::FloatRange(0.0, 1.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "ThermalConductivity",
+                Float(0.0),
+                "alpha_u of the artificial thermal conductivity (Price 2008): smooths the internal energy where the pressure jumps at a contact, removing the spurious surface tension that holds back KH roll-up; 0 = off.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
         )
         .declare(
             ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")

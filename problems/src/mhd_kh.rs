@@ -57,7 +57,9 @@ impl Problem for MhdKh {
             // Oblique pairs across the sheets see normal- and transverse-velocity jumps: no shear viscosity from them.
             .set_default("Hydro", "BalsaraSwitch", Bool(true))
             // ...but the particle-scale noise on the sheets must still be damped.
-            .set_default("Hydro", "BalsaraFloor", Float(0.25));
+            .set_default("Hydro", "BalsaraFloor", Float(0.25))
+            // ...and the field's Alfvénic part less: it damps the mode more the stronger B0.
+            .set_default("Hydro", "BalsaraFloorTransverse", Float(0.1));
         s.declare(
             ParamSpec::new(
                 "Problem",

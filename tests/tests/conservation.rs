@@ -82,3 +82,35 @@ fn energy_error_is_time_integration_error_only() {
         "energy error {e_coarse:.3e} -> {e_fine:.3e} over {n_coarse} -> {n_fine} steps: order {order:.2}"
     );
 }
+
+/// (relative energy error, largest u) of a short KH run with conductivity α_u.
+fn conducted_kh(alpha_u: &str) -> (f64, f64) {
+    let (mut sim, s) = spmhd_tests::run_keeping_state(
+        "mhd_kh",
+        &[
+            "Mode.NParticles=24",
+            "Time.TEnd=0.05",
+            "Problem.InitialFieldStrength=0",
+            alpha_u,
+        ],
+    );
+    let world = sim.world_mut();
+    let mut q = world.query::<&InternalEnergy>();
+    let u_max = q.iter(world).map(|u| u.0).fold(0.0, f64::max);
+    (s.f64("energy_rel_error").unwrap(), u_max)
+}
+
+#[test]
+fn thermal_conductivity_moves_heat_across_the_contact_and_conserves_energy() {
+    // The KH sheets separate u = 3.75 (light gas) from 1.875 (dense) at one P.
+    // A strong conductivity must carry heat into the dense gas (the hottest
+    // particles cool measurably) while the pair terms, antisymmetric, leave
+    // the total energy to the time integration (~1e-7 here with or without).
+    let (e_off, u_off) = conducted_kh("Hydro.ThermalConductivity=0");
+    let (e_on, u_on) = conducted_kh("Hydro.ThermalConductivity=20");
+    assert!(u_on < u_off - 0.05, "u_max {u_off:.4} -> {u_on:.4}");
+    assert!(
+        e_off < 1e-6 && e_on < 1e-6,
+        "energy errors {e_off:.2e}, {e_on:.2e}"
+    );
+}

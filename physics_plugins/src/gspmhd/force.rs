@@ -18,7 +18,9 @@
 //!   v_ij = v_i − v_j): the interface stress's work beyond each particle's own,
 //!   plus the upwind diffusion of B⊥. H_ij = H_ji, and Σ m_i (du_i + v_i·dv_i +
 //!   d(B_i²/2ρ_i)) = 0 term by term, so total energy is conserved by the
-//!   semi-discrete equations (the Børve term and cleaning aside).
+//!   semi-discrete equations (the Børve term and cleaning aside). An optional
+//!   artificial conductivity ([`ThermalConductivity`]) adds a pairwise, equally
+//!   conservative exchange of u.
 //!
 //! Why not the seed's de_i/dt = −Σ_j m_j g_ij e·T*·v*: it conserves the same
 //! total, but hands each particle its own side of the pair flux. In a low-β
@@ -32,7 +34,7 @@
 //! momentum is conserved to round-off when ξ = 0.
 
 use super::gradients::PrimitiveField;
-use super::pair::{JumpScale, PairFlux, fast_speeds, pair_flux};
+use super::pair::{BalsaraFloors, JumpScale, PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::reconstruct;
 use super::shear_switch::balsara_factors;
 use crate::eos::{Gamma, Gammas};
@@ -52,9 +54,16 @@ pub struct BorveSourceTerm(pub f64);
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct JumpScaling {
     pub low_mach: bool,
-    /// With the switch on: the lower bound of the factor (`Hydro.BalsaraFloor`).
-    pub balsara: Option<f64>,
+    /// With the switch on: the lower bounds of its factor on each jump.
+    pub balsara: Option<BalsaraFloors>,
 }
+
+/// α_u of the artificial thermal conductivity (`Hydro.ThermalConductivity`,
+/// Price 2008, JCP 227, 10040, eq. 28, signal speed √(|P_i − P_j|/ρ̄)): it
+/// smooths u where the pressure blips at a contact, the blip whose
+/// "surface tension" holds back the roll-up of a KH sheet; 0 = off.
+#[derive(Resource, Clone, Copy, Debug)]
+pub struct ThermalConductivity(pub f64);
 
 #[derive(Clone, Copy, Default)]
 struct Rates {
@@ -80,7 +89,7 @@ impl Rates {
 #[derive(Clone, Copy, Default)]
 struct PairSums {
     acc: DVec3,
-    heat: f64,      // ½ Σ_j m_j H_ij
+    heat: f64,      // ½ Σ_j m_j H_ij, plus the conductivity's exchange
     db_main: DVec3, // Σ_j m_j (v_j − v_i)(B_i·e) |W'_i|
     db_upwind: DVec3,
     divb_sym: f64, // (∇·B)_i/ρ_i, symmetric form
@@ -123,6 +132,7 @@ pub fn compute_forces(
     field: Res<PrimitiveField>,
     gamma: Gamma,
     borve: Res<BorveSourceTerm>,
+    conduct: Res<ThermalConductivity>,
     scaling: Res<JumpScaling>,
     active: Option<Res<ActiveSet>>,
     mut fluxes: ResMut<PairFluxes>,
@@ -133,13 +143,13 @@ pub fn compute_forces(
     let cf = fast_speeds(&arr, g);
     let shear = scaling
         .balsara
-        .map(|floor| balsara_factors(&arr, &field, floor));
+        .map(|floors| (balsara_factors(&arr, &field), floors));
     solve_pairs(
         &arr,
         &field,
         g,
         scaling.low_mach,
-        shear.as_deref(),
+        shear.as_ref().map(|(f, floors)| (&f[..], *floors)),
         active,
         &mut fluxes,
     );
@@ -149,7 +159,7 @@ pub fn compute_forces(
         .with_min_len(32)
         .map(|i| {
             if a.rated[i] {
-                particle_rates(a, &fluxes, &cf, borve.0, i, |_| [1.0])[0]
+                particle_rates(a, &fluxes, &cf, borve.0, conduct.0, i, |_| [1.0])[0]
             } else {
                 Rates::default()
             }
@@ -170,6 +180,7 @@ pub fn kick_forces(
     arr: Res<ParticleArrays>,
     gamma: Gamma,
     borve: Res<BorveSourceTerm>,
+    conduct: Res<ThermalConductivity>,
     fluxes: Res<PairFluxes>,
     mut set: ResMut<ActiveSet>,
 ) {
@@ -180,8 +191,11 @@ pub fn kick_forces(
         .into_par_iter()
         .with_min_len(32)
         .map(|i| {
-            (a.near[i] && !a.frozen[i])
-                .then(|| particle_rates(a, &fluxes, &cf, borve.0, i, |j| s.pair_weights(i, j)))
+            (a.near[i] && !a.frozen[i]).then(|| {
+                particle_rates(a, &fluxes, &cf, borve.0, conduct.0, i, |j| {
+                    s.pair_weights(i, j)
+                })
+            })
         })
         .collect();
     for (i, k) in kicks.into_iter().enumerate() {
@@ -194,13 +208,13 @@ pub fn kick_forces(
 /// Solves the Riemann problem of every pair (with individual steps: of every
 /// pair with an active particle) once, from its owner, with the
 /// states reconstructed to the midpoint; orientation e = owner → partner.
-/// `shear`: the particles' Balsara factors, if the switch is on.
+/// `shear`: the particles' Balsara factors and the floors, if the switch is on.
 fn solve_pairs(
     a: &ParticleArrays,
     field: &PrimitiveField,
     gamma: Gammas,
     low_mach: bool,
-    shear: Option<&[f64]>,
+    shear: Option<(&[f64], BalsaraFloors)>,
     active: Option<&ActiveSet>,
     out: &mut PairFluxes,
 ) {
@@ -239,9 +253,12 @@ fn solve_pairs(
                 let (qj, gj) = (&field.state[j], &field.grad[j]);
                 let mid_i = reconstruct(qi, gi, qj, half);
                 let mid_j = reconstruct(qj, gj, qi, -half);
-                let scale = JumpScale {
-                    low_mach,
-                    shear: shear.map_or(1.0, |f| f[i].max(f[j])),
+                let scale = match shear {
+                    Some((f, floors)) => JumpScale::switched(low_mach, f[i].max(f[j]), floors),
+                    None => JumpScale {
+                        low_mach,
+                        ..JumpScale::NONE
+                    },
                 };
                 *slot = pair_flux(&mid_i, &mid_j, e, gamma.pair(i, j), scale);
             }
@@ -258,6 +275,7 @@ fn particle_rates<const W: usize>(
     fluxes: &PairFluxes,
     cf: &[f64],
     xi_borve: f64,
+    alpha_u: f64,
     i: usize,
     weights: impl Fn(usize) -> [f64; W],
 ) -> [Rates; W] {
@@ -301,9 +319,17 @@ fn particle_rates<const W: usize>(
         let own_j = (a.pressure[j] + 0.5 * bj.length_squared()) * e - bnj * bj;
         let h_ij = ci * (traction - own_i).dot(vij) + cj * (traction - own_j).dot(vij)
             - bracket * flux.upwind.dot(bi - bj);
+        let conduction = if alpha_u > 0.0 {
+            let rho_bar = 0.5 * (rhoi + a.rho[j]);
+            let v_u = ((a.pressure[i] - a.pressure[j]).abs() / rho_bar).sqrt();
+            let grad = 0.5 * (wi / a.omega[i] + wj / a.omega[j]);
+            -alpha_u * a.mass[j] * v_u * (a.u[i] - a.u[j]) * grad / rho_bar
+        } else {
+            0.0
+        };
         let terms = PairSums {
             acc: -((ci + cj) * traction),
-            heat: 0.5 * h_ij,
+            heat: 0.5 * h_ij + conduction,
             db_main: -((mi * bni * wi) * vij),
             db_upwind: bracket * flux.upwind,
             divb_sym: bracket,

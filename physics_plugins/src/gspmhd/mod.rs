@@ -22,8 +22,13 @@ impl Plugin for GodunovSpmhdPlugin {
         let low_mach = params.bool("Hydro", "LowMachCorrection");
         let balsara = params
             .bool("Hydro", "BalsaraSwitch")
-            .then(|| params.f64("Hydro", "BalsaraFloor"));
+            .then(|| pair::BalsaraFloors {
+                normal: params.f64("Hydro", "BalsaraFloor"),
+                transverse: params.f64("Hydro", "BalsaraFloorTransverse"),
+            });
+        let alpha_u = params.f64("Hydro", "ThermalConductivity");
         app.insert_resource(force::BorveSourceTerm(xi))
+            .insert_resource(force::ThermalConductivity(alpha_u))
             .insert_resource(force::JumpScaling { low_mach, balsara })
             .init_resource::<gradients::PrimitiveField>()
             .init_resource::<force::PairFluxes>()

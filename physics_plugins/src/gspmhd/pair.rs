@@ -91,23 +91,50 @@ fn pair_mach(l: &Primitive, r: &Primitive, gamma: f64) -> f64 {
     ((l.v - r.v).length() / c).min(1.0)
 }
 
-/// How a pair's normal-velocity jump is scaled before the longitudinal problem.
+/// How a pair's velocity jumps are scaled before the pair problem.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JumpScale {
-    /// Multiply by `pair_mach` (`Hydro.LowMachCorrection`).
+    /// Multiply the normal jump by `pair_mach` (`Hydro.LowMachCorrection`).
     pub low_mach: bool,
-    /// A further factor in [0, 1], the pair's shear switch (1 = none). It also
-    /// scales the transverse-velocity jump that the characteristics turn into
-    /// B⊥*, the Alfvénic part of the pair's shear viscosity.
-    pub shear: f64,
+    /// A further factor in [0, 1] of the normal-velocity jump, the pair's shear
+    /// switch with its floor (1 = none).
+    pub normal: f64,
+    /// The factor in [0, 1] of the transverse-velocity jump that the
+    /// characteristics turn into B⊥*, the Alfvénic part of the pair's shear
+    /// viscosity: the shear switch without the floor (1 = none).
+    pub transverse: f64,
 }
 
 impl JumpScale {
     /// The seed's scheme: jumps as reconstructed.
     pub const NONE: JumpScale = JumpScale {
         low_mach: false,
-        shear: 1.0,
+        normal: 1.0,
+        transverse: 1.0,
     };
+
+    /// The scaling of a pair whose larger Balsara factor is `f`, each jump's
+    /// factor kept above its floor.
+    pub fn switched(low_mach: bool, f: f64, floors: BalsaraFloors) -> JumpScale {
+        JumpScale {
+            low_mach,
+            normal: f.max(floors.normal),
+            transverse: f.max(floors.transverse),
+        }
+    }
+}
+
+/// Lower bounds of the Balsara factor of the two velocity jumps
+/// (`Hydro.BalsaraFloor`, `Hydro.BalsaraFloorTransverse`). They are there to
+/// damp the particle-scale velocity noise of sheared lattices. On the
+/// transverse jump a floor is an Alfvénic shear viscosity ~ |B∥|√ρ that grows
+/// with the field, so it is kept lower (KH at N = 64, B0 = 0.5: Γ 0.72 of
+/// Athena++'s with 0.25 on both jumps, 0.82 with 0.1 on the transverse one, 0.86
+/// with none; but with none, B0 = 0.8 at N = 48 bursts to 1.4 E_kin,y(0)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BalsaraFloors {
+    pub normal: f64,
+    pub transverse: f64,
 }
 
 /// a and b moved towards their mean so that b − a becomes z (b − a).
@@ -129,8 +156,8 @@ where
 /// their jump scaled by `pair_mach`: the interface pressure's dissipative part
 /// ρc Δv∥ becomes ~ρ |Δv| Δv∥, so slow shear and buoyant flows (KH, RT) are not
 /// damped at the sound speed while shocks (|Δv| ≳ c) are solved as before.
-/// `scale.shear` multiplies the jump further (the Balsara switch of the pair),
-/// and scales the transverse-velocity jump of the characteristics: B⊥* carries
+/// `scale.normal` multiplies the jump further (the Balsara switch of the pair),
+/// and `scale.transverse` the transverse-velocity jump of the characteristics: B⊥* carries
 /// sgn(B∥)√(ρLρR)(v⊥R − v⊥L)/(√ρL + √ρR), so the traction −B∥B⊥* holds a shear
 /// viscosity ~ ρ|B∥|/√ρ Δv⊥. Across a KH sheet with B along the flow, a grid's
 /// faces parallel to the sheet have B∥ = 0 and no such term; SPH's oblique pairs
@@ -147,12 +174,12 @@ pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, scale: Jump
     let vt_l = l.v - vn_l * e;
     let vt_r = r.v - vn_r * e;
     let z = if scale.low_mach {
-        pair_mach(l, r, gamma) * scale.shear
+        pair_mach(l, r, gamma) * scale.normal
     } else {
-        scale.shear
+        scale.normal
     };
     let (vn_l, vn_r) = scale_jump(vn_l, vn_r, z);
-    let (vt_l, vt_r) = scale_jump(vt_l, vt_r, scale.shear);
+    let (vt_l, vt_r) = scale_jump(vt_l, vt_r, scale.transverse);
 
     let star = riemann::solve(
         &lagrangian_side(l, vn_l, bn, bt_l, gamma),
@@ -234,7 +261,8 @@ mod tests {
         for low_mach in [false, true] {
             let scale = JumpScale {
                 low_mach,
-                shear: 0.7,
+                normal: 0.7,
+                transverse: 0.6,
             };
             let a = pair_flux(&l, &r, e, G, scale);
             let b = pair_flux(&r, &l, -e, G, scale);
@@ -253,7 +281,7 @@ mod tests {
             let r = state(1.0, 1.0, DVec3::new(-dv, 0.2, 0.0), b);
             let scale = JumpScale {
                 low_mach,
-                shear: 1.0,
+                ..JumpScale::NONE
             };
             pair_flux(&l, &r, e, G, scale).traction.x
         };
@@ -276,10 +304,14 @@ mod tests {
         let l = state(1.0, 1.0, DVec3::new(0.0, -0.5, 0.0), b);
         let r = state(1.0, 1.0, DVec3::new(0.0, 0.5, 0.0), b);
         let still = state(1.0, 1.0, DVec3::ZERO, b);
-        let off = JumpScale {
-            low_mach: false,
-            shear: 0.0,
+        // A pure shear (f = 0) with no transverse floor: some normal-jump
+        // dissipation is kept, none of the Alfvénic one.
+        let floors = BalsaraFloors {
+            normal: 0.25,
+            transverse: 0.0,
         };
+        let off = JumpScale::switched(false, 0.0, floors);
+        assert_eq!((off.normal, off.transverse), (0.25, 0.0));
         let at_rest = pair_flux(&still, &still, e, G, JumpScale::NONE).traction;
         let sheared = pair_flux(&l, &r, e, G, JumpScale::NONE).traction;
         let switched = pair_flux(&l, &r, e, G, off).traction;

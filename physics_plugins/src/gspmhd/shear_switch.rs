@@ -12,18 +12,20 @@
 //! t = 0.1–0.5: B0 = 0 from 2.73 to 3.35 (Athena++ 4.03); B0 = 0.5 from 1.14
 //! (normal jump only) to 2.27 (Athena++ 2.21).
 //!
-//! `Hydro.BalsaraFloor` keeps f ≥ f_min. With f = 0 on the sheets nothing damps
-//! the particle-scale velocity noise there (the lattices slide past each other),
-//! and it grows into a mixing layer; a floor damps the noise at every resolution
-//! alike, while its viscosity on a mode of wavenumber k falls off like k h.
+//! `Hydro.BalsaraFloor` keeps the factor of the normal jump ≥ f_min
+//! ([`JumpScale::switched`](super::pair::JumpScale::switched)). With f = 0 on the
+//! sheets nothing damps the particle-scale velocity noise there (the lattices
+//! slide past each other), and it grows into a mixing layer; a floor damps the
+//! noise at every resolution alike, while its viscosity on a mode of wavenumber
+//! k falls off like k h.
 
 use super::gradients::PrimitiveField;
 use glam::DVec3;
 use rayon::prelude::*;
 use spmhd_engine::particles::ParticleArrays;
 
-/// max(f, `floor`) of every particle in the arrays (sorted order).
-pub fn balsara_factors(a: &ParticleArrays, field: &PrimitiveField, floor: f64) -> Vec<f64> {
+/// f of every particle in the arrays (sorted order).
+pub fn balsara_factors(a: &ParticleArrays, field: &PrimitiveField) -> Vec<f64> {
     (0..a.len())
         .into_par_iter()
         .with_min_len(256)
@@ -33,7 +35,7 @@ pub fn balsara_factors(a: &ParticleArrays, field: &PrimitiveField, floor: f64) -
             let curl = DVec3::new(g[2].y - g[1].z, g[0].z - g[2].x, g[1].x - g[0].y).length();
             let eps = 1e-4 * a.sound_speed[i] / a.h[i];
             if div + curl + eps > 0.0 {
-                (div / (div + curl + eps)).max(floor)
+                div / (div + curl + eps)
             } else {
                 1.0
             }
@@ -46,7 +48,7 @@ mod tests {
     use super::*;
     use crate::gspmhd::reconstruction::PrimitiveGradient;
 
-    fn factor(grad_v: [DVec3; 3], floor: f64) -> f64 {
+    fn factor(grad_v: [DVec3; 3]) -> f64 {
         let mut a = ParticleArrays::default();
         a.sound_speed.push(1.0);
         a.h.push(0.1);
@@ -58,19 +60,15 @@ mod tests {
                 ..Default::default()
             }],
         };
-        balsara_factors(&a, &field, floor)[0]
+        balsara_factors(&a, &field)[0]
     }
 
     #[test]
     fn shear_is_switched_off_and_compression_kept() {
         // v = (y, 0, 0): pure shear; v = (−x, −y, 0): pure compression.
-        let shear = factor([DVec3::Y, DVec3::ZERO, DVec3::ZERO], 0.0);
-        let comp = factor([-DVec3::X, -DVec3::Y, DVec3::ZERO], 0.0);
+        let shear = factor([DVec3::Y, DVec3::ZERO, DVec3::ZERO]);
+        let comp = factor([-DVec3::X, -DVec3::Y, DVec3::ZERO]);
         assert!(shear < 1e-12, "{shear}");
         assert!((comp - 1.0).abs() < 1e-3, "{comp}");
-        // The floor bounds shear from below and leaves compression alone.
-        assert_eq!(factor([DVec3::Y, DVec3::ZERO, DVec3::ZERO], 0.25), 0.25);
-        let comp_floored = factor([-DVec3::X, -DVec3::Y, DVec3::ZERO], 0.25);
-        assert_eq!(comp_floored, comp);
     }
 }
