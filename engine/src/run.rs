@@ -1,5 +1,5 @@
 //! The run loop: set up, evaluate the initial rates, step to `TEnd`, write the
-//! recording, `Energy.dat` and `summary.json`.
+//! recording, `Energy.dat`, `effective_param.toml` and `summary.json`.
 
 use crate::components::{Frozen, ParticleId};
 use crate::diagnostics::{EnergyReport, SummaryExtras};
@@ -471,6 +471,10 @@ impl OutputFiles {
             info[k] = v.clone();
         }
         let recording = Recording::create(&mcap_path, &info).map_err(|e| io(&mcap_path, e))?;
+        // The effective parameters beside the outputs: `engine --param` reruns
+        // them, and an archived run folder keeps them without its recording.
+        let toml_path = dir.join("effective_param.toml");
+        std::fs::write(&toml_path, params.to_toml()).map_err(|e| io(&toml_path, e))?;
         let energy_path = dir.join("Energy.dat");
         let energy = EnergyLog::create(&energy_path, &report0).map_err(|e| io(&energy_path, e))?;
         Ok(OutputFiles {

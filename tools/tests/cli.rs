@@ -499,3 +499,36 @@ fn collapse_runs_report_physical_units_and_plot_the_meridional_slice() {
     }
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[test]
+fn growth_reads_a_run_folder_kept_without_its_recording() {
+    // An archived run keeps Energy.dat, summary.json and effective_param.toml;
+    // `engine growth` must read B0 and the theory from those as from the recording.
+    let rec = small_run(
+        "mhd_kh",
+        &[
+            "Mode.NParticles=16",
+            "Mode.RelaxationSteps=0",
+            "Time.TEnd=0.2",
+            "Problem.InitialFieldStrength=0.3",
+        ],
+    );
+    let dir = rec.parent().unwrap().to_path_buf();
+    let growth = |dir: &Path| {
+        let d = dir.display().to_string();
+        let o = engine(&["growth", &d, "--window", "0.05:0.2"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let with_recording = growth(&dir);
+    assert!(with_recording.contains("B0 = 0.3000"), "{with_recording}");
+    std::fs::remove_file(&rec).unwrap();
+    let archived = growth(&dir);
+    // Identical output, the run-folder line included.
+    assert_eq!(archived, with_recording);
+    std::fs::remove_file(dir.join("effective_param.toml")).unwrap();
+    let o = engine(&["growth", &dir.display().to_string()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("no .mcap recording"), "{err}");
+}

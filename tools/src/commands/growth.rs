@@ -6,11 +6,14 @@ use crate::Failure;
 use crate::commands::run::find_problem;
 use crate::recording::Recording;
 use clap::Args;
+use spmhd_engine::params::Params;
+use spmhd_problems::Problem;
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct GrowthArgs {
-    /// The run's output folder (with Energy.dat and the recording).
+    /// The run's output folder (with Energy.dat and the recording, or
+    /// summary.json and effective_param.toml in its place).
     pub run_dir: PathBuf,
     /// Fit window T0:T1.
     #[arg(long, default_value = "0.1:0.5")]
@@ -111,23 +114,60 @@ pub fn analyse(run_dir: &Path, w: Window) -> Result<Growth, Failure> {
             run_dir.display()
         )));
     };
-    let recording = find_recording(run_dir)?;
-    let rec = Recording::open(&recording)?;
-    let problem = find_problem(rec.problem())?;
-    let text = rec.info["param_toml"].as_str().unwrap_or_default();
-    let schema = crate::app::catalogue().schema_for(problem);
-    let mut params = schema.defaults();
-    schema.apply_toml(&mut params, text, &recording.display().to_string())?;
+    let (problem, params) = run_params(run_dir)?;
     let fit = fit_growth(&t, &e, w);
     Ok(Growth {
         fitted: fit.map(|f| f.0),
         points: fit.map(|f| f.1).unwrap_or(0),
         theory: problem.linear_growth_rate(&params),
         theory_compressible: problem.compressible_growth_rate(&params),
-        b0: rec.param("Problem", "InitialFieldStrength"),
+        b0: params.to_json()["Problem"]["InitialFieldStrength"].as_f64(),
         t,
         e_kin_y: e,
     })
+}
+
+/// The problem and effective parameters of a run folder: from its recording,
+/// or, in a folder kept without one (an archived run: `Energy.dat`,
+/// `summary.json`, `effective_param.toml`), from the summary's problem and those parameters.
+fn run_params(run_dir: &Path) -> Result<(&'static dyn Problem, Params), Failure> {
+    let (name, text, source) = match find_recording(run_dir) {
+        Ok(recording) => {
+            let rec = Recording::open(&recording)?;
+            let text = rec.info["param_toml"]
+                .as_str()
+                .unwrap_or_default()
+                .to_string();
+            (rec.problem().to_string(), text, recording)
+        }
+        Err(no_recording) => {
+            let (summary, toml) = (
+                run_dir.join("summary.json"),
+                run_dir.join("effective_param.toml"),
+            );
+            if !(summary.exists() && toml.exists()) {
+                return Err(no_recording);
+            }
+            let read = |p: &Path| {
+                std::fs::read_to_string(p)
+                    .map_err(|e| Failure::input(format!("cannot read {}: {e}", p.display())))
+            };
+            let json: serde_json::Value = serde_json::from_str(&read(&summary)?)
+                .map_err(|e| Failure::input(format!("{}: {e}", summary.display())))?;
+            let Some(name) = json["problem"].as_str() else {
+                return Err(Failure::input(format!(
+                    "{}: no \"problem\" entry",
+                    summary.display()
+                )));
+            };
+            (name.to_string(), read(&toml)?, toml)
+        }
+    };
+    let problem = find_problem(&name)?;
+    let schema = crate::app::catalogue().schema_for(problem);
+    let mut params = schema.defaults();
+    schema.apply_toml(&mut params, &text, &source.display().to_string())?;
+    Ok((problem, params))
 }
 
 pub fn find_recording(dir: &Path) -> Result<PathBuf, Failure> {
