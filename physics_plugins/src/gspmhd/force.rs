@@ -61,7 +61,9 @@ pub struct JumpScaling {
 /// α_u of the artificial thermal conductivity (`Hydro.ThermalConductivity`,
 /// Price 2008, JCP 227, 10040, eq. 28, signal speed √(|P_i − P_j|/ρ̄)): it
 /// smooths u where the pressure blips at a contact, the blip whose
-/// "surface tension" holds back the roll-up of a KH sheet; 0 = off.
+/// "surface tension" holds back the roll-up of a KH sheet; 0 = off. Measured
+/// on KH (README, scheme notes) it gains little at N = 64 and loses at N = 256,
+/// so no problem turns it on.
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct ThermalConductivity(pub f64);
 

@@ -101,7 +101,7 @@ pub struct JumpScale {
     pub normal: f64,
     /// The factor in [0, 1] of the transverse-velocity jump that the
     /// characteristics turn into B⊥*, the Alfvénic part of the pair's shear
-    /// viscosity: the shear switch without the floor (1 = none).
+    /// viscosity: the shear switch with its own, lower floor (1 = none).
     pub transverse: f64,
 }
 

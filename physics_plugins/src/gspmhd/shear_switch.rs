@@ -12,7 +12,8 @@
 //! t = 0.1–0.5: B0 = 0 from 2.73 to 3.35 (Athena++ 4.03); B0 = 0.5 from 1.14
 //! (normal jump only) to 2.27 (Athena++ 2.21).
 //!
-//! `Hydro.BalsaraFloor` keeps the factor of the normal jump ≥ f_min
+//! `Hydro.BalsaraFloor` keeps the factor of the normal jump ≥ f_min, and
+//! `Hydro.BalsaraFloorTransverse` that of the transverse jump
 //! ([`JumpScale::switched`](super::pair::JumpScale::switched)). With f = 0 on the
 //! sheets nothing damps the particle-scale velocity noise there (the lattices
 //! slide past each other), and it grows into a mixing layer; a floor damps the
