@@ -22,7 +22,10 @@ fn kelvin_helmholtz_grows_without_field_and_not_above_b_crit() {
     // After the first 0.3 (the initial perturbation is no eigenmode) B0 = 0 must
     // have grown; B0 = 0.8 must have decayed below its start by t = 1, with no
     // transient above Athena++'s at B0 = 0.6 (1.25 E_kin_y(0)). Undamped particle
-    // noise on the sheets (BalsaraFloor = 0) reaches 2.2 E_kin_y(0) here.
+    // noise on the sheets (BalsaraFloor = 0) reaches 2.2 E_kin_y(0) at N = 48.
+    // The stable case runs at N = 64: with the transverse floor at its default
+    // 0.1 the noise at N = 48 still reaches 1.27 E_kin_y(0) after t = 0.3 (1.04 with
+    // 0.25, which costs growth at every B0 > 0); at N = 64 it stays below 1.
     let (grow, _) = kinetic_y_series(
         "mhd_kh",
         &[
@@ -40,7 +43,7 @@ fn kelvin_helmholtz_grows_without_field_and_not_above_b_crit() {
     let (stable, _) = kinetic_y_series(
         "mhd_kh",
         &[
-            "Mode.NParticles=48",
+            "Mode.NParticles=64",
             "Time.TEnd=1",
             "Problem.InitialFieldStrength=0.8",
         ],
