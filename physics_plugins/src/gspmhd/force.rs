@@ -143,15 +143,13 @@ pub fn compute_forces(
     let g = gamma.get();
     let active = active.as_deref();
     let cf = fast_speeds(&arr, g);
-    let shear = scaling
-        .balsara
-        .map(|floors| (balsara_factors(&arr, &field), floors));
+    let shear = scaling.balsara.map(|_| balsara_factors(&arr, &field));
     solve_pairs(
         &arr,
         &field,
         g,
         scaling.low_mach,
-        shear.as_ref().map(|(f, floors)| (&f[..], *floors)),
+        shear.as_deref().zip(scaling.balsara),
         active,
         &mut fluxes,
     );
