@@ -19,9 +19,9 @@
 //!   plus the upwind diffusion of B⊥. H_ij = H_ji, and Σ m_i (du_i + v_i·dv_i +
 //!   d(B_i²/2ρ_i)) = 0 term by term, so total energy is conserved by the
 //!   semi-discrete equations (the Børve term and cleaning aside). An optional
-//!   artificial conductivity ([`ThermalConductivity`]) adds a pairwise, equally
-//!   conservative exchange of u, and [`InterpolatedVolume`] replaces 1/ρ² by
-//!   the pair's interpolated V²_ij in the gas-pressure terms.
+//!   artificial conductivity ([`RateTerms::alpha_u`]) adds a pairwise, equally
+//!   conservative exchange of u, and [`RateTerms::interpolated_volume`] replaces
+//!   1/ρ² by the pair's interpolated V²_ij in the gas-pressure terms.
 //!
 //! Why not the seed's de_i/dt = −Σ_j m_j g_ij e·T*·v*: it conserves the same
 //! total, but hands each particle its own side of the pair flux. In a low-β
@@ -44,10 +44,6 @@ use rayon::prelude::*;
 use spmhd_engine::neighbours::{PairList, image_dx};
 use spmhd_engine::prelude::*;
 
-/// ξ of the Børve et al. (2001) tensile-instability term (`Hydro.FacSrcTermDivB`).
-#[derive(Resource, Clone, Copy, Debug)]
-pub struct BorveSourceTerm(pub f64);
-
 /// Which scalings of the pairs' velocity jumps are on:
 /// `Hydro.LowMachCorrection` (normal jump, by the pair's Mach number, [`pair_flux`])
 /// and `Hydro.BalsaraSwitch` (normal and transverse jumps, by the larger Balsara
@@ -59,34 +55,29 @@ pub struct JumpScaling {
     pub balsara: Option<BalsaraFloors>,
 }
 
-/// α_u of the artificial thermal conductivity (`Hydro.ThermalConductivity`,
-/// Price 2008, JCP 227, 10040, eq. 28, signal speed √(|P_i − P_j|/ρ̄)): it
-/// smooths u where the pressure blips at a contact, the blip whose
-/// "surface tension" holds back the roll-up of a KH sheet; 0 = off. Measured
-/// on KH (README, scheme notes) it gains little at N = 64 and loses at N = 256,
-/// so no problem turns it on.
+/// The optional terms of the rates ([`particle_rates`]), from `[Hydro]`.
 #[derive(Resource, Clone, Copy, Debug)]
-pub struct ThermalConductivity(pub f64);
-
-/// `Hydro.InterpolatedVolume`: the pressure force and its work use Inutsuka's
-/// (2002, JCP 179, 238; 1/ρ interpolated linearly along the pair, derived for
-/// the Gaussian kernel) V²_ij(h) = h²C²/4 + D²,
-/// C = (1/ρ_i − 1/ρ_j)/|x_ij|, D = (1/ρ_i + 1/ρ_j)/2, in place of 1/ρ_i² and
-/// 1/ρ_j². Across a contact 1/ρ_i² and 1/ρ_j² differ by the density ratio
-/// squared, and the uneven pair weights push on a uniform P* (the GSPH form of
-/// SPH's surface tension); V²_ij is the same on both sides. The magnetic
-/// parts (own stresses, induction, ∇·B) keep 1/ρ², and the compression
-/// work P_i Σ_j (pair weight) v_ij·e uses the same weights as the force, so
-/// total energy stays conserved term by term.
-#[derive(Resource, Clone, Copy, Debug)]
-pub struct InterpolatedVolume(pub bool);
-
-/// The optional pair terms of [`particle_rates`].
-#[derive(Clone, Copy)]
-struct RateTerms {
-    xi_borve: f64,
-    alpha_u: f64,
-    interpolated_volume: bool,
+pub struct RateTerms {
+    /// ξ of the Børve et al. (2001) tensile-instability term (`FacSrcTermDivB`).
+    pub xi_borve: f64,
+    /// α_u of the artificial thermal conductivity (`ThermalConductivity`,
+    /// Price 2008, JCP 227, 10040, eq. 28, signal speed √(|P_i − P_j|/ρ̄)): it
+    /// smooths u where the pressure blips at a contact, the blip whose
+    /// "surface tension" holds back the roll-up of a KH sheet; 0 = off. Measured
+    /// on KH (README, scheme notes) it gains little at N = 64 and loses at N = 256,
+    /// so no problem turns it on.
+    pub alpha_u: f64,
+    /// `InterpolatedVolume`: the pressure force and its work use Inutsuka's
+    /// (2002, JCP 179, 238; 1/ρ interpolated linearly along the pair, derived for
+    /// the Gaussian kernel) V²_ij(h) = h²C²/4 + D²,
+    /// C = (1/ρ_i − 1/ρ_j)/|x_ij|, D = (1/ρ_i + 1/ρ_j)/2, in place of 1/ρ_i² and
+    /// 1/ρ_j². Across a contact 1/ρ_i² and 1/ρ_j² differ by the density ratio
+    /// squared, and the uneven pair weights push on a uniform P* (the GSPH form of
+    /// SPH's surface tension); V²_ij is the same on both sides. The magnetic
+    /// parts (own stresses, induction, ∇·B) keep 1/ρ², and the compression
+    /// work P_i Σ_j (pair weight) v_ij·e uses the same weights as the force, so
+    /// total energy stays conserved term by term.
+    pub interpolated_volume: bool,
 }
 
 #[derive(Clone, Copy, Default)]
@@ -109,16 +100,17 @@ impl Rates {
 }
 
 /// One particle's sums over its pairs, each pair's terms times a weight; the
-/// rates are linear in them ([`PairSums::rates`]).
+/// rates are linear in them (the end of [`particle_rates`]).
 #[derive(Clone, Copy, Default)]
 struct PairSums {
     acc: DVec3,
-    heat: f64,      // ½ Σ_j m_j H_ij, plus the conductivity's exchange
+    // ½ Σ_j m_j H_ij, plus the conductivity's exchange and, with
+    // InterpolatedVolume, the compression work Σ_j (pair weight) P_i v_ij·e_ij
+    heat: f64,
     db_main: DVec3, // Σ_j m_j (v_j − v_i)(B_i·e) |W'_i|
     db_upwind: DVec3,
     divb_sym: f64, // (∇·B)_i/ρ_i, symmetric form
     drho: f64,     // Ω_i dρ_i/dt
-    compress: f64, // Σ_j (pair weight) P_i v_ij·e_ij = (P_i/ρ_i²) dρ_i/dt without InterpolatedVolume
 }
 
 impl PairSums {
@@ -130,7 +122,6 @@ impl PairSums {
         self.db_upwind += w * t.db_upwind;
         self.divb_sym += w * t.divb_sym;
         self.drho += w * t.drho;
-        self.compress += w * t.compress;
     }
 }
 
@@ -157,9 +148,7 @@ pub fn compute_forces(
     mut arr: ResMut<ParticleArrays>,
     field: Res<PrimitiveField>,
     gamma: Gamma,
-    borve: Res<BorveSourceTerm>,
-    conduct: Res<ThermalConductivity>,
-    volume: Res<InterpolatedVolume>,
+    terms: Res<RateTerms>,
     scaling: Res<JumpScaling>,
     active: Option<Res<ActiveSet>>,
     mut fluxes: ResMut<PairFluxes>,
@@ -167,11 +156,7 @@ pub fn compute_forces(
 ) {
     let g = gamma.get();
     let active = active.as_deref();
-    let terms = RateTerms {
-        xi_borve: borve.0,
-        alpha_u: conduct.0,
-        interpolated_volume: volume.0,
-    };
+    let terms = *terms;
     let cf = fast_speeds(&arr, g);
     let shear = scaling.balsara.map(|_| balsara_factors(&arr, &field));
     solve_pairs(
@@ -209,18 +194,12 @@ pub fn compute_forces(
 pub fn kick_forces(
     arr: Res<ParticleArrays>,
     gamma: Gamma,
-    borve: Res<BorveSourceTerm>,
-    conduct: Res<ThermalConductivity>,
-    volume: Res<InterpolatedVolume>,
+    terms: Res<RateTerms>,
     fluxes: Res<PairFluxes>,
     mut set: ResMut<ActiveSet>,
 ) {
     let a = &*arr;
-    let terms = RateTerms {
-        xi_borve: borve.0,
-        alpha_u: conduct.0,
-        interpolated_volume: volume.0,
-    };
+    let terms = *terms;
     let cf = fast_speeds(a, gamma.get());
     let s = &*set;
     let kicks: Vec<Option<[Rates; 2]>> = (0..a.len())
@@ -313,8 +292,10 @@ fn particle_rates<const W: usize>(
 ) -> [Rates; W] {
     let (xi, vi, bi, rhoi, mi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i], a.mass[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
-    let p_tot_i = a.pressure[i] + 0.5 * bi.length_squared();
+    let p_mag_i = 0.5 * bi.length_squared();
+    let p_tot_i = a.pressure[i] + p_mag_i;
     let inv_omega_i = 1.0 / a.omega[i];
+    let inv_rho_i = 1.0 / rhoi;
     let RateTerms {
         xi_borve,
         alpha_u,
@@ -333,19 +314,6 @@ fn particle_rates<const W: usize>(
         let (wi, wj) = (a.pairs.grad_i[kk], a.pairs.grad_j[kk]);
         let ai = wi * fac_i;
         let aj = wj / (a.omega[j] * a.rho[j] * a.rho[j]);
-        // With the interpolated specific volume: V²_ij(h) ρ² of each side.
-        let (si, sj) = if interpolated_volume {
-            let (inv_i, inv_j) = (1.0 / rhoi, 1.0 / a.rho[j]);
-            let c = (inv_i - inv_j) * a.pairs.inv_r[kk];
-            let d2 = 0.25 * (inv_i + inv_j) * (inv_i + inv_j);
-            let hj = a.h[j];
-            (
-                (0.25 * hi * hi * c * c + d2) * rhoi * rhoi,
-                (0.25 * hj * hj * c * c + d2) * a.rho[j] * a.rho[j],
-            )
-        } else {
-            (1.0, 1.0)
-        };
         if ai + aj == 0.0 {
             continue;
         }
@@ -358,31 +326,41 @@ fn particle_rates<const W: usize>(
             -flux.traction
         };
         // Pair weights m_i a_i and (m_j²/m_i) a_j (m_j a_i, m_j a_j for equal masses).
+        let mass_j = a.mass[j] * (a.mass[j] / mi);
         let ci = mi * ai;
-        let cj = a.mass[j] * (a.mass[j] / mi) * aj;
+        let cj = mass_j * aj;
 
         let (bj, vij) = (a.b[j], vi - a.vel[j]);
         let (bni, bnj, vn) = (bi.dot(e), bj.dot(e), vij.dot(e));
         let bracket = bni * ci + bnj * cj;
         vsig = vsig.max(cf[i] + cf[j] + 3.0 * vn.max(0.0));
 
-        // Own stresses T·e = P_tot e − B_n B of each particle.
-        let own_i = p_tot_i * e - bni * bi;
-        let own_j = (a.pressure[j] + 0.5 * bj.length_squared()) * e - bnj * bj;
-        let (gi, gj) = (ci * si, cj * sj);
-        // The gas parts of T* and of the own stresses with the force's weights
-        // g, the magnetic own stresses with the induction equation's c.
-        let h_ij = if interpolated_volume {
-            let mag_i = own_i - a.pressure[i] * e;
-            let mag_j = own_j - a.pressure[j] * e;
-            gi * (traction.dot(vij) - a.pressure[i] * vn)
-                + gj * (traction.dot(vij) - a.pressure[j] * vn)
+        // The force's weights g and the pair's dissipation H_ij (module doc).
+        // With the interpolated volume the gas parts of T* and of the own
+        // stresses take g = m|W'|V²_ij/Ω, the magnetic own stresses keep the
+        // induction equation's c, and the compression work joins the pair sum.
+        let (gi, gj, h_ij, compress) = if interpolated_volume {
+            let inv_j = 1.0 / a.rho[j];
+            let c = (inv_rho_i - inv_j) * a.pairs.inv_r[kk];
+            let d2 = 0.25 * (inv_rho_i + inv_j) * (inv_rho_i + inv_j);
+            let hj = a.h[j];
+            let gi = mi * wi * inv_omega_i * (0.25 * hi * hi * c * c + d2);
+            let gj = mass_j * wj / a.omega[j] * (0.25 * hj * hj * c * c + d2);
+            let mag_i = p_mag_i * e - bni * bi;
+            let mag_j = (0.5 * bj.length_squared()) * e - bnj * bj;
+            let t_v = traction.dot(vij);
+            let h_ij = gi * (t_v - a.pressure[i] * vn) + gj * (t_v - a.pressure[j] * vn)
                 - ci * mag_i.dot(vij)
                 - cj * mag_j.dot(vij)
-                - bracket * flux.upwind.dot(bi - bj)
+                - bracket * flux.upwind.dot(bi - bj);
+            (gi, gj, h_ij, gi * a.pressure[i] * vn)
         } else {
-            ci * (traction - own_i).dot(vij) + cj * (traction - own_j).dot(vij)
-                - bracket * flux.upwind.dot(bi - bj)
+            // Own stresses T·e = P_tot e − B_n B of each particle.
+            let own_i = p_tot_i * e - bni * bi;
+            let own_j = (a.pressure[j] + 0.5 * bj.length_squared()) * e - bnj * bj;
+            let h_ij = ci * (traction - own_i).dot(vij) + cj * (traction - own_j).dot(vij)
+                - bracket * flux.upwind.dot(bi - bj);
+            (ci, cj, h_ij, 0.0)
         };
         let conduction = if alpha_u > 0.0 {
             let rho_bar = 0.5 * (rhoi + a.rho[j]);
@@ -394,12 +372,11 @@ fn particle_rates<const W: usize>(
         };
         let terms = PairSums {
             acc: -((gi + gj) * traction),
-            heat: 0.5 * h_ij + conduction,
+            heat: 0.5 * h_ij + conduction + compress,
             db_main: -((mi * bni * wi) * vij),
             db_upwind: bracket * flux.upwind,
             divb_sym: bracket,
             drho: mi * vn * wi,
-            compress: gi * a.pressure[i] * vn,
         };
         for (s, &w) in sums.iter_mut().zip(&w) {
             s.add(w, &terms);
@@ -412,7 +389,7 @@ fn particle_rates<const W: usize>(
         Rates {
             acc,
             dudt: if interpolated_volume {
-                s.compress + s.heat
+                s.heat
             } else {
                 a.pressure[i] / (rhoi * rhoi) * drho_dt + s.heat
             },

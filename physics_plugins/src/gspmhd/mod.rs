@@ -28,23 +28,25 @@ impl Plugin for GodunovSpmhdPlugin {
             });
         let alpha_u = params.f64("Hydro", "ThermalConductivity");
         let interpolated_volume = params.bool("Hydro", "InterpolatedVolume");
-        app.insert_resource(force::BorveSourceTerm(xi))
-            .insert_resource(force::ThermalConductivity(alpha_u))
-            .insert_resource(force::InterpolatedVolume(interpolated_volume))
-            .insert_resource(force::JumpScaling { low_mach, balsara })
-            .init_resource::<gradients::PrimitiveField>()
-            .init_resource::<force::PairFluxes>()
-            .add_systems(Step, density::compute_density.in_set(StepSet::Density))
-            .add_systems(
-                Step,
-                gradients::compute_gradients.in_set(StepSet::Gradients),
-            )
-            .add_systems(Step, force::compute_forces.in_set(StepSet::Force))
-            .add_systems(
-                Step,
-                force::kick_forces
-                    .in_set(StepSet::Kick)
-                    .run_if(resource_exists::<crate::integrator::ActiveSet>),
-            );
+        app.insert_resource(force::RateTerms {
+            xi_borve: xi,
+            alpha_u,
+            interpolated_volume,
+        })
+        .insert_resource(force::JumpScaling { low_mach, balsara })
+        .init_resource::<gradients::PrimitiveField>()
+        .init_resource::<force::PairFluxes>()
+        .add_systems(Step, density::compute_density.in_set(StepSet::Density))
+        .add_systems(
+            Step,
+            gradients::compute_gradients.in_set(StepSet::Gradients),
+        )
+        .add_systems(Step, force::compute_forces.in_set(StepSet::Force))
+        .add_systems(
+            Step,
+            force::kick_forces
+                .in_set(StepSet::Kick)
+                .run_if(resource_exists::<crate::integrator::ActiveSet>),
+        );
     }
 }
