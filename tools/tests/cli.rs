@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::engine;
+use common::{engine, engine_ok};
 
 fn scratch() -> PathBuf {
     common::scratch("cli")
@@ -177,8 +177,7 @@ fn optional_physics_is_listed_and_its_limits_are_refused_with_one_line() {
 
 #[test]
 fn print_params_is_a_complete_param_file() {
-    let o = engine(&["--problem", "mhd_alfven", "--print-params"]);
-    assert!(o.status.success());
+    let o = engine_ok(&["--problem", "mhd_alfven", "--print-params"]);
     let text = String::from_utf8(o.stdout).unwrap();
     for key in [
         "[Mode]",
@@ -229,7 +228,7 @@ fn snapshot_times(path: &Path) -> Vec<f64> {
 fn a_run_writes_recording_energy_log_and_summary() {
     let dir = scratch().join("run");
     let set = format!("IO.OutDir={}", dir.display());
-    let o = engine(&[
+    let o = engine_ok(&[
         "--problem",
         "mhd_alfven",
         "--set",
@@ -242,7 +241,6 @@ fn a_run_writes_recording_energy_log_and_summary() {
         &set,
         "--quiet",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stderr.is_empty(), "--quiet prints nothing");
     let times = snapshot_times(&dir.join("mhd_alfven.mcap"));
     assert_eq!(times.len(), 3, "t = 0 plus OutputFileNumber snapshots");
@@ -305,8 +303,7 @@ fn small_run(problem: &str, sets: &[&str]) -> PathBuf {
     for s in sets {
         args.extend(["--set", s]);
     }
-    let o = engine(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    engine_ok(&args);
     dir.join(format!("{problem}.mcap"))
 }
 
@@ -332,16 +329,10 @@ fn plots_are_pngs_of_the_asked_size_with_content() {
     let out = scratch().join("plots");
     let (r, o) = (rec.display().to_string(), out.display().to_string());
     for t in ["0", "1"] {
-        let res = engine(&["plot", &r, "--type", t, "--size", "900x420", "--out", &o]);
-        assert!(
-            res.status.success(),
-            "{}",
-            String::from_utf8_lossy(&res.stderr)
-        );
+        engine_ok(&["plot", &r, "--type", t, "--size", "900x420", "--out", &o]);
         assert_real_png(&out.join(format!("mhd_blast_type{t}_0002.png")), (900, 420));
     }
-    let res = engine(&["plot", &r, "--frame", "all", "--type", "1", "--out", &o]);
-    assert!(res.status.success());
+    engine_ok(&["plot", &r, "--frame", "all", "--type", "1", "--out", &o]);
     for f in 0..3 {
         assert!(
             out.join(format!("mhd_blast_type1_{f:04}.png")).exists(),
@@ -349,7 +340,7 @@ fn plots_are_pngs_of_the_asked_size_with_content() {
         );
     }
     let alf = small_run("mhd_alfven", &["Mode.NParticles=8", "Time.TEnd=0.02"]);
-    let res = engine(&[
+    engine_ok(&[
         "plot",
         &alf.display().to_string(),
         "--type",
@@ -359,11 +350,6 @@ fn plots_are_pngs_of_the_asked_size_with_content() {
         "--out",
         &o,
     ]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
     assert_real_png(&out.join("mhd_alfven_type0_0002.png"), (1000, 500));
 }
 
@@ -377,12 +363,7 @@ fn the_seeds_plot_file_is_understood() {
         out.display(),
         rec.parent().unwrap().display()
     ));
-    let res = engine(&["plot", "--param", &file.display().to_string()]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
+    let res = engine_ok(&["plot", "--param", &file.display().to_string()]);
     assert!(String::from_utf8_lossy(&res.stderr).contains("writing SVG instead"));
     for f in [1, 2] {
         let svg =
@@ -415,7 +396,7 @@ fn the_seeds_plot_file_is_understood() {
 fn export_writes_the_asked_grid() {
     let rec = small_run("mhd_ot", &["Mode.NParticles=16", "Time.TEnd=0.01"]);
     let out = scratch().join("ot.npz");
-    let res = engine(&[
+    engine_ok(&[
         "export",
         &rec.display().to_string(),
         "--frame",
@@ -427,11 +408,6 @@ fn export_writes_the_asked_grid() {
         "--out",
         &out.display().to_string(),
     ]);
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
     // An .npz is a zip of .npy files: check the members and one array's header.
     let bytes = std::fs::read(&out).unwrap();
     assert_eq!(&bytes[..2], b"PK");
@@ -477,7 +453,7 @@ fn collapse_runs_report_physical_units_and_plot_the_meridional_slice() {
     assert!((ratio / rho0 - 1.0).abs() < 1e-12);
     let (rec, out) = (run.join("mhd_collapse.mcap"), dir.join("plots"));
     for t in ["0", "1"] {
-        let res = engine(&[
+        engine_ok(&[
             "plot",
             &rec.display().to_string(),
             "--type",
@@ -487,11 +463,6 @@ fn collapse_runs_report_physical_units_and_plot_the_meridional_slice() {
             "--out",
             &out.display().to_string(),
         ]);
-        assert!(
-            res.status.success(),
-            "{}",
-            String::from_utf8_lossy(&res.stderr)
-        );
         assert_real_png(
             &out.join(format!("mhd_collapse_type{t}_0001.png")),
             (800, 400),
@@ -516,8 +487,7 @@ fn growth_reads_a_run_folder_kept_without_its_recording() {
     let dir = rec.parent().unwrap().to_path_buf();
     let growth = |dir: &Path| {
         let d = dir.display().to_string();
-        let o = engine(&["growth", &d, "--window", "0.05:0.2"]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let o = engine_ok(&["growth", &d, "--window", "0.05:0.2"]);
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let with_recording = growth(&dir);

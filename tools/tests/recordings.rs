@@ -11,7 +11,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::engine;
+use common::{engine, engine_ok};
 
 fn scratch() -> PathBuf {
     common::scratch("rec")
@@ -68,8 +68,7 @@ fn sigkill_keeps_every_written_snapshot() {
     let rec = dir.join("mhd_alfven.mcap");
     let (n, complete) = frames(&rec);
     assert!(n >= 3 && !complete, "{n} frames, complete = {complete}");
-    let r = engine(&["replay", &rec.display().to_string(), "--json"]);
-    assert!(r.status.success());
+    let r = engine_ok(&["replay", &rec.display().to_string(), "--json"]);
     let doc: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(doc["complete"], false);
     assert!(doc["frames"].as_array().unwrap().len() >= 3);
@@ -114,13 +113,13 @@ fn resume_from_the_middle_is_bitwise_the_uninterrupted_run() {
     ];
     let mut args = base.to_vec();
     args.extend(["--set", &set, "--quiet", "--threads", "1"]);
-    assert!(engine(&args).status.success());
+    engine_ok(&args);
     let want = summary(&full)["final_state_hash"].clone();
     let rec = full.join("mhd_alfven.mcap").display().to_string();
     for threads in ["1", "2"] {
         let out = dir.join(format!("resumed_{threads}"));
         let set = format!("IO.OutDir={}", out.display());
-        let r = engine(&[
+        engine_ok(&[
             "--resume",
             &rec,
             "--frame",
@@ -131,7 +130,6 @@ fn resume_from_the_middle_is_bitwise_the_uninterrupted_run() {
             threads,
             "--quiet",
         ]);
-        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
         let s = summary(&out);
         assert_eq!(
             s["final_state_hash"], want,
@@ -154,7 +152,7 @@ fn resume_with_another_end_time_lands_on_its_outputs() {
     let dir = scratch();
     let full = dir.join("full");
     let set = format!("IO.OutDir={}", full.display());
-    let r = engine(&[
+    engine_ok(&[
         "--problem",
         "mhd_alfven",
         "--set",
@@ -167,10 +165,9 @@ fn resume_with_another_end_time_lands_on_its_outputs() {
         &set,
         "--quiet",
     ]);
-    assert!(r.status.success());
     let out = dir.join("resumed");
     let set = format!("IO.OutDir={}", out.display());
-    let r = engine(&[
+    engine_ok(&[
         "--resume",
         &full.join("mhd_alfven.mcap").display().to_string(),
         "--frame",
@@ -183,7 +180,6 @@ fn resume_with_another_end_time_lands_on_its_outputs() {
         &set,
         "--quiet",
     ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let rec = Recording::open(&out.join("mhd_alfven.mcap")).unwrap();
     let times: Vec<f64> = rec
         .frames(FrameChoice::All)
@@ -213,7 +209,7 @@ fn recordings_are_never_overwritten_silently() {
         &set,
         "--quiet",
     ];
-    assert!(engine(&args).status.success());
+    engine_ok(&args);
     let rec = dir.join("mhd_alfven.mcap");
     let before = std::fs::read(&rec).unwrap();
     let again = engine(&args);
@@ -225,7 +221,7 @@ fn recordings_are_never_overwritten_silently() {
     assert_eq!(std::fs::read(&rec).unwrap(), before, "nothing overwritten");
     let mut forced = args.to_vec();
     forced.push("--overwrite");
-    assert!(engine(&forced).status.success());
+    engine_ok(&forced);
 }
 
 #[test]
@@ -331,14 +327,13 @@ fn user_initial_conditions_run_and_bad_ones_are_named() {
     let params = tube_params(&dir).display().to_string();
     let good = dir.join("good.npz");
     write_tube(&good, 200, |_| {});
-    let o = engine(&[
+    engine_ok(&[
         "--ic",
         good.to_str().unwrap(),
         "--param",
         &params,
         "--quiet",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = summary(&dir.join("out"));
     assert_eq!(s["problem"], "user_ic");
     assert_eq!(s["n_particles"], 1200);
@@ -418,7 +413,7 @@ fn foxglove_point_cloud_mirrors_every_snapshot() {
     use foxglove::Decode;
     let dir = scratch();
     let set = format!("IO.OutDir={}", dir.display());
-    let out = engine(
+    engine_ok(
         &[
             "--problem",
             "mhd_alfven",
@@ -431,7 +426,6 @@ fn foxglove_point_cloud_mirrors_every_snapshot() {
         .chain(["--set", "IO.OutputFileNumber=3", "--set", &set, "--quiet"])
         .collect::<Vec<_>>(),
     );
-    assert!(out.status.success());
     let path = dir.join("mhd_alfven.mcap");
     let bytes = std::fs::read(&path).unwrap();
     let mut clouds = Vec::new();

@@ -12,6 +12,19 @@ pub fn engine(args: &[&str]) -> Output {
         .expect("engine runs")
 }
 
+/// Runs the `engine` binary with `args` and asserts that it succeeded,
+/// showing its stderr if not.
+pub fn engine_ok(args: &[&str]) -> Output {
+    let o = engine(args);
+    assert!(
+        o.status.success(),
+        "engine {args:?}: {:?}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// A fresh folder under the temp dir, unique per process and call.
 pub fn scratch(tag: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
