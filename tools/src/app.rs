@@ -94,16 +94,24 @@ impl Engine {
         problem: &str,
         sets: &[&str],
     ) -> Result<spmhd_engine::params::Params, Failure> {
-        let p = crate::commands::run::find_problem_in(&self.catalogue, problem)?;
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        Ok(self.catalogue.schema_for(p).resolve(None, &sets)?)
+        Ok(self.resolve(problem, sets)?.1)
     }
 
     /// A configured run of `problem` (not yet set up), for stepping by hand.
     pub fn simulation(&self, problem: &str, sets: &[&str]) -> Result<Simulation, Failure> {
-        let params = self.params(problem, sets)?;
-        let p = crate::commands::run::find_problem_in(&self.catalogue, problem)?;
+        let (p, params) = self.resolve(problem, sets)?;
         Ok(self.catalogue.simulation(p, params))
+    }
+
+    /// The problem named `problem` and its effective parameters.
+    fn resolve(
+        &self,
+        problem: &str,
+        sets: &[&str],
+    ) -> Result<(&'static dyn Problem, spmhd_engine::params::Params), Failure> {
+        let p = crate::commands::run::find_problem_in(&self.catalogue, problem)?;
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Ok((p, self.catalogue.schema_for(p).resolve(None, &sets)?))
     }
 
     /// Runs `problem` to `Time.TEnd` in memory (no files, no progress bar).
