@@ -30,7 +30,9 @@ pub mod gspmhd;
 pub mod integrator;
 pub mod resistivity;
 
-use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float};
+use spmhd_engine::params::{
+    Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
+};
 use spmhd_engine::prelude::*;
 
 /// The keys these plugins read (in `[Hydro]`, `[Gravity]`, and `Time.IndividualTimeSteps`).
@@ -92,6 +94,18 @@ pub fn declare_params(schema: &mut ParamSchema) {
                 "alpha_u of the artificial thermal conductivity (Price 2008): smooths the internal energy where the pressure jumps at a contact, removing the spurious surface tension that holds back KH roll-up; 0 = off.",
             )
             .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "SlopeLimiter",
+                Int(1),
+                "Limiter of the MUSCL reconstruction to the pair midpoint, in r = (grad q_i . x_ij)/(q_j - q_i): 1 = the seed's (linear value if it stays between the two particles' values, else first order), 2 = van Leer phi = 2r/(1+r) (continuous in r: steep gradients keep most of their increment).",
+            )
+            .check(Check::IntOneOf(
+                gspmhd::reconstruction::SlopeLimiter::NUMBERS,
+                "1 (the seed's), 2 (van Leer)",
+            )),
         )
         .declare(ParamSpec::new(
             "Hydro",

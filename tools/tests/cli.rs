@@ -126,6 +126,10 @@ fn bad_files_problems_and_overrides_are_refused_with_one_line() {
             vec!["--problem", "mhd_alfven", "--threads", "0"],
             "--threads 0",
         ),
+        (
+            vec!["--problem", "mhd_kh", "--set", "Hydro.SlopeLimiter=3"],
+            "is not allowed: use one of 1 (the seed's), 2 (van Leer)",
+        ),
     ] {
         assert_bad_input(&args, needle);
     }

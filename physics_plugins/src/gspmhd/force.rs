@@ -36,7 +36,7 @@
 
 use super::gradients::PrimitiveField;
 use super::pair::{BalsaraFloors, JumpScale, PairFlux, fast_speeds, pair_flux};
-use super::reconstruction::reconstruct;
+use super::reconstruction::{SlopeLimiter, reconstruct};
 use super::shear_switch::balsara_factors;
 use crate::eos::{Gamma, Gammas};
 use crate::integrator::{ActiveSet, StateDelta};
@@ -44,12 +44,15 @@ use rayon::prelude::*;
 use spmhd_engine::neighbours::{PairList, image_dx};
 use spmhd_engine::prelude::*;
 
-/// Which scalings of the pairs' velocity jumps are on:
-/// `Hydro.LowMachCorrection` (normal jump, by the pair's Mach number, [`pair_flux`])
-/// and `Hydro.BalsaraSwitch` (normal and transverse jumps, by the larger Balsara
-/// factor of the two, [`shear_switch`](super::shear_switch)).
+/// How each pair's Riemann problem is posed: the limiter of the
+/// reconstruction to the midpoint (`Hydro.SlopeLimiter`), and which scalings
+/// of the velocity jumps are on: `Hydro.LowMachCorrection` (normal jump, by
+/// the pair's Mach number, [`pair_flux`]) and `Hydro.BalsaraSwitch` (normal
+/// and transverse jumps, by the larger Balsara factor of the two,
+/// [`shear_switch`](super::shear_switch)).
 #[derive(Resource, Clone, Copy, Debug)]
-pub struct JumpScaling {
+pub struct PairScheme {
+    pub limiter: SlopeLimiter,
     pub low_mach: bool,
     /// With the switch on: the lower bounds of its factor on each jump.
     pub balsara: Option<BalsaraFloors>,
@@ -149,7 +152,7 @@ pub fn compute_forces(
     field: Res<PrimitiveField>,
     gamma: Gamma,
     terms: Res<RateTerms>,
-    scaling: Res<JumpScaling>,
+    scheme: Res<PairScheme>,
     active: Option<Res<ActiveSet>>,
     mut fluxes: ResMut<PairFluxes>,
     mut work: ResMut<WorkCounters>,
@@ -158,13 +161,13 @@ pub fn compute_forces(
     let active = active.as_deref();
     let terms = *terms;
     let cf = fast_speeds(&arr, g);
-    let shear = scaling.balsara.map(|_| balsara_factors(&arr, &field));
+    let shear = scheme.balsara.map(|_| balsara_factors(&arr, &field));
     solve_pairs(
         &arr,
         &field,
         g,
-        scaling.low_mach,
-        shear.as_deref().zip(scaling.balsara),
+        *scheme,
+        shear.as_deref(),
         active,
         &mut fluxes,
     );
@@ -220,18 +223,24 @@ pub fn kick_forces(
 /// Solves the Riemann problem of every pair (with individual steps: of every
 /// pair with an active particle) once, from its owner, with the
 /// states reconstructed to the midpoint; orientation e = owner → partner.
-/// `shear`: the particles' Balsara factors and the floors, if the switch is on.
+/// `shear`: the particles' Balsara factors, if the switch is on.
 fn solve_pairs(
     a: &ParticleArrays,
     field: &PrimitiveField,
     gamma: Gammas,
-    low_mach: bool,
-    shear: Option<(&[f64], BalsaraFloors)>,
+    scheme: PairScheme,
+    shear: Option<&[f64]>,
     active: Option<&ActiveSet>,
     out: &mut PairFluxes,
 ) {
     let n = a.len();
     let pairs = &a.pairs;
+    let PairScheme {
+        limiter,
+        low_mach,
+        balsara,
+    } = scheme;
+    let shear = shear.zip(balsara);
     // The flux buffer is reused between steps (it holds ~10⁷ pairs in 3-D);
     // each chunk of particles writes the slice of the pairs it owns.
     out.flux.resize(pairs.pair_count(), PairFlux::ZERO);
@@ -263,8 +272,8 @@ fn solve_pairs(
                 let e = dx * -pairs.inv_r[k];
                 let half = dx * -0.5;
                 let (qj, gj) = (&field.state[j], &field.grad[j]);
-                let mid_i = reconstruct(qi, gi, qj, half);
-                let mid_j = reconstruct(qj, gj, qi, -half);
+                let mid_i = reconstruct(qi, gi, qj, half, limiter);
+                let mid_j = reconstruct(qj, gj, qi, -half, limiter);
                 let scale = match shear {
                     Some((f, floors)) => JumpScale::switched(low_mach, f[i].max(f[j]), floors),
                     None => JumpScale {

@@ -26,6 +26,9 @@ impl Plugin for GodunovSpmhdPlugin {
                 normal: params.f64("Hydro", "BalsaraFloor"),
                 transverse: params.f64("Hydro", "BalsaraFloorTransverse"),
             });
+        let limiter = params.i64("Hydro", "SlopeLimiter");
+        let limiter = reconstruction::SlopeLimiter::from_number(limiter)
+            .expect("Hydro.SlopeLimiter is checked against SlopeLimiter::NUMBERS");
         let alpha_u = params.f64("Hydro", "ThermalConductivity");
         let interpolated_volume = params.bool("Hydro", "InterpolatedVolume");
         app.insert_resource(force::RateTerms {
@@ -33,7 +36,11 @@ impl Plugin for GodunovSpmhdPlugin {
             alpha_u,
             interpolated_volume,
         })
-        .insert_resource(force::JumpScaling { low_mach, balsara })
+        .insert_resource(force::PairScheme {
+            limiter,
+            low_mach,
+            balsara,
+        })
         .init_resource::<gradients::PrimitiveField>()
         .init_resource::<force::PairFluxes>()
         .add_systems(Step, density::compute_density.in_set(StepSet::Density))

@@ -1,7 +1,6 @@
 //! MUSCL reconstruction of the primitive state from a particle to the pair
-//! midpoint (x_i + x_j)/2, with the seed's monotonicity rule: a reconstructed
-//! value that leaves the interval spanned by the two particles falls back to the
-//! particle's own value (first order there).
+//! midpoint (x_i + x_j)/2, limited per component so that the value stays in the
+//! interval spanned by the two particles ([`SlopeLimiter`]).
 
 use glam::DVec3;
 
@@ -23,23 +22,66 @@ pub struct PrimitiveGradient {
     pub b: [DVec3; 3],
 }
 
-#[inline(always)]
-fn limited(qi: f64, qj: f64, dq: f64) -> f64 {
-    let q = qi + dq;
-    if q >= qi.min(qj) && q <= qi.max(qj) {
-        q
-    } else {
-        qi
-    }
+/// How the gradient's increment dq = ∇q_i·(x_j − x_i)/2 to the midpoint is
+/// limited (`Hydro.SlopeLimiter`), in terms of the slope ratio
+/// r = 2 dq/(q_j − q_i) and q_mid = q_i + φ(r)(q_j − q_i)/2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlopeLimiter {
+    /// The seed's rule (DESIGN §2): φ = r for 0 ≤ r ≤ 2, else 0 (first order
+    /// wherever the linear value leaves the interval).
+    Seed,
+    /// van Leer (1974) on the pair: φ = 2r/(1 + r) for r > 0, else 0. The same
+    /// as the seed's rule for a linear field (r = 1) and within the interval
+    /// (φ < 2), but continuous in r: a steep or slightly overshooting
+    /// gradient (r > 2) keeps most of its increment instead of falling back
+    /// to first order.
+    VanLeer,
 }
 
-#[inline(always)]
-fn limited_vec(qi: DVec3, qj: DVec3, g: &[DVec3; 3], half: DVec3) -> DVec3 {
-    DVec3::new(
-        limited(qi.x, qj.x, g[0].dot(half)),
-        limited(qi.y, qj.y, g[1].dot(half)),
-        limited(qi.z, qj.z, g[2].dot(half)),
-    )
+impl SlopeLimiter {
+    /// The `Hydro.SlopeLimiter` numbers.
+    pub const NUMBERS: &'static [i64] = &[1, 2];
+
+    pub fn from_number(n: i64) -> Option<SlopeLimiter> {
+        match n {
+            1 => Some(SlopeLimiter::Seed),
+            2 => Some(SlopeLimiter::VanLeer),
+            _ => None,
+        }
+    }
+
+    #[inline(always)]
+    fn limited(self, qi: f64, qj: f64, dq: f64) -> f64 {
+        match self {
+            SlopeLimiter::Seed => {
+                let q = qi + dq;
+                if q >= qi.min(qj) && q <= qi.max(qj) {
+                    q
+                } else {
+                    qi
+                }
+            }
+            SlopeLimiter::VanLeer => {
+                let d = qj - qi;
+                // r > 0 ⇔ dq d > 0 (d = 0 leaves q_i)
+                if dq * d > 0.0 {
+                    let r = 2.0 * dq / d;
+                    qi + (r / (1.0 + r)) * d
+                } else {
+                    qi
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn limited_vec(self, qi: DVec3, qj: DVec3, g: &[DVec3; 3], half: DVec3) -> DVec3 {
+        DVec3::new(
+            self.limited(qi.x, qj.x, g[0].dot(half)),
+            self.limited(qi.y, qj.y, g[1].dot(half)),
+            self.limited(qi.z, qj.z, g[2].dot(half)),
+        )
+    }
 }
 
 /// State of particle i at the midpoint, `half` = (x_j − x_i)/2 (image of j).
@@ -49,12 +91,13 @@ pub fn reconstruct(
     gi: &PrimitiveGradient,
     qj: &Primitive,
     half: DVec3,
+    limiter: SlopeLimiter,
 ) -> Primitive {
     Primitive {
-        rho: limited(qi.rho, qj.rho, gi.rho.dot(half)),
-        p: limited(qi.p, qj.p, gi.p.dot(half)),
-        v: limited_vec(qi.v, qj.v, &gi.v, half),
-        b: limited_vec(qi.b, qj.b, &gi.b, half),
+        rho: limiter.limited(qi.rho, qj.rho, gi.rho.dot(half)),
+        p: limiter.limited(qi.p, qj.p, gi.p.dot(half)),
+        v: limiter.limited_vec(qi.v, qj.v, &gi.v, half),
+        b: limiter.limited_vec(qi.b, qj.b, &gi.b, half),
     }
 }
 
@@ -62,10 +105,11 @@ pub fn reconstruct(
 mod tests {
     use super::*;
 
-    #[test]
-    fn linear_field_is_reconstructed_exactly_and_extrema_fall_back() {
+    use SlopeLimiter::{Seed, VanLeer};
+
+    fn rho_mid(limiter: SlopeLimiter, grad: f64, rho_j: f64) -> f64 {
         let g = PrimitiveGradient {
-            rho: DVec3::new(2.0, 0.0, 0.0),
+            rho: DVec3::new(grad, 0.0, 0.0),
             ..Default::default()
         };
         let qi = Primitive {
@@ -73,15 +117,32 @@ mod tests {
             p: 1.0,
             ..Default::default()
         };
-        let qj = Primitive {
-            rho: 1.2,
-            p: 1.0,
-            ..Default::default()
-        };
-        let half = DVec3::new(0.05, 0.0, 0.0);
-        assert!((reconstruct(&qi, &g, &qj, half).rho - 1.1).abs() < 1e-15);
-        // Gradient pointing the other way from the neighbour: first order.
-        let qj = Primitive { rho: 0.9, ..qj };
-        assert_eq!(reconstruct(&qi, &g, &qj, half).rho, 1.0);
+        let qj = Primitive { rho: rho_j, ..qi };
+        reconstruct(&qi, &g, &qj, DVec3::new(0.05, 0.0, 0.0), limiter).rho
+    }
+
+    #[test]
+    fn linear_field_is_reconstructed_exactly_and_extrema_fall_back() {
+        for limiter in [Seed, VanLeer] {
+            // q_j − q_i = 0.2 over 2·0.05 along a gradient of 2: r = 1.
+            assert!((rho_mid(limiter, 2.0, 1.2) - 1.1).abs() < 1e-15);
+            // Gradient pointing the other way from the neighbour: first order.
+            assert_eq!(rho_mid(limiter, 2.0, 0.9), 1.0);
+            assert_eq!(rho_mid(limiter, 2.0, 1.0), 1.0);
+        }
+    }
+
+    #[test]
+    fn van_leer_keeps_a_steep_gradient_inside_the_interval() {
+        // r = 3: the linear value 1.15 overshoots q_j = 1.1.
+        assert_eq!(rho_mid(Seed, 3.0, 1.1), 1.0);
+        assert!((rho_mid(VanLeer, 3.0, 1.1) - (1.0 + 0.75 * 0.1)).abs() < 1e-15);
+        for k in 1..200 {
+            let grad = 0.1 * k as f64;
+            for rho_j in [1.05, 1.2, 1.7] {
+                let q = rho_mid(VanLeer, grad, rho_j);
+                assert!(q > 1.0 && q < rho_j, "grad {grad}, rho_j {rho_j}: {q}");
+            }
+        }
     }
 }
