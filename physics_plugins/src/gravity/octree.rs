@@ -237,10 +237,10 @@ impl Octree {
                     if r == 0.0 {
                         continue;
                     }
-                    let (hj, m) = (self.h[t], self.mass[t]);
-                    let g = 0.5 * (soft.force(r, h) + soft.force(r, hj));
-                    f.acc -= (m * g / r) * dx;
-                    f.potential += 0.5 * m * (soft.potential(r, h) + soft.potential(r, hj));
+                    let m = self.mass[t];
+                    let (g_over_r, phi) = soft.pair(r, h, self.h[t]);
+                    f.acc -= (m * g_over_r) * dx;
+                    f.potential += m * phi;
                 }
                 k = n.skip as usize;
             } else {

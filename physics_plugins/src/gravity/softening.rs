@@ -122,6 +122,23 @@ impl Softening {
         }
     }
 
+    /// The pair of particles with smoothing lengths h_i and h_j, softened
+    /// symmetrically: (½[g(r, h_i) + g(r, h_j)]/r, ½[φ(r, h_i) + φ(r, h_j)])
+    /// per unit G m. Most pairs a tree walk sums directly lie beyond both
+    /// supports, where this is (1/r³, −1/r) with one division.
+    #[inline(always)]
+    pub fn pair(&self, r: f64, h_i: f64, h_j: f64) -> (f64, f64) {
+        let inv_r = 1.0 / r;
+        if r >= self.radius * h_i.max(h_j) {
+            (inv_r * inv_r * inv_r, -inv_r)
+        } else {
+            (
+                0.5 * (self.force(r, h_i) + self.force(r, h_j)) * inv_r,
+                0.5 * (self.potential(r, h_i) + self.potential(r, h_j)),
+            )
+        }
+    }
+
     /// φ per unit G m (negative), at separation r for smoothing length h.
     #[inline(always)]
     pub fn potential(&self, r: f64, h: f64) -> f64 {
@@ -173,6 +190,23 @@ mod tests {
                 + 1.0 / (15.0 * q)
         } else {
             -1.0 / q
+        }
+    }
+
+    #[test]
+    fn the_pair_is_the_mean_of_both_softenings() {
+        let s = Softening::of_kernel::<CubicSpline>();
+        for &(r, hi, hj) in &[
+            (0.3, 1.0, 0.2),
+            (1.5, 0.5, 1.0),
+            (2.5, 1.0, 1.2),
+            (3.0, 1.0, 1.4),
+        ] {
+            let (g_over_r, phi) = s.pair(r, hi, hj);
+            let g = 0.5 * (s.force(r, hi) + s.force(r, hj));
+            let p = 0.5 * (s.potential(r, hi) + s.potential(r, hj));
+            assert!((g_over_r * r - g).abs() <= 1e-14 * g, "force at r {r}");
+            assert!((phi - p).abs() <= 1e-14 * p.abs(), "potential at r {r}");
         }
     }
 
