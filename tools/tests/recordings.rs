@@ -472,3 +472,74 @@ fn foxglove_point_cloud_mirrors_every_snapshot() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A recording holds no gravitational potential: the resumed run must evaluate
+/// it, or its first `Energy.dat` row would lack E_grav (and E_tot with it).
+#[test]
+fn a_resumed_self_gravity_run_starts_with_the_recorded_energies() {
+    let dir = scratch();
+    let glass = dir.join("glass.npz").display().to_string();
+    engine_ok(&["glass", "--n", "2000", "--out", &glass, "--threads", "1"]);
+    let full = dir.join("collapse_full");
+    let (ic, out) = (
+        format!("Mode.ICFFile={glass}"),
+        format!("IO.OutDir={}", full.display()),
+    );
+    engine_ok(&[
+        "--problem",
+        "mhd_collapse",
+        "--set",
+        &ic,
+        "--set",
+        "Time.TEnd=0.1",
+        "--set",
+        "IO.OutputFileNumber=2",
+        "--set",
+        &out,
+        "--quiet",
+        "--threads",
+        "1",
+    ]);
+    let resumed = dir.join("collapse_resumed");
+    let rec = full.join("mhd_collapse.mcap").display().to_string();
+    let out = format!("IO.OutDir={}", resumed.display());
+    engine_ok(&[
+        "--resume",
+        &rec,
+        "--frame",
+        "1",
+        "--set",
+        &out,
+        "--quiet",
+        "--threads",
+        "1",
+    ]);
+    // Rows of (t, E_tot, E_grav): columns 1, 5 and 11 of the collapse's Energy.dat.
+    let rows = |d: &Path| -> Vec<[f64; 3]> {
+        std::fs::read_to_string(d.join("Energy.dat"))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| {
+                let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                [v[0], v[4], v[10]]
+            })
+            .collect()
+    };
+    let first = rows(&resumed)[0];
+    let same_t = rows(&full).into_iter().find(|r| r[0] == first[0]).unwrap();
+    assert!(
+        first[2] < 0.0,
+        "E_grav {} in the resumed run's first row",
+        first[2]
+    );
+    for k in 1..3 {
+        assert!(
+            (first[k] - same_t[k]).abs() <= 1e-12 * same_t[k].abs(),
+            "column {k}: resumed {} against {} at t = {}",
+            first[k],
+            same_t[k],
+            first[0]
+        );
+    }
+}

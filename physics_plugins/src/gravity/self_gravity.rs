@@ -68,6 +68,13 @@ impl Plugin for SelfGravityPlugin {
             Setup,
             (attach::<GravitationalPotential>, require_isolated_3d).in_set(SetupSet::Prepare),
         )
+        .add_systems(
+            Setup,
+            potential_on_resume
+                .in_set(SetupSet::Prepare)
+                .after(attach::<GravitationalPotential>)
+                .run_if(resource_exists::<RestoreFrom>),
+        )
         .add_systems(Step, accelerate.in_set(StepSet::Sources))
         .add_systems(
             Step,
@@ -100,6 +107,38 @@ fn require_isolated_3d(
             "self-gravity needs an isolated 3-D box (no periodic axis); this problem's box is {}-D with periodic axes {:?}",
             domain.dim, domain.periodic
         )));
+    }
+}
+
+/// A recording does not hold φ: a resumed run evaluates it at the restored
+/// positions, so that its first `Energy.dat` row has E_grav (all particles
+/// are in step at a snapshot, so this is the φ the uninterrupted run had).
+fn potential_on_resume(
+    gravity: Res<SelfGravity>,
+    mut q: Query<
+        (
+            &ParticleId,
+            &Position,
+            &Mass,
+            &SmoothingLength,
+            &mut GravitationalPotential,
+        ),
+        Without<Frozen>,
+    >,
+) {
+    let mut rows: Vec<_> = q.iter_mut().collect();
+    rows.sort_by_key(|r| r.0.0);
+    let pos: Vec<DVec3> = rows.iter().map(|r| r.1.0).collect();
+    let mass: Vec<f64> = rows.iter().map(|r| r.2.0).collect();
+    let h: Vec<f64> = rows.iter().map(|r| r.3.0).collect();
+    let soft = &gravity.softening;
+    let tree = Octree::build(&pos, &mass, &h, soft, gravity.opening_angle);
+    let phi: Vec<f64> = (0..pos.len())
+        .into_par_iter()
+        .map(|t| tree.field_at(pos[t], h[t], Some(t as u32), soft).potential)
+        .collect();
+    for (r, p) in rows.iter_mut().zip(phi) {
+        r.4.0 = p;
     }
 }
 
