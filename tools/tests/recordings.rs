@@ -5,6 +5,7 @@
 
 use ndarray::{Array1, Array2};
 use ndarray_npy::NpzWriter;
+use spmhd_tools::commands::growth::EnergyTable;
 use spmhd_tools::recording::{FrameChoice, Recording};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -514,17 +515,12 @@ fn a_resumed_self_gravity_run_starts_with_the_recorded_energies() {
         "--threads",
         "1",
     ]);
-    // Rows of (t, E_tot, E_grav): columns 1, 5 and 11 of the collapse's Energy.dat.
+    // (t, E_tot, E_grav) of every row, by the columns' names.
     let rows = |d: &Path| -> Vec<[f64; 3]> {
-        std::fs::read_to_string(d.join("Energy.dat"))
-            .unwrap()
-            .lines()
-            .filter(|l| !l.starts_with('#'))
-            .map(|l| {
-                let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-                [v[0], v[4], v[10]]
-            })
-            .collect()
+        let table = EnergyTable::read(&d.join("Energy.dat")).unwrap();
+        let col = |name: &str| table.column(name).unwrap();
+        let (t, e_tot, e_grav) = (col("t"), col("E_tot"), col("E_grav"));
+        (0..t.len()).map(|k| [t[k], e_tot[k], e_grav[k]]).collect()
     };
     let first = rows(&resumed)[0];
     let same_t = rows(&full).into_iter().find(|r| r[0] == first[0]).unwrap();
@@ -542,4 +538,5 @@ fn a_resumed_self_gravity_run_starts_with_the_recorded_energies() {
             first[0]
         );
     }
+    std::fs::remove_dir_all(&dir).ok();
 }
