@@ -125,14 +125,7 @@ pub fn draw(path: &Path, title: &str, error_name: &str, series: &[Series]) -> Re
             }))
             .map_err(|e| err(&e))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((style::FONT, 14))
-        .draw()
-        .map_err(|e| err(&e))?;
+    style::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(|e| err(&e))
 }
 

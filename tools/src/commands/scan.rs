@@ -299,14 +299,7 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
                 .map_err(|e| err(&e))?;
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((style::FONT, 14))
-        .draw()
-        .map_err(|e| err(&e))?;
+    style::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present().map_err(|e| err(&e))
 }
 

@@ -17,6 +17,21 @@ pub fn init_fonts() {
     });
 }
 
+/// The series legend of a line chart: white box, black border, `FONT` at 14 px.
+pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 14))
+        .draw()
+        .map_err(|e| format!("drawing failed: {e:?}"))
+}
+
 /// Viridis colour of `v` on the scale [lo, hi] (clamped; NaN is grey).
 pub fn colour(v: f64, lo: f64, hi: f64) -> RGBColor {
     if !v.is_finite() {
