@@ -21,7 +21,7 @@
 //! (with the pair weights of the engine's number-density ρ_i = m_i Σ_j W_ij(h_i)),
 //! without which the total energy drifts as the core's h shrinks.
 
-use super::octree::Octree;
+use super::octree::{Field, Octree};
 use super::softening::Softening;
 use crate::integrator::leapfrog::attach;
 use crate::integrator::{ActiveSet, StateDelta};
@@ -131,15 +131,33 @@ fn potential_on_resume(
     let pos: Vec<DVec3> = rows.iter().map(|r| r.1.0).collect();
     let mass: Vec<f64> = rows.iter().map(|r| r.2.0).collect();
     let h: Vec<f64> = rows.iter().map(|r| r.3.0).collect();
-    let soft = &gravity.softening;
-    let tree = Octree::build(&pos, &mass, &h, soft, gravity.opening_angle);
-    let phi: Vec<f64> = (0..pos.len())
-        .into_par_iter()
-        .map(|t| tree.field_at(pos[t], h[t], Some(t as u32), soft).potential)
-        .collect();
-    for (r, p) in rows.iter_mut().zip(phi) {
-        r.4.0 = p;
+    let fields = tree_fields(&gravity, &pos, &mass, &h, |_| true);
+    for (r, f) in rows.iter_mut().zip(fields) {
+        r.4.0 = f.potential;
     }
+}
+
+/// The field at each source particle `t` for which `wanted(t)` holds (zero
+/// elsewhere), from one tree of all of them, each skipping itself.
+fn tree_fields(
+    gravity: &SelfGravity,
+    pos: &[DVec3],
+    mass: &[f64],
+    h: &[f64],
+    wanted: impl Fn(usize) -> bool + Sync,
+) -> Vec<Field> {
+    let soft = &gravity.softening;
+    let tree = Octree::build(pos, mass, h, soft, gravity.opening_angle);
+    (0..pos.len())
+        .into_par_iter()
+        .map(|t| {
+            if wanted(t) {
+                tree.field_at(pos[t], h[t], Some(t as u32), soft)
+            } else {
+                Field::default()
+            }
+        })
+        .collect()
 }
 
 /// Builds the tree and adds the gravity of every rated fluid particle to its rates.
@@ -152,26 +170,10 @@ fn accelerate(
     let sources: Vec<usize> = (0..a.len()).filter(|&i| !a.frozen[i]).collect();
     let pick = |v: &Vec<f64>| sources.iter().map(|&i| v[i]).collect::<Vec<_>>();
     let pos: Vec<DVec3> = sources.iter().map(|&i| a.pos[i]).collect();
-    let tree = Octree::build(
-        &pos,
-        &pick(&a.mass),
-        &pick(&a.h),
-        &gravity.softening,
-        gravity.opening_angle,
-    );
-    let soft = &gravity.softening;
-    let results: Vec<_> = sources
-        .par_iter()
-        .enumerate()
-        .map(|(t, &i)| {
-            if a.rated[i] {
-                tree.field_at(a.pos[i], a.h[i], Some(t as u32), soft)
-            } else {
-                Default::default()
-            }
-        })
-        .collect();
-    let zeta = zeta(a, soft);
+    let results = tree_fields(&gravity, &pos, &pick(&a.mass), &pick(&a.h), |t| {
+        a.rated[sources[t]]
+    });
+    let zeta = zeta(a, &gravity.softening);
     field.acc.clear();
     field.acc.resize(a.len(), DVec3::ZERO);
     field.potential.clear();
