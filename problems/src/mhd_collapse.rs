@@ -45,6 +45,13 @@ pub struct MhdCollapse;
 /// Side of the box at the default α = 0.3 (seed): 3.54 R0.
 const BOX: f64 = 5.0;
 const ALPHA_DEFAULT: f64 = 0.3;
+/// β = 0.01, the rotation of the seed's listed Ω0 = 2.2e-13 s⁻¹ (seed eq. 2.14
+/// gives β = 0.011 for it at α = 0.3, M0 = 1 M☉); the seed's "β = 0.4" beside it
+/// cannot collapse: in a rigidly rotating uniform sphere the centrifugal
+/// acceleration Ω²ϖ over the gravity GMϖ/R³ in the mid-plane is
+/// Ω²R³/(GM) = 3β, above 1 at β = 0.4, and an element that keeps its angular
+/// momentum stops at 3β times its starting radius.
+const BETA_DEFAULT: f64 = 0.01;
 /// Glass relaxation: stop below this rms density fluctuation (the floor of
 /// the method is ≈ 0.65%, reached in ≈ 250 steps).
 const GLASS_TOLERANCE: f64 = 0.0075;
@@ -115,7 +122,8 @@ impl Problem for MhdCollapse {
                 .check(Check::FloatAbove(0.0)),
         )
         .declare(
-            ParamSpec::new("Problem", "Erot2Egrv", Float(0.4), "beta = E_rot/|E_grav| (sets Omega0).")
+            // 0.01, not the 0.4 of the seed's list: see `BETA_DEFAULT`.
+            ParamSpec::new("Problem", "Erot2Egrv", Float(BETA_DEFAULT), "beta = E_rot/|E_grav| (sets Omega0); below 1/3 for the mid-plane to be bound.")
                 .check(Check::FloatAtLeast(0.0)),
         )
         .declare(
