@@ -75,6 +75,8 @@ pub enum Command {
     Growth(commands::growth::GrowthArgs),
     /// Run a list of field strengths B0 and tabulate and plot their growth.
     Scan(commands::scan::ScanArgs),
+    /// Plot columns of a run's Energy.dat against time (or another column).
+    History(commands::history::HistoryArgs),
     /// List the frames and diagnostics of a recording.
     Replay(commands::replay::ReplayArgs),
     /// Make a glass sphere of equal-mass particles (mhd_collapse's Mode.ICFFile).
@@ -97,6 +99,7 @@ pub fn main() -> ExitCode {
         Some(Command::Plot(a)) => crate::plot::run(&a),
         Some(Command::Growth(a)) => commands::growth::run(&a),
         Some(Command::Scan(a)) => commands::scan::run(&a),
+        Some(Command::History(a)) => commands::history::run(&a),
         Some(Command::Replay(a)) => commands::replay::run(&a),
         Some(Command::Glass(a)) => commands::glass::run(&a),
         None => commands::run::run(&cli.run),

@@ -4,6 +4,7 @@ pub mod cost_error;
 pub mod export;
 pub mod glass;
 pub mod growth;
+pub mod history;
 pub mod replay;
 pub mod run;
 pub mod scan;
