@@ -21,8 +21,10 @@ pub struct RunState {
     /// Total energy and momentum at t = 0 (for the summary's errors).
     pub e_tot0: f64,
     pub momentum0: [f64; 3],
-    /// The first and the smallest time step the physics asked for.
+    /// The first and the smallest time step the physics asked for (∞ before
+    /// the first step, which JSON writes as null).
     pub dt_first: f64,
+    #[serde(deserialize_with = "infinite_if_null")]
     pub dt_min: f64,
     /// The time step the physics asks for next.
     pub dt_next: f64,
@@ -35,6 +37,10 @@ pub struct RunState {
     /// Scalar state of plugins ([`RestartValues`]).
     #[serde(default)]
     pub values: BTreeMap<String, f64>,
+}
+
+fn infinite_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// Scalars plugins keep across a restart (e.g. the energy removed by cleaning),
@@ -145,5 +151,23 @@ pub fn restore_particles(
         } else {
             commands.spawn(bundle);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_state_before_the_first_step_survives_json() {
+        // dt_min is ∞ until a step is taken; JSON has no ∞ and writes null.
+        let state = RunState {
+            dt_first: 1e-3,
+            dt_min: f64::INFINITY,
+            next_out: 1,
+            ..Default::default()
+        };
+        let back: RunState = serde_json::from_value(serde_json::to_value(&state).unwrap()).unwrap();
+        assert_eq!(back, state);
     }
 }

@@ -13,18 +13,21 @@
 //! Diagnostics per step (`Energy.dat`, recording): `rho_max` (central density),
 //! `t_over_tff`, `L_z` (angular momentum about the centre), and the outflow:
 //! gas within R0/2 of the centre moving away from the mid-plane faster than
-//! the sound speed, v_z sign(z − z_c) > c_s — its mass `outflow_mass` and
-//! largest speed `outflow_vmax` (|v|). (The radius excludes the cloud's
-//! surface: the sphere sits in vacuum, and its outermost particles stream
-//! off supersonically from the start, as an isothermal gas expanding into
-//! vacuum does.) The summary adds `rho_max_over_rho0`, `outflow_mass`,
-//! `outflow_vmax` and `t_over_tff` at the end.
+//! the sound speed, v_z sign(z − z_c) > c_s — its mass `outflow_mass`,
+//! largest speed `outflow_vmax` (|v|), momentum `outflow_momentum`
+//! (Σ m v_z sign(z − z_c)), head `outflow_zmax` (largest |z − z_c|), and
+//! what drives it: the mass-weighted `outflow_bphi_over_bp` (|B_φ|/|B_p|)
+//! and `outflow_field_angle` (of B_p from the axis, degrees). (The radius
+//! excludes the cloud's surface: the sphere sits in vacuum, and its outermost
+//! particles stream off supersonically from the start, as an isothermal gas
+//! expanding into vacuum does.) The summary adds these at the end and
+//! `rho_max_over_rho0`.
 //!
 //! The same in physical units ([`PhysicalUnits`], from `Problem.CloudMass`
 //! in M☉ and `Problem.SoundSpeed` in km/s): columns `t_yr`, `rho_max_cgs`
-//! (g cm⁻³), `outflow_mass_msun`, `outflow_vmax_kms`, and in the summary
-//! `t_yr`, `rho_max_cgs`, `outflow_mass_msun`, `outflow_vmax_kms` and the
-//! `units` themselves (also in `/run/info` as `physical_units`, for plots).
+//! (g cm⁻³), `outflow_mass_msun`, `outflow_vmax_kms`,
+//! `outflow_momentum_msun_kms`, `outflow_zmax_au`, also in the summary with
+//! the `units` themselves (also in `/run/info` as `physical_units`, for plots).
 
 use crate::Problem;
 use crate::collapse_units::PhysicalUnits;
@@ -292,67 +295,137 @@ struct CollapseState {
     l_z: f64,
     outflow_mass: f64,
     outflow_vmax: f64,
+    /// Σ m v_z sign(z − z_c) of the outflow.
+    outflow_momentum: f64,
+    /// Largest |z − z_c| of the outflow: its head, which climbs in a driven
+    /// outflow and stays put in a bounce.
+    outflow_zmax: f64,
+    /// Mass-weighted ⟨|B_φ|/|B_p|⟩ of the outflow: ≫ 1 where the wound-up
+    /// toroidal field's pressure drives it, ≲ 1 where the gas is flung along
+    /// rigid poloidal lines (seed §2.2.6: magnetic-pressure vs
+    /// magneto-centrifugal wind).
+    outflow_bphi_over_bp: f64,
+    /// Mass-weighted ⟨angle of B_p from the rotation axis⟩ of the outflow in
+    /// degrees: cold gas is flung out along lines inclined by more than 30°
+    /// (Blandford & Payne 1982).
+    outflow_field_angle: f64,
+}
+
+/// Cylindrical radial and toroidal components (B_ϖ, B_φ) of `b` about the z
+/// axis through the centre, at offset `d` from it.
+fn cylindrical(d: DVec3, b: DVec3) -> (f64, f64) {
+    let varpi = d.x.hypot(d.y);
+    if varpi > 0.0 {
+        (
+            (b.x * d.x + b.y * d.y) / varpi,
+            (b.y * d.x - b.x * d.y) / varpi,
+        )
+    } else {
+        (b.x.hypot(b.y), 0.0)
+    }
 }
 
 fn collapse_state(
-    q: &Query<(&Mass, &Position, &Velocity, &Density), Without<Frozen>>,
+    q: &Query<(&Mass, &Position, &Velocity, &Density, &MagneticField), Without<Frozen>>,
     c: &Cloud,
 ) -> CollapseState {
     let mut s = CollapseState::default();
-    for (m, x, v, rho) in q {
+    let (mut bphi_bp, mut angle) = (0.0, 0.0);
+    for (m, x, v, rho, b) in q {
         let d = x.0 - c.centre;
         s.rho_max = s.rho_max.max(rho.0);
         s.l_z += m.0 * (d.x * v.0.y - d.y * v.0.x);
         // Away from the mid-plane faster than c_s = 1, inside R0/2.
-        if v.0.z * d.z.signum() > 1.0 && d.length() < 0.5 * c.radius {
+        let v_away = v.0.z * d.z.signum();
+        if v_away > 1.0 && d.length() < 0.5 * c.radius {
             s.outflow_mass += m.0;
             s.outflow_vmax = s.outflow_vmax.max(v.0.length());
+            s.outflow_momentum += m.0 * v_away;
+            s.outflow_zmax = s.outflow_zmax.max(d.z.abs());
+            let (b_r, b_phi) = cylindrical(d, b.0);
+            let b_p = b_r.hypot(b.0.z);
+            if b_p > 0.0 {
+                bphi_bp += m.0 * b_phi.abs() / b_p;
+                angle += m.0 * b_r.abs().atan2(b.0.z.abs());
+            }
         }
+    }
+    if s.outflow_mass > 0.0 {
+        s.outflow_bphi_over_bp = bphi_bp / s.outflow_mass;
+        s.outflow_field_angle = angle.to_degrees() / s.outflow_mass;
     }
     s
 }
 
+impl CollapseState {
+    /// The `Energy.dat` columns: name and value, code units then physical.
+    fn columns(&self, t: f64, cloud: &Cloud) -> [(&'static str, f64); 15] {
+        let u = &cloud.units;
+        [
+            ("t_over_tff", t / cloud.t_ff),
+            ("rho_max", self.rho_max),
+            ("L_z", self.l_z),
+            ("outflow_mass", self.outflow_mass),
+            ("outflow_vmax", self.outflow_vmax),
+            ("outflow_momentum", self.outflow_momentum),
+            ("outflow_zmax", self.outflow_zmax),
+            ("outflow_bphi_over_bp", self.outflow_bphi_over_bp),
+            ("outflow_field_angle", self.outflow_field_angle),
+            ("t_yr", t * u.time_yr()),
+            ("rho_max_cgs", self.rho_max * u.density_g_cm3),
+            ("outflow_mass_msun", self.outflow_mass * u.mass_msun()),
+            ("outflow_vmax_kms", self.outflow_vmax * u.velocity_kms()),
+            (
+                "outflow_momentum_msun_kms",
+                self.outflow_momentum * u.mass_msun() * u.velocity_kms(),
+            ),
+            ("outflow_zmax_au", self.outflow_zmax * u.length_au()),
+        ]
+    }
+}
+
 fn measure_collapse(
-    q: Query<(&Mass, &Position, &Velocity, &Density), Without<Frozen>>,
+    q: Query<(&Mass, &Position, &Velocity, &Density, &MagneticField), Without<Frozen>>,
     cloud: Res<Cloud>,
     clock: Res<SimClock>,
     mut report: ResMut<EnergyReport>,
 ) {
     let s = collapse_state(&q, &cloud);
-    let u = &cloud.units;
-    report.diagnostics.extend([
-        ("t_over_tff", clock.t / cloud.t_ff),
-        ("rho_max", s.rho_max),
-        ("L_z", s.l_z),
-        ("outflow_mass", s.outflow_mass),
-        ("outflow_vmax", s.outflow_vmax),
-        ("t_yr", clock.t * u.time_yr()),
-        ("rho_max_cgs", s.rho_max * u.density_g_cm3),
-        ("outflow_mass_msun", s.outflow_mass * u.mass_msun()),
-        ("outflow_vmax_kms", s.outflow_vmax * u.velocity_kms()),
-    ]);
+    report.diagnostics.extend(s.columns(clock.t, &cloud));
 }
 
 fn summarise(
-    q: Query<(&Mass, &Position, &Velocity, &Density), Without<Frozen>>,
+    q: Query<(&Mass, &Position, &Velocity, &Density, &MagneticField), Without<Frozen>>,
     cloud: Res<Cloud>,
     clock: Res<SimClock>,
     mut extras: ResMut<SummaryExtras>,
 ) {
     let s = collapse_state(&q, &cloud);
-    let u = &cloud.units;
-    for (k, v) in [
-        ("rho_max_over_rho0", s.rho_max),
-        ("outflow_mass", s.outflow_mass),
-        ("outflow_vmax", s.outflow_vmax),
-        ("t_over_tff", clock.t / cloud.t_ff),
-        ("L_z", s.l_z),
-        ("t_yr", clock.t * u.time_yr()),
-        ("rho_max_cgs", s.rho_max * u.density_g_cm3),
-        ("outflow_mass_msun", s.outflow_mass * u.mass_msun()),
-        ("outflow_vmax_kms", s.outflow_vmax * u.velocity_kms()),
-    ] {
+    extras
+        .0
+        .insert("rho_max_over_rho0".into(), s.rho_max.into());
+    for (k, v) in s.columns(clock.t, &cloud) {
         extras.0.insert(k.into(), v.into());
     }
-    extras.0.insert("units".into(), u.to_json());
+    extras.0.insert("units".into(), cloud.units.to_json());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_split_into_radial_and_toroidal_about_the_axis() {
+        // At 30° azimuth, a field along ϖ̂ and one along φ̂.
+        let phi = PI / 6.0;
+        let d = DVec3::new(2.0 * phi.cos(), 2.0 * phi.sin(), 0.7);
+        let (r_hat, phi_hat) = (
+            DVec3::new(phi.cos(), phi.sin(), 0.0),
+            DVec3::new(-phi.sin(), phi.cos(), 0.0),
+        );
+        let (b_r, b_phi) = cylindrical(d, 3.0 * r_hat - 2.0 * phi_hat + DVec3::Z);
+        assert!((b_r - 3.0).abs() < 1e-14 && (b_phi + 2.0).abs() < 1e-14);
+        // On the axis there is no azimuth: all of B_xy counts as poloidal.
+        assert_eq!(cylindrical(DVec3::Z, DVec3::new(3.0, 4.0, 1.0)), (5.0, 0.0));
+    }
 }

@@ -124,6 +124,25 @@ impl Recording {
         Ok(out)
     }
 
+    /// Calls `f(index, snapshot)` for every snapshot in order, decoding one
+    /// at a time (a long run's snapshots need not fit in memory together).
+    pub fn for_each_snapshot(
+        &self,
+        mut f: impl FnMut(usize, Snapshot) -> Result<(), Failure>,
+    ) -> Result<(), Failure> {
+        let mut index = 0;
+        self.for_each_message(|topic, bytes| {
+            if topic == TOPIC_SNAPSHOT {
+                let snap = Snapshot::decode(bytes)
+                    .map_err(|e| Failure::input(format!("{}: {e}", self.path.display())))?;
+                f(index, snap)?;
+                index += 1;
+            }
+            Ok(true)
+        })?;
+        Ok(())
+    }
+
     /// The snapshots a `--frame` choice selects.
     pub fn frames(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, Failure> {
         let all = self.snapshots()?;

@@ -540,3 +540,45 @@ fn a_resumed_self_gravity_run_starts_with_the_recorded_energies() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Rows of an Energy.dat-format file as their text fields.
+fn energy_rows(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(String::from).collect())
+        .collect()
+}
+
+#[test]
+fn measuring_the_recorded_frames_again_repeats_their_energy_rows() {
+    let dir = scratch();
+    let set = format!("IO.OutDir={}", dir.display());
+    engine_ok(&[
+        "--problem",
+        "mhd_alfven",
+        "--set",
+        "Mode.NParticles=16",
+        "--set",
+        "Time.TEnd=0.2",
+        "--set",
+        "IO.OutputFileNumber=4",
+        "--set",
+        &set,
+        "--quiet",
+        "--threads",
+        "1",
+    ]);
+    let out = dir.join("measured.dat");
+    let rec = dir.join("mhd_alfven.mcap").display().to_string();
+    engine_ok(&["replay", &rec, "--measure", &out.display().to_string()]);
+    let run = energy_rows(&dir.join("Energy.dat"));
+    let measured = energy_rows(&out);
+    assert_eq!(measured.len(), 5, "t = 0 and four outputs");
+    for row in &measured {
+        // The run's last row at that time (a landing step writes one).
+        let ran = run.iter().rev().find(|r| r[0] == row[0]).unwrap();
+        assert_eq!(row, ran, "t = {}", row[0]);
+    }
+}

@@ -1,11 +1,21 @@
 //! `engine replay RUN.mcap [--json]`: what a recording holds — its frames
 //! (time, step, particles), its diagnostics and whether it is complete (a run
 //! that was killed leaves a recording without its end, readable up to there).
+//!
+//! `engine replay RUN.mcap --measure FILE.dat`: every frame restored as a
+//! resumed run would restore it and measured by this build's diagnostics, one
+//! `Energy.dat` row per frame — so diagnostics added after a run apply to it.
 
 use crate::Failure;
+use crate::app::catalogue;
+use crate::cli::with_threads;
+use crate::commands::run::{find_problem, restore_point};
 use crate::recording::Recording;
 use clap::Args;
-use std::path::PathBuf;
+use spmhd_engine::diagnostics::EnergyReport;
+use spmhd_engine::recording::EnergyLog;
+use spmhd_engine::time::SimClock;
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct ReplayArgs {
@@ -13,10 +23,19 @@ pub struct ReplayArgs {
     /// Print {"frames": [{"index", "time", "step", "particles"}], "complete": bool} instead.
     #[arg(long)]
     pub json: bool,
+    /// Measure every frame with this build's diagnostics into FILE (Energy.dat columns, one row per frame).
+    #[arg(long, value_name = "FILE", conflicts_with = "json")]
+    pub measure: Option<PathBuf>,
+    /// With --measure: threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
     let rec = Recording::open(&a.recording)?;
+    if let Some(out) = &a.measure {
+        return with_threads(a.threads, || measure(&rec, out))?;
+    }
     let snaps = rec.snapshots()?;
     let diagnostics = rec.diagnostics_count()?;
     let frames: Vec<serde_json::Value> = snaps
@@ -54,4 +73,37 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
         println!("{:>6} {:>14.6e} {:>8} {:>10}", i, s.time, s.step, s.n());
     }
     Ok(())
+}
+
+/// One `Energy.dat` row per frame of `rec`, measured after restoring it.
+fn measure(rec: &Recording, out: &Path) -> Result<(), Failure> {
+    let problem = find_problem(rec.problem())?;
+    let fail = |e: std::io::Error| Failure::run(format!("cannot write {}: {e}", out.display()));
+    let mut log: Option<EnergyLog> = None;
+    rec.for_each_snapshot(|index, snapshot| {
+        let (params, from) = restore_point(rec, index, snapshot)?;
+        let mut sim = catalogue().simulation(problem, params);
+        sim.resume_from(from);
+        sim.initialise()
+            .map_err(|e| Failure::run(format!("frame {index}: {e}")))?;
+        let world = sim.world();
+        let (clock, report) = (
+            world.resource::<SimClock>(),
+            world.resource::<EnergyReport>(),
+        );
+        if log.is_none() {
+            log = Some(EnergyLog::create(out, report).map_err(fail)?);
+        }
+        let log = log.as_mut().expect("created above");
+        log.row(clock.t, clock.dt, report).map_err(fail)?;
+        eprintln!("frame {index}: t = {:.6}", clock.t);
+        Ok(())
+    })?;
+    match log {
+        Some(mut log) => log.flush().map_err(fail),
+        None => Err(Failure::input(format!(
+            "'{}' holds no snapshot",
+            rec.path.display()
+        ))),
+    }
 }

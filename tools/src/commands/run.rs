@@ -6,6 +6,7 @@ use crate::cli::{RunArgs, with_threads};
 use crate::progress::Bar;
 use crate::recording::{FrameChoice, Recording};
 use spmhd_engine::params::{ParamValue, Params};
+use spmhd_engine::recording::Snapshot;
 use spmhd_engine::restart::{RestoreFrom, RunState};
 use spmhd_engine::run::{Output, RunSummary};
 use spmhd_problems::{Catalogue, Problem};
@@ -95,16 +96,8 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
         ));
     }
     let (index, snapshot) = rec.frames(choice)?.into_iter().next().expect("one frame");
-    let state: RunState = serde_json::from_value(snapshot.restart.clone()).map_err(|_| {
-        Failure::input(format!(
-            "frame {index} of '{}' carries no restart state",
-            recording.display()
-        ))
-    })?;
     let schema = catalogue().schema_for(problem);
-    let mut params = schema.defaults();
-    let text = rec.info["param_toml"].as_str().unwrap_or_default();
-    schema.apply_toml(&mut params, text, &recording.display().to_string())?;
+    let (mut params, from) = restore_point(&rec, index, snapshot)?;
     let recorded_dir = params.str("IO", "OutDir").to_string();
     if let Some(file) = &args.param {
         let text = std::fs::read_to_string(file).map_err(|e| {
@@ -122,11 +115,6 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
         let dir = std::path::Path::new(&recorded_dir).join(format!("resume_from_{index:04}"));
         params = params.with("IO", "OutDir", ParamValue::Str(dir.display().to_string()))?;
     }
-    let from = RestoreFrom {
-        snapshot,
-        state,
-        domain: rec.domain(),
-    };
     let (quiet, overwrite) = (args.quiet, args.overwrite);
     let name = problem.name();
     let summary = with_threads(args.threads, move || {
@@ -135,6 +123,30 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
         sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
     })??;
     report(name, &summary, quiet)
+}
+
+/// The recorded parameters of `rec` and the restart of its frame `index`.
+pub fn restore_point(
+    rec: &Recording,
+    index: usize,
+    snapshot: Snapshot,
+) -> Result<(Params, RestoreFrom), Failure> {
+    let state: RunState = serde_json::from_value(snapshot.restart.clone()).map_err(|_| {
+        Failure::input(format!(
+            "frame {index} of '{}' carries no restart state",
+            rec.path.display()
+        ))
+    })?;
+    let schema = catalogue().schema_for(find_problem(rec.problem())?);
+    let mut params = schema.defaults();
+    let text = rec.info["param_toml"].as_str().unwrap_or_default();
+    schema.apply_toml(&mut params, text, &rec.path.display().to_string())?;
+    let from = RestoreFrom {
+        snapshot,
+        state,
+        domain: rec.domain(),
+    };
+    Ok((params, from))
 }
 
 fn report(name: &str, summary: &RunSummary, quiet: bool) -> Result<(), Failure> {
