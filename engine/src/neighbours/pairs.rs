@@ -26,7 +26,8 @@ pub struct PairList {
     pub reverse: Vec<u32>,
     /// 1/|x_i − x_j| of every entry, the same bitwise from both sides: the
     /// pair loops need the unit vector e_ij and would otherwise each pay a
-    /// square root and a division per entry.
+    /// square root and a division per entry. 0 for coincident particles,
+    /// whose pair has no direction (∇W(0) = 0): e_ij = 0 rather than NaN.
     pub inv_r: Vec<f64>,
     /// The pair of every entry, numbered 0.. in the order of the owners'
     /// entries ([`owns`](Self::owns)); both entries of a pair have the same.
@@ -34,8 +35,8 @@ pub struct PairList {
     /// Pairs owned by particles 0..i: `owned_offsets[i]..owned_offsets[i+1]`
     /// are the numbers of particle i's own pairs.
     pub owned_offsets: Vec<u32>,
-    /// r_ij of every entry, and the search's per-chunk buffers: kept only
-    /// for their capacity between builds.
+    /// r_ij of every entry ([`distance`](Self::distance)), and the search's
+    /// per-chunk buffers (kept for their capacity between builds).
     dist: Vec<f64>,
     scratch: Vec<ChunkScratch>,
     owned_pair: Vec<u32>,
@@ -58,6 +59,12 @@ impl PairList {
     #[inline(always)]
     pub fn range(&self, i: usize) -> Range<usize> {
         self.offsets[i] as usize..self.offsets[i + 1] as usize
+    }
+
+    /// |x_i − x_j| of entry k.
+    #[inline(always)]
+    pub fn distance(&self, k: usize) -> f64 {
+        self.dist[k]
     }
 
     pub fn total_pairs(&self) -> usize {
@@ -310,7 +317,7 @@ impl PairList {
                     nb[k] = j;
                     im[k] = code;
                     di[k] = r;
-                    iv[k] = 1.0 / r;
+                    iv[k] = if r > 0.0 { 1.0 / r } else { 0.0 };
                 }
             });
         }

@@ -131,6 +131,33 @@ fn grid_search_matches_brute_force_with_images() {
 }
 
 #[test]
+fn coincident_particles_pair_without_a_direction() {
+    // Two particles at one point (round-off can merge close pairs): their
+    // pair has r = 0 and no unit vector; 1/r would make e_ij NaN.
+    let domain = Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE);
+    let mut pos = pseudo_random_positions(&domain, 100);
+    pos[1] = pos[0];
+    let h = vec![0.15; pos.len()];
+    let (grid, perm) = CellGrid::build(&domain, &pos, 0.3);
+    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+    let list = PairList::build(
+        Search::Grid(&grid),
+        &sp,
+        &h,
+        &crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(2),
+    );
+    let zero: Vec<usize> = (0..list.total_pairs())
+        .filter(|&k| list.distance(k) == 0.0)
+        .collect();
+    assert_eq!(zero.len(), 2, "one pair, seen from both sides");
+    for k in zero {
+        assert_eq!(list.inv_r[k], 0.0);
+        assert_eq!(list.grad_i[k], 0.0);
+    }
+    assert!(list.inv_r.iter().all(|v| v.is_finite()));
+}
+
+#[test]
 fn pair_list_is_symmetric() {
     let domain = Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE);
     let pos = pseudo_random_positions(&domain, 400);

@@ -234,10 +234,14 @@ impl Octree {
                     }
                     let dx = x - self.pos[t];
                     let r = dx.length();
+                    let m = self.mass[t];
                     if r == 0.0 {
+                        // A coincident particle pulls in no direction but
+                        // still binds: its softened φ at r = 0.
+                        f.potential +=
+                            m * 0.5 * (soft.potential(0.0, h) + soft.potential(0.0, self.h[t]));
                         continue;
                     }
-                    let m = self.mass[t];
                     let (g_over_r, phi) = soft.pair(r, h, self.h[t]);
                     f.acc -= (m * g_over_r) * dx;
                     f.potential += m * phi;

@@ -202,7 +202,7 @@ fn zeta(a: &ParticleArrays, soft: &Softening) -> Vec<f64> {
             for k in a.pairs.range(i) {
                 let j = a.pairs.neighbours[k] as usize;
                 if !a.frozen[j] {
-                    sum += a.mass[j] * soft.potential_dh(1.0 / a.pairs.inv_r[k], a.h[i]);
+                    sum += a.mass[j] * soft.potential_dh(a.pairs.distance(k), a.h[i]);
                 }
             }
             -a.h[i] / (3.0 * a.rho[i]) * sum
