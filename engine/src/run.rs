@@ -85,6 +85,12 @@ pub fn request_stop() {
     STOP.store(true, Ordering::SeqCst);
 }
 
+/// Whether a stop was asked for (and not yet taken by a run loop): long
+/// set-up work (e.g. relaxing a glass) checks it to give up early.
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::SeqCst)
+}
+
 /// A configured run: the bevy `App` with the core plugin, to which the
 /// physics plugins and one problem plugin are added.
 pub struct Simulation {

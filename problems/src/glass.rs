@@ -26,6 +26,9 @@ const ETA: f64 = 1.2;
 const STEP: f64 = 0.1;
 /// No particle moves more than this fraction of h in one step.
 const MAX_MOVE: f64 = 0.1;
+/// r/h of the cubic spline's steepest slope, inside which the relaxation
+/// holds the slope (the Thomas–Couchman gradient).
+const PAIRING_Q: f64 = 2.0 / 3.0;
 
 /// What a relaxation reached.
 #[derive(Clone, Debug)]
@@ -35,6 +38,8 @@ pub struct GlassReport {
     pub density_rms: f64,
     /// largest |ρ_i/⟨ρ⟩ − 1|.
     pub density_max: f64,
+    /// The progress callback asked to stop before the tolerance was reached.
+    pub interrupted: bool,
 }
 
 /// A glass sphere of unit radius centred on the origin.
@@ -78,13 +83,14 @@ fn reflect_into_unit(mut v: f64) -> f64 {
 
 /// Relaxes a glass of about `n` sphere particles (random start from `seed`)
 /// until the rms density fluctuation is below `tolerance` or `max_steps`
-/// steps have run; `progress(step, rms)` is called after every step.
+/// steps have run; `progress(step, rms)` is called after every step and
+/// stops the relaxation where it stands by returning false.
 pub fn make_glass_sphere(
     n: usize,
     seed: u64,
     tolerance: f64,
     max_steps: usize,
-    mut progress: impl FnMut(usize, f64),
+    mut progress: impl FnMut(usize, f64) -> bool,
 ) -> GlassSphere {
     let n_oct = octant_count(n);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
@@ -100,6 +106,7 @@ pub fn make_glass_sphere(
     let radius = CubicSpline::RADIUS * h;
     let mut steps = 0;
     let mut stats;
+    let mut interrupted;
     loop {
         let all = mirrored(&oct);
         let wrapped: Vec<DVec3> = all.iter().map(|&x| domain.wrap(x)).collect();
@@ -121,8 +128,8 @@ pub fn make_glass_sphere(
             .map(|i| rho_sorted[sorted_of[8 * i] as usize])
             .collect();
         stats = fluctuation(&rho_oct, rho_mean);
-        progress(steps, stats.0);
-        if stats.0 < tolerance || steps >= max_steps {
+        interrupted = !progress(steps, stats.0);
+        if interrupted || stats.0 < tolerance || steps >= max_steps {
             break;
         }
         let moves: Vec<DVec3> = (0..n_oct)
@@ -135,7 +142,13 @@ pub fn make_glass_sphere(
                     if r2 > 0.0 {
                         let r = r2.sqrt();
                         let rho_j = rho_sorted[j as usize];
-                        acc -= (1.0 / rho_i + 1.0 / rho_j) * kernel.dw_dr(r, h) / r * dx;
+                        // Thomas & Couchman (1992): |∂W/∂r| held at its peak
+                        // (q = 2/3) inside it. The spline's own gradient
+                        // vanishes as r → 0, so close pairs — above all a
+                        // particle and its own mirror image across a face —
+                        // felt almost no push apart and stayed paired.
+                        let dw = kernel.dw_dr(r.max(PAIRING_Q * h), h);
+                        acc -= (1.0 / rho_i + 1.0 / rho_j) * dw / r * dx;
                     }
                 });
                 // |a| ~ (δρ/ρ)/h, so the move is ~ STEP h δρ/ρ.
@@ -168,6 +181,7 @@ pub fn make_glass_sphere(
             steps,
             density_rms: stats.0,
             density_max: stats.1,
+            interrupted,
         },
     }
 }
@@ -250,7 +264,7 @@ mod tests {
 
     #[test]
     fn a_small_glass_is_uniform_to_one_percent_and_exactly_mirror_symmetric() {
-        let g = make_glass_sphere(4000, 3, 0.01, 400, |_, _| {});
+        let g = make_glass_sphere(4000, 3, 0.01, 400, |_, _| true);
         eprintln!("{:?}, {} particles", g.report, g.pos.len());
         assert!(g.report.density_rms < 0.01, "{:?}", g.report);
         let n = g.pos.len() as f64;
@@ -269,5 +283,20 @@ mod tests {
         }
         let com: DVec3 = g.pos.iter().copied().sum::<DVec3>() / n;
         assert!(com.length() < 1e-15, "centre of mass {com}");
+        // No close pairs, across the mirror planes or elsewhere: a glass keeps
+        // its particles about a spacing apart (the spline's own gradient
+        // left pairs at 0.01 spacing and some coincident).
+        let spacing = (4.0 / 3.0 * std::f64::consts::PI / n).cbrt();
+        let closest = g
+            .pos
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &x)| g.pos[i + 1..].iter().map(move |&y| (x - y).length()))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            closest > 0.4 * spacing,
+            "closest pair {:.3} spacings",
+            closest / spacing
+        );
     }
 }

@@ -55,11 +55,18 @@ const ALPHA_DEFAULT: f64 = 0.3;
 /// Ω²R³/(GM) = 3β, above 1 at β = 0.4, and an element that keeps its angular
 /// momentum stops at 3β times its starting radius.
 const BETA_DEFAULT: f64 = 0.01;
-/// Glass relaxation: stop below this rms density fluctuation (the floor of
-/// the method is ≈ 0.65%, reached in ≈ 250 steps).
-const GLASS_TOLERANCE: f64 = 0.0075;
+/// Glass relaxation: stop below this rms density fluctuation, under the 1%
+/// asked for. The method's floor is ≈ 0.65%, but at 3e5 particles the last
+/// tenths of a per cent take over a thousand steps (an hour on 2 cores) of a
+/// first use.
+const GLASS_TOLERANCE: f64 = 0.009;
 const GLASS_MAX_STEPS: usize = 2000;
 const GLASS_SEED: u64 = 20261214;
+/// Cache generation of the glass files: version 1 (unnumbered) was relaxed with
+/// the spline's own gradient and held close pairs (nearest neighbours down to
+/// 0.01 of the mean spacing, some coincident to round-off, which broke a 3e5
+/// collapse); version 2 uses the Thomas–Couchman gradient ([`glass`]).
+const GLASS_VERSION: u32 = 2;
 
 /// The cloud's parameters in code units.
 #[derive(Resource, Clone, Copy, Debug)]
@@ -222,7 +229,7 @@ pub fn load_glass(name: &str) -> Result<Vec<DVec3>, String> {
         });
     };
     let dir = glass_cache_dir();
-    let path = dir.join(format!("glass_sphere_{n}.npz"));
+    let path = dir.join(format!("glass_sphere_{n}_v{GLASS_VERSION}.npz"));
     if path.exists() {
         return glass::read_npz(&path);
     }
@@ -238,7 +245,15 @@ pub fn load_glass(name: &str) -> Result<Vec<DVec3>, String> {
                     100.0 * r
                 );
             }
+            !spmhd_engine::run::stop_requested()
         });
+    if sphere.report.interrupted {
+        return Err(format!(
+            "interrupted while relaxing the glass of {n} particles (step {}, {:.2}% rms); nothing was cached",
+            sphere.report.steps,
+            100.0 * sphere.report.density_rms
+        ));
+    }
     if sphere.report.density_rms > 0.01 {
         return Err(format!(
             "the glass of {n} particles reached only {:.2}% rms density fluctuation",

@@ -16,7 +16,7 @@ fn glass_file(n: usize, tag: &str) -> PathBuf {
 fn glass_file_to(n: usize, tag: &str, tolerance: f64, steps: usize) -> PathBuf {
     let path =
         std::env::temp_dir().join(format!("spmhd_test_glass_{tag}_{}.npz", std::process::id()));
-    let g = glass::make_glass_sphere(n, 11, tolerance, steps, |_, _| {});
+    let g = glass::make_glass_sphere(n, 11, tolerance, steps, |_, _| true);
     glass::write_npz(&g, &path).unwrap();
     path
 }

@@ -35,7 +35,7 @@ fn a_collapse_on_one_and_two_threads_gives_the_same_state() {
         "spmhd_test_glass_threads_{}.npz",
         std::process::id()
     ));
-    let g = spmhd_problems::glass::make_glass_sphere(1500, 5, 0.02, 300, |_, _| {});
+    let g = spmhd_problems::glass::make_glass_sphere(1500, 5, 0.02, 300, |_, _| true);
     spmhd_problems::glass::write_npz(&g, &path).unwrap();
     let ic = format!("Mode.ICFFile={}", path.display());
     let sets = vec![&ic[..], "Time.TEnd=0.05"];

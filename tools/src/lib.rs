@@ -28,6 +28,14 @@ impl Failure {
         }
     }
 
+    /// Stopped by SIGINT/SIGTERM: exit status 130, as a shell reports Ctrl-C.
+    pub fn interrupted(message: impl Into<String>) -> Failure {
+        Failure {
+            message: message.into(),
+            status: 130,
+        }
+    }
+
     /// The run itself failed: exit status 1.
     pub fn run(message: impl Into<String>) -> Failure {
         Failure {

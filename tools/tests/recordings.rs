@@ -582,3 +582,29 @@ fn measuring_the_recorded_frames_again_repeats_their_energy_rows() {
         assert_eq!(row, ran, "t = {}", row[0]);
     }
 }
+
+#[test]
+fn sigint_stops_a_glass_relaxation_without_writing_it() {
+    let dir = scratch();
+    let out = dir.join("glass.npz");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_engine"))
+        .args(["glass", "--n", "2e5", "--threads", "1", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the first step's line, then interrupt.
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    std::io::BufRead::read_line(&mut err, &mut line).unwrap();
+    assert!(line.starts_with("step 0"), "{line}");
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{rest}");
+    assert!(rest.contains("interrupted at step"), "{rest}");
+    assert!(!out.exists());
+}

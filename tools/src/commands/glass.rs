@@ -48,8 +48,17 @@ pub fn run(a: &GlassArgs) -> Result<(), Failure> {
             if s % 50 == 0 {
                 eprintln!("step {s}: rms density fluctuation {:.3}%", 100.0 * r);
             }
+            !spmhd_engine::run::stop_requested()
         })
     })?;
+    if sphere.report.interrupted {
+        return Err(Failure::interrupted(format!(
+            "interrupted at step {} ({:.3}% rms); {} not written",
+            sphere.report.steps,
+            100.0 * sphere.report.density_rms,
+            a.out.display()
+        )));
+    }
     glass::write_npz(&sphere, &a.out).map_err(Failure::run)?;
     let r = &sphere.report;
     println!(

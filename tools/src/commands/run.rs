@@ -156,13 +156,10 @@ fn report(name: &str, summary: &RunSummary, quiet: bool) -> Result<(), Failure> 
         .map(|d| d.display().to_string())
         .unwrap_or_default();
     if summary.interrupted {
-        return Err(Failure {
-            message: format!(
-                "{name}: interrupted at t = {:.6}; the recording and summary.json in {dir} are complete up to there (resume with --resume)",
-                summary.f64("t_end").unwrap_or(0.0)
-            ),
-            status: 130,
-        });
+        return Err(Failure::interrupted(format!(
+            "{name}: interrupted at t = {:.6}; the recording and summary.json in {dir} are complete up to there (resume with --resume)",
+            summary.f64("t_end").unwrap_or(0.0)
+        )));
     }
     if !quiet {
         eprintln!(
