@@ -1,7 +1,8 @@
-//! `engine history RUN_DIR --y COL[,COL…] [--x COL] [--log COL,…]`: columns of
-//! a run's `Energy.dat` against one of them (default `t`), one panel per
-//! column on a shared x axis, as a PNG: e.g. the collapse's central density
-//! against t/t_ff and its outflow mass and speed against time.
+//! `engine history RUN_DIR… --y COL[,COL…] [--x COL] [--from X] [--log COL,…]`:
+//! columns of runs' `Energy.dat` against one of them (default `t`), one panel
+//! per column on a shared x axis, one colour per run, as a PNG: e.g. the
+//! collapse's central density against t/t_ff and its outflow mass and speed
+//! against time, for two field strengths.
 
 use crate::Failure;
 use crate::commands::growth::EnergyTable;
@@ -13,18 +14,22 @@ use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct HistoryArgs {
-    /// The run's output folder (or its Energy.dat).
-    pub run: PathBuf,
+    /// The runs' output folders (or their Energy.dat files), one colour each.
+    #[arg(required = true, num_args = 1..)]
+    pub runs: Vec<PathBuf>,
     /// Columns to plot, by their Energy.dat header names, one panel each.
     #[arg(long, value_delimiter = ',', required = true)]
     pub y: Vec<String>,
     /// The column along x.
     #[arg(long, default_value = "t")]
     pub x: String,
+    /// Only the rows with x at least this.
+    #[arg(long)]
+    pub from: Option<f64>,
     /// Columns (of --y) drawn on a logarithmic axis; only their positive values are drawn.
     #[arg(long, value_delimiter = ',')]
     pub log: Vec<String>,
-    /// The PNG to write [default: RUN_DIR/history.png].
+    /// The PNG to write [default: history.png in the first run's folder].
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -61,25 +66,63 @@ fn select(
     Ok((xs, cols))
 }
 
+/// The rows whose x is at least `from`.
+fn rows_from(xs: &[f64], cols: &[Vec<f64>], from: f64) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let keep: Vec<bool> = xs.iter().map(|&x| x >= from).collect();
+    let kept =
+        |v: &[f64]| -> Vec<f64> { v.iter().zip(&keep).filter(|p| *p.1).map(|p| *p.0).collect() };
+    (kept(xs), cols.iter().map(|c| kept(c)).collect())
+}
+
+/// One run's curves: its label, x and the --y columns.
+struct Curves {
+    label: String,
+    xs: Vec<f64>,
+    cols: Vec<Vec<f64>>,
+}
+
 pub fn run(a: &HistoryArgs) -> Result<(), Failure> {
-    let file = if a.run.is_dir() {
-        a.run.join("Energy.dat")
-    } else {
-        a.run.clone()
-    };
-    let table = EnergyTable::read(&file)?;
-    let (xs, cols) = select(&table, &a.x, &a.y, &a.log)
-        .map_err(|m| Failure::input(format!("{}: {m}", file.display())))?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| file.parent().unwrap_or(Path::new(".")).join("history.png"));
-    draw(&out, &a.x, &a.y, &a.log, &xs, &cols).map_err(Failure::run)?;
+    let mut runs = Vec::new();
+    for run in &a.runs {
+        let file = if run.is_dir() {
+            run.join("Energy.dat")
+        } else {
+            run.clone()
+        };
+        let table = EnergyTable::read(&file)?;
+        let (mut xs, mut cols) = select(&table, &a.x, &a.y, &a.log)
+            .map_err(|m| Failure::input(format!("{}: {m}", file.display())))?;
+        if let Some(from) = a.from {
+            (xs, cols) = rows_from(&xs, &cols, from);
+            if xs.is_empty() {
+                return Err(Failure::input(format!(
+                    "{}: no row has {} >= {from}",
+                    file.display(),
+                    a.x
+                )));
+            }
+        }
+        let label = run
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| run.display().to_string());
+        runs.push(Curves { label, xs, cols });
+    }
+    let first = &a.runs[0];
+    let out = a.out.clone().unwrap_or_else(|| {
+        if first.is_dir() {
+            first.join("history.png")
+        } else {
+            first.parent().unwrap_or(Path::new(".")).join("history.png")
+        }
+    });
+    draw(&out, &a.x, &a.y, &a.log, &runs).map_err(Failure::run)?;
+    let rows: usize = runs.iter().map(|r| r.xs.len()).sum();
     println!(
-        "{}: {} rows, {} panels",
+        "{}: {} runs, {rows} rows, {} panels",
         out.display(),
-        xs.len(),
-        cols.len()
+        runs.len(),
+        a.y.len()
     );
     Ok(())
 }
@@ -89,51 +132,80 @@ fn draw(
     x_name: &str,
     names: &[String],
     log: &[String],
-    xs: &[f64],
-    cols: &[Vec<f64>],
+    runs: &[Curves],
 ) -> Result<(), String> {
     style::init_fonts();
     let err = |e: &dyn std::fmt::Debug| format!("drawing {} failed: {e:?}", path.display());
-    let (x0, x1) = style::range(xs.iter().copied());
-    let root = BitMapBackend::new(path, (900, 240 * cols.len() as u32 + 40)).into_drawing_area();
+    let (x0, x1) = style::range(runs.iter().flat_map(|r| r.xs.iter().copied()));
+    let root = BitMapBackend::new(path, (900, 240 * names.len() as u32 + 40)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    for ((panel, name), ys) in root
-        .split_evenly((cols.len(), 1))
+    for (k, (panel, name)) in root
+        .split_evenly((names.len(), 1))
         .iter()
         .zip(names)
-        .zip(cols)
+        .enumerate()
     {
-        let pts: Vec<(f64, f64)> = xs.iter().copied().zip(ys.iter().copied()).collect();
         let logged = log.contains(name);
-        let shown = || {
-            pts.iter()
-                .filter(move |p| p.1.is_finite() && (!logged || p.1 > 0.0))
+        // The points of run r drawn in this panel.
+        let shown = |r: &Curves| -> Vec<(f64, f64)> {
+            r.xs.iter()
                 .copied()
+                .zip(r.cols[k].iter().copied())
+                .filter(|p| p.1.is_finite() && (!logged || p.1 > 0.0))
+                .collect()
         };
+        let all: Vec<f64> = runs.iter().flat_map(|r| shown(r)).map(|p| p.1).collect();
+        let (lo, hi) = style::range(all.iter().copied());
         let mut chart = ChartBuilder::on(panel);
         chart.margin(10).x_label_area_size(36).y_label_area_size(80);
-        let line = Palette99::pick(0).to_rgba().stroke_width(2);
+        let line = |i: usize| Palette99::pick(i).to_rgba().stroke_width(2);
+        let legend = runs.len() > 1;
         if logged {
-            let (lo, hi) = style::range(shown().map(|p| p.1));
             let lo = if lo > 0.0 { lo } else { hi.max(1e-300) * 1e-3 };
             let mut c = chart
                 .build_cartesian_2d(x0..x1, (lo * 0.8..hi.max(lo) * 1.25).log_scale())
                 .map_err(|e| err(&e))?;
             mesh(&mut c, x_name, name, true).map_err(|e| err(&e))?;
-            c.draw_series(LineSeries::new(shown(), line))
-                .map_err(|e| err(&e))?;
+            for (i, r) in runs.iter().enumerate() {
+                c.draw_series(LineSeries::new(shown(r), line(i)))
+                    .map_err(|e| err(&e))?
+                    .label(r.label.clone())
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], line(i)));
+            }
+            if legend {
+                key(&mut c).map_err(|e| err(&e))?;
+            }
         } else {
-            let (lo, hi) = style::range(shown().map(|p| p.1));
             let pad = 0.05 * (hi - lo);
             let mut c = chart
                 .build_cartesian_2d(x0..x1, lo - pad..hi + pad)
                 .map_err(|e| err(&e))?;
             mesh(&mut c, x_name, name, false).map_err(|e| err(&e))?;
-            c.draw_series(LineSeries::new(shown(), line))
-                .map_err(|e| err(&e))?;
+            for (i, r) in runs.iter().enumerate() {
+                c.draw_series(LineSeries::new(shown(r), line(i)))
+                    .map_err(|e| err(&e))?
+                    .label(r.label.clone())
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], line(i)));
+            }
+            if legend {
+                key(&mut c).map_err(|e| err(&e))?;
+            }
         }
     }
     root.present().map_err(|e| err(&e))
+}
+
+/// The legend naming each run's colour.
+fn key<'a, DB: DrawingBackend + 'a, X: Ranged, Y: Ranged>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font((style::FONT, 13))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
 }
 
 fn mesh<'a, DB: DrawingBackend + 'a, Y>(
@@ -174,6 +246,12 @@ mod tests {
         let (x, ys) = select(&table(), "t", &["rho_max".into()], &[]).unwrap();
         assert_eq!(x, vec![0.0, 0.5]);
         assert_eq!(ys, vec![vec![1.0, 10.0]]);
+    }
+
+    #[test]
+    fn from_keeps_the_rows_from_there_on() {
+        let (x, ys) = rows_from(&[0.0, 0.5, 1.0], &[vec![1.0, 2.0, 3.0]], 0.5);
+        assert_eq!((x, ys), (vec![0.5, 1.0], vec![vec![2.0, 3.0]]));
     }
 
     #[test]
