@@ -154,7 +154,7 @@ fn draw(
                 .filter(|p| p.1.is_finite() && (!logged || p.1 > 0.0))
                 .collect()
         };
-        let all: Vec<f64> = runs.iter().flat_map(|r| shown(r)).map(|p| p.1).collect();
+        let all: Vec<f64> = runs.iter().flat_map(&shown).map(|p| p.1).collect();
         let (lo, hi) = style::range(all.iter().copied());
         let mut chart = ChartBuilder::on(panel);
         chart.margin(10).x_label_area_size(36).y_label_area_size(80);
