@@ -158,41 +158,46 @@ fn draw(
         let (lo, hi) = style::range(all.iter().copied());
         let mut chart = ChartBuilder::on(panel);
         chart.margin(10).x_label_area_size(36).y_label_area_size(80);
-        let line = |i: usize| Palette99::pick(i).to_rgba().stroke_width(2);
-        let legend = runs.len() > 1;
         if logged {
             let lo = if lo > 0.0 { lo } else { hi.max(1e-300) * 1e-3 };
             let mut c = chart
                 .build_cartesian_2d(x0..x1, (lo * 0.8..hi.max(lo) * 1.25).log_scale())
                 .map_err(|e| err(&e))?;
-            mesh(&mut c, x_name, name, true).map_err(|e| err(&e))?;
-            for (i, r) in runs.iter().enumerate() {
-                c.draw_series(LineSeries::new(shown(r), line(i)))
-                    .map_err(|e| err(&e))?
-                    .label(r.label.clone())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], line(i)));
-            }
-            if legend {
-                key(&mut c).map_err(|e| err(&e))?;
-            }
+            panel_curves(&mut c, (x_name, name), true, runs, &shown).map_err(|e| err(&e))?;
         } else {
             let pad = 0.05 * (hi - lo);
             let mut c = chart
                 .build_cartesian_2d(x0..x1, lo - pad..hi + pad)
                 .map_err(|e| err(&e))?;
-            mesh(&mut c, x_name, name, false).map_err(|e| err(&e))?;
-            for (i, r) in runs.iter().enumerate() {
-                c.draw_series(LineSeries::new(shown(r), line(i)))
-                    .map_err(|e| err(&e))?
-                    .label(r.label.clone())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], line(i)));
-            }
-            if legend {
-                key(&mut c).map_err(|e| err(&e))?;
-            }
+            panel_curves(&mut c, (x_name, name), false, runs, &shown).map_err(|e| err(&e))?;
         }
     }
     root.present().map_err(|e| err(&e))
+}
+
+/// One panel's axes, one line per run and, for several runs, the legend.
+fn panel_curves<'a, DB: DrawingBackend + 'a, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+    (x_name, y_name): (&str, &str),
+    logged: bool,
+    runs: &[Curves],
+    shown: &dyn Fn(&Curves) -> Vec<(f64, f64)>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    mesh(chart, x_name, y_name, logged)?;
+    let line = |i: usize| Palette99::pick(i).to_rgba().stroke_width(2);
+    for (i, r) in runs.iter().enumerate() {
+        chart
+            .draw_series(LineSeries::new(shown(r), line(i)))?
+            .label(r.label.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], line(i)));
+    }
+    if runs.len() > 1 {
+        key(chart)?;
+    }
+    Ok(())
 }
 
 /// The legend naming each run's colour.
