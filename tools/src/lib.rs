@@ -54,6 +54,11 @@ impl From<spmhd_engine::params::ParamError> for Failure {
 impl From<spmhd_engine::run::RunError> for Failure {
     fn from(e: spmhd_engine::run::RunError) -> Failure {
         match e {
+            // A set-up cut short by Ctrl-C (e.g. a glass relaxation) was
+            // interrupted, not given bad input.
+            spmhd_engine::run::RunError::Setup(m) if spmhd_engine::run::stop_requested() => {
+                Failure::interrupted(m)
+            }
             spmhd_engine::run::RunError::Setup(m) => Failure::input(m),
             other => Failure::run(other.to_string()),
         }

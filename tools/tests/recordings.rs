@@ -583,28 +583,65 @@ fn measuring_the_recorded_frames_again_repeats_their_energy_rows() {
     }
 }
 
-#[test]
-fn sigint_stops_a_glass_relaxation_without_writing_it() {
-    let dir = scratch();
-    let out = dir.join("glass.npz");
+/// Starts `engine ARGS`, waits for its first stderr line, sends SIGINT and
+/// returns that line, the rest of stderr and the exit status.
+fn interrupt_after_first_line(args: &[&str], glass_dir: &Path) -> (String, String, Option<i32>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_engine"))
-        .args(["glass", "--n", "2e5", "--threads", "1", "--out"])
-        .arg(&out)
+        .args(args)
+        .env("SPMHD_GLASS_DIR", glass_dir)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait for the first step's line, then interrupt.
     let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
     let mut line = String::new();
     std::io::BufRead::read_line(&mut err, &mut line).unwrap();
-    assert!(line.starts_with("step 0"), "{line}");
     // SAFETY: sending a signal to our own child process.
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     let mut rest = String::new();
     std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130), "{rest}");
+    (line, rest, child.wait().unwrap().code())
+}
+
+#[test]
+fn sigint_stops_a_glass_relaxation_without_writing_it() {
+    let dir = scratch();
+    let out = dir.join("glass.npz");
+    let out_arg = out.display().to_string();
+    let (line, rest, status) = interrupt_after_first_line(
+        &["glass", "--n", "2e5", "--threads", "1", "--out", &out_arg],
+        &dir,
+    );
+    assert!(line.starts_with("step 0"), "{line}");
+    assert_eq!(status, Some(130), "{rest}");
     assert!(rest.contains("interrupted at step"), "{rest}");
     assert!(!out.exists());
+}
+
+#[test]
+fn sigint_while_a_run_makes_its_glass_is_an_interruption() {
+    let dir = scratch();
+    let set = format!("IO.OutDir={}", dir.join("run").display());
+    let (line, rest, status) = interrupt_after_first_line(
+        &[
+            "--problem",
+            "mhd_collapse",
+            "--set",
+            "Mode.ICFFile=2e5_sphere.bin",
+            "--set",
+            &set,
+            "--threads",
+            "1",
+            "--quiet",
+        ],
+        &dir,
+    );
+    assert!(line.contains("making the glass sphere"), "{line}");
+    assert_eq!(status, Some(130), "{rest}");
+    assert!(rest.contains("interrupted while relaxing"), "{rest}");
+    let cached = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension() == Some("npz".as_ref()))
+        .count();
+    assert_eq!(cached, 0, "nothing is cached");
 }
