@@ -2,6 +2,7 @@
 //! total momentum, and what problems add to `summary.json`.
 
 use crate::components::*;
+use crate::particles::ParticleArrays;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use std::collections::BTreeMap;
@@ -20,6 +21,11 @@ pub struct EnergyReport {
     pub divb_max: f64,
     /// Σ m v.
     pub momentum: DVec3,
+    /// Whether every particle was evaluated at this time. Always, except
+    /// between the block ends of individual time steps: there the terms a
+    /// particle keeps from its last evaluation (its φ in E_grav) lag, so E_tot
+    /// is approximate and only in-step rows check conservation.
+    pub in_step: bool,
     /// Particles with ρ ≤ 0, P < 0 or u < 0 (or not finite) now; u only
     /// where the pressure depends on it (not with [`PassiveInternalEnergy`]).
     pub n_negative: u64,
@@ -69,6 +75,7 @@ type MeasuredState = (
 pub fn measure_energies(
     q: Query<MeasuredState>,
     passive_u: Option<Res<PassiveInternalEnergy>>,
+    arr: Res<ParticleArrays>,
     mut report: ResMut<EnergyReport>,
 ) {
     let u_floor = if passive_u.is_some() {
@@ -76,7 +83,10 @@ pub fn measure_energies(
     } else {
         0.0
     };
-    let mut r = EnergyReport::default();
+    let mut r = EnergyReport {
+        in_step: arr.rated.iter().zip(&arr.frozen).all(|(&r, &f)| r || f),
+        ..Default::default()
+    };
     let mut n_mag = 0usize;
     let mut divb_sum = 0.0;
     for (m, v, u, b, rho, h, divb, p, frozen) in &q {

@@ -97,6 +97,9 @@ pub struct Simulation {
     pub app: App,
     problem: String,
     state: RunState,
+    /// (t, E_tot) of the last in-step measurement ([`EnergyReport::in_step`]),
+    /// which the summary's energy error is taken from.
+    in_step_energy: (f64, f64),
 }
 
 impl Simulation {
@@ -108,6 +111,7 @@ impl Simulation {
             app,
             problem: problem.to_string(),
             state: RunState::default(),
+            in_step_energy: (0.0, f64::NAN),
         }
     }
 
@@ -182,7 +186,17 @@ impl Simulation {
                 values: Default::default(),
             };
         }
+        self.note_in_step_energy();
         Ok(())
+    }
+
+    /// Keeps (t, E_tot) of the current measurement if it is in step.
+    fn note_in_step_energy(&mut self) {
+        let world = self.app.world();
+        let report = world.resource::<EnergyReport>();
+        if report.in_step {
+            self.in_step_energy = (world.resource::<SimClock>().t, report.e_tot());
+        }
     }
 
     /// Advances by one step of length `dt` and measures the new state.
@@ -194,6 +208,7 @@ impl Simulation {
         clock.t += dt;
         clock.step += 1;
         world.run_schedule(Measure);
+        self.note_in_step_energy();
     }
 
     /// Fluid particles (boundary particles not counted).
@@ -374,10 +389,14 @@ impl Simulation {
         put("wall_seconds", wall0.elapsed().as_secs_f64().into());
         put("cpu_seconds", (cpu_seconds() - cpu0).into());
         put("particle_updates", state.particle_updates.into());
+        // From the last in-step row: between the block ends of individual
+        // time steps E_tot is approximate (EnergyReport::in_step).
+        let (t_checked, e_checked) = self.in_step_energy;
         put(
             "energy_rel_error",
-            ((report.e_tot() - e0).abs() / e0.abs()).into(),
+            ((e_checked - e0).abs() / e0.abs()).into(),
         );
+        put("energy_error_t", t_checked.into());
         put(
             "momentum_abs_error",
             (report.momentum - DVec3::from_array(state.momentum0))

@@ -168,21 +168,19 @@ impl Plugin for Polytrope {
     }
 }
 
-/// Gas and gravity together conserve energy: the polytrope over one dynamical
-/// time √(R³/GM) = 1, to 5e-5 (the issue asks 1e-3) — which needs the
-/// adaptive-softening term of the force (measured 4.5e-6 with it, 7.0e-4
-/// without).
-#[test]
-fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
-    let file = glass_file(4000, "polytrope");
+/// The polytrope run over one dynamical time √(R³/GM) = 1 with global or
+/// individual steps: E_grav(0), and per step (E_tot/E_tot(0) − 1, in step).
+fn polytrope_run(individual: bool) -> (f64, Vec<(f64, bool)>) {
+    let file = glass_file(4000, &format!("polytrope_{individual}"));
     let glass = glass::read_npz(&file).unwrap();
     let _ = std::fs::remove_file(&file);
+    let steps = format!("Time.IndividualTimeSteps={individual}");
     let params = spmhd_tests::params(
         "mhd_collapse",
         &[
             "Hydro.Gamma=2",
             "Time.TEnd=1",
-            "Time.IndividualTimeSteps=false",
+            &steps,
             "IO.OutputFileNumber=1",
         ],
     );
@@ -192,30 +190,79 @@ fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
         .add_plugins(spmhd_physics::gravity::SelfGravityPlugin)
         .add_plugins(Polytrope { glass });
     sim.initialise().expect("setup succeeds");
-    let e_grav = |sim: &Simulation| {
-        let r = sim.world().resource::<EnergyReport>();
-        r.extra
-            .iter()
-            .find(|e| e.0 == "E_grav")
-            .expect("E_grav reported")
-            .1
-    };
-    let e0 = sim.world().resource::<EnergyReport>().e_tot();
-    let grav0 = e_grav(&sim);
-    let mut steps = 0;
+    let report = |sim: &Simulation| sim.world().resource::<EnergyReport>().clone();
+    let r0 = report(&sim);
+    let e0 = r0.e_tot();
+    let grav0 = r0
+        .extra
+        .iter()
+        .find(|e| e.0 == "E_grav")
+        .expect("E_grav reported")
+        .1;
+    let mut rows = Vec::new();
     while sim.world().resource::<SimClock>().t < 1.0 {
         let t = sim.world().resource::<SimClock>().t;
-        let dt = sim.world().resource::<TimestepLimit>().get().min(1.0 - t);
+        // Individual steps plan their own landing on TEnd (an exact limit).
+        let limit = *sim.world().resource::<TimestepLimit>();
+        let dt = if limit.exact {
+            limit.get()
+        } else {
+            limit.get().min(1.0 - t)
+        };
         sim.step(dt);
-        steps += 1;
+        let r = report(&sim);
+        rows.push((r.e_tot() / e0 - 1.0, r.in_step));
     }
-    let err = sim.world().resource::<EnergyReport>().e_tot() / e0 - 1.0;
+    (grav0, rows)
+}
+
+/// Gas and gravity together conserve energy: the polytrope over one dynamical
+/// time √(R³/GM) = 1, to 5e-5 (the issue asks 1e-3) — which needs the
+/// adaptive-softening term of the force (measured 4.5e-6 with it, 7.0e-4
+/// without).
+#[test]
+fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
+    let (grav0, rows) = polytrope_run(false);
+    let err = rows.last().unwrap().0;
     eprintln!(
-        "E_grav(0) = {grav0:.5} (exact -0.75); energy error {err:.3e} over {steps} steps; E_grav(1) = {:.5}",
-        e_grav(&sim)
+        "E_grav(0) = {grav0:.5} (exact -0.75); energy error {err:.3e} over {} steps",
+        rows.len()
     );
+    assert!(rows.iter().all(|r| r.1), "a global step is always in step");
     // The SPH density and the kernel softening smooth the centre and the edge.
     assert!((grav0 / -0.75 - 1.0).abs() < 0.02, "E_grav {grav0}");
     // With the adaptive-softening (ζ) term 4.5e-6; without it 7.0e-4.
     assert!(err.abs() < 5e-5, "energy error {err:.3e}");
+}
+
+/// With individual steps E_tot checks conservation at the block ends (every
+/// particle evaluated, E_grav current); between them a particle's φ is that
+/// of its last evaluation and the rows are flagged as not in step (measured:
+/// 106 steps, 20 in step, worst error 4.3e-5 in step and 1.4e-3 between).
+#[test]
+fn individual_steps_conserve_energy_with_gravity_at_the_block_ends() {
+    let (_, rows) = polytrope_run(true);
+    let worst = |in_step: bool| {
+        rows.iter()
+            .filter(|r| r.1 == in_step)
+            .map(|r| r.0.abs())
+            .fold(0.0, f64::max)
+    };
+    let n_in = rows.iter().filter(|r| r.1).count();
+    eprintln!(
+        "{} steps, {n_in} in step: worst energy error {:.3e} in step, {:.3e} between",
+        rows.len(),
+        worst(true),
+        worst(false)
+    );
+    assert!(
+        n_in >= 2 && n_in < rows.len(),
+        "{n_in} of {} in step",
+        rows.len()
+    );
+    assert!(
+        worst(true) < 2e-4,
+        "energy error {:.3e} at block ends",
+        worst(true)
+    );
 }

@@ -24,12 +24,13 @@ impl EnergyLog {
     ];
 
     /// Creates the file with a `#` header naming the columns, the report's
-    /// extra energy terms and the problem's diagnostics last.
+    /// extra energy terms, the problem's diagnostics and `in_step` last.
     pub fn create(path: &Path, report: &EnergyReport) -> std::io::Result<EnergyLog> {
         let mut out = BufWriter::new(File::create(path)?);
         let mut names: Vec<String> = Self::COLUMNS.iter().map(|s| s.to_string()).collect();
         names.extend(report.extra.iter().map(|e| e.0.to_string()));
         names.extend(report.diagnostics.iter().map(|e| e.0.to_string()));
+        names.push("in_step".into());
         writeln!(
             out,
             "# divB = h|div B|/|B| over magnetised particles; energies are sums of m q (volume integrals)"
@@ -58,6 +59,7 @@ impl EnergyLog {
         ];
         vals.extend(r.extra.iter().map(|e| e.1));
         vals.extend(r.diagnostics.iter().map(|e| e.1));
+        vals.push(if r.in_step { 1.0 } else { 0.0 });
         let line: Vec<String> = vals.iter().map(|v| format!("{v:.12e}")).collect();
         writeln!(self.out, "{}", line.join(" "))
     }
