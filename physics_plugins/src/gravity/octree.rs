@@ -17,9 +17,14 @@
 
 use super::softening::Softening;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Particles per leaf.
 const LEAF_SIZE: usize = 8;
+/// Particles per group of targets that share a walk ([`Octree::fields_where`]).
+/// Measured on 553 steps of the 2e4 collapse's core phase (1 thread, CPU s):
+/// a walk per particle 36.1, groups of 8 31.8, 32 28.6–31.5, 128 26.3.
+const GROUP_SIZE: usize = 128;
 /// Deeper than this, coincident particles share a leaf.
 const MAX_DEPTH: usize = 48;
 
@@ -42,6 +47,15 @@ struct Node {
     /// Particle range (in tree order) of a leaf; empty for an internal node.
     start: u32,
     end: u32,
+}
+
+/// A point the field is wanted at: position, smoothing length, and the
+/// particle (input index) left out of the sum.
+#[derive(Clone, Copy, Debug)]
+struct Target {
+    x: DVec3,
+    h: f64,
+    skip: Option<u32>,
 }
 
 /// The field at a point: acceleration and potential per unit G.
@@ -214,44 +228,127 @@ impl Octree {
     /// Field per unit G at `x` for a target of smoothing length `h`; the
     /// particle `skip` (the target itself, by input index) is left out.
     pub fn field_at(&self, x: DVec3, h: f64, skip: Option<u32>, soft: &Softening) -> Field {
-        let mut f = Field::default();
-        let s_own = self.softening_radius * h;
+        let mut f = [Field::default()];
+        self.walk_group(&[Target { x, h, skip }], soft, &mut f);
+        f[0]
+    }
+
+    /// The field at every particle (by input index) for which `wanted` holds,
+    /// zero elsewhere, each leaving itself out. The wanted particles of each
+    /// group of the tree (a subtree of at most [`GROUP_SIZE`]) share one walk,
+    /// which opens a node unless it would be left closed for every point of
+    /// the group's bounding box: at least as accurate as a walk per particle,
+    /// with the node tests done once per group. Each particle's sum runs in
+    /// tree order, so the result does not depend on the thread count.
+    pub fn fields_where(
+        &self,
+        wanted: impl Fn(usize) -> bool + Sync,
+        soft: &Softening,
+    ) -> Vec<Field> {
+        let groups = self.groups();
+        let per_group: Vec<Vec<(u32, Field)>> = groups
+            .par_iter()
+            .map(|r| {
+                let targets: Vec<Target> = r
+                    .clone()
+                    .filter(|&t| wanted(self.order[t] as usize))
+                    .map(|t| Target {
+                        x: self.pos[t],
+                        h: self.h[t],
+                        skip: Some(self.order[t]),
+                    })
+                    .collect();
+                let mut f = vec![Field::default(); targets.len()];
+                if !targets.is_empty() {
+                    self.walk_group(&targets, soft, &mut f);
+                }
+                targets.iter().map(|t| t.skip.unwrap()).zip(f).collect()
+            })
+            .collect();
+        let mut out = vec![Field::default(); self.order.len()];
+        for (i, f) in per_group.into_iter().flatten() {
+            out[i as usize] = f;
+        }
+        out
+    }
+
+    /// Tree-order ranges of the groups: the largest subtrees of at most
+    /// [`GROUP_SIZE`] particles (or leaves, which may hold more at MAX_DEPTH).
+    fn groups(&self) -> Vec<std::ops::Range<usize>> {
+        let n = self.order.len();
+        let end_of = |k: usize| {
+            let s = self.nodes[k].skip as usize;
+            if s < self.nodes.len() {
+                self.nodes[s].start as usize
+            } else {
+                n
+            }
+        };
+        let mut groups = Vec::new();
+        let mut k = 0;
+        while k < self.nodes.len() {
+            let node = &self.nodes[k];
+            let (a, b) = (node.start as usize, end_of(k));
+            if b - a <= GROUP_SIZE || node.end > node.start {
+                groups.push(a..b);
+                k = node.skip as usize;
+            } else {
+                k += 1;
+            }
+        }
+        groups
+    }
+
+    /// Adds to `out[g]` the field at each target of one group (one walk).
+    fn walk_group(&self, targets: &[Target], soft: &Softening, out: &mut [Field]) {
+        let (glo, ghi) = bounds(targets.iter().map(|t| t.x));
+        let s_own = targets.iter().map(|t| t.h).fold(0.0, f64::max) * self.softening_radius;
         let mut k = 0;
         while k < self.nodes.len() {
             let n = &self.nodes[k];
-            let d = x - n.com;
-            let r2 = d.length_squared();
-            let gap = (n.lo - x).max(x - n.hi).max(DVec3::ZERO);
+            // Nearest approach of the group's box to the node's com and box.
+            let to_com = (glo - n.com).max(n.com - ghi).max(DVec3::ZERO);
+            let gap = (n.lo - ghi).max(glo - n.hi).max(DVec3::ZERO);
             let reach = s_own.max(n.soft);
-            let open = r2 < n.open2 || gap.length_squared() < reach * reach;
+            let open = to_com.length_squared() < n.open2 || gap.length_squared() < reach * reach;
             if !open {
-                add_multipole(&mut f, d, r2, n.mass, &n.quad);
+                for (f, t) in out.iter_mut().zip(targets) {
+                    let d = t.x - n.com;
+                    add_multipole(f, d, d.length_squared(), n.mass, &n.quad);
+                }
                 k = n.skip as usize;
             } else if n.end > n.start {
-                for t in n.start as usize..n.end as usize {
-                    if Some(self.order[t]) == skip {
-                        continue;
-                    }
-                    let dx = x - self.pos[t];
-                    let r = dx.length();
-                    let m = self.mass[t];
-                    if r == 0.0 {
-                        // A coincident particle pulls in no direction but
-                        // still binds: its softened φ at r = 0.
-                        f.potential +=
-                            m * 0.5 * (soft.potential(0.0, h) + soft.potential(0.0, self.h[t]));
-                        continue;
-                    }
-                    let (g_over_r, phi) = soft.pair(r, h, self.h[t]);
-                    f.acc -= (m * g_over_r) * dx;
-                    f.potential += m * phi;
+                for (f, t) in out.iter_mut().zip(targets) {
+                    self.add_leaf(f, t, n.start as usize..n.end as usize, soft);
                 }
                 k = n.skip as usize;
             } else {
                 k += 1;
             }
         }
-        f
+    }
+
+    /// The softened direct sum of a leaf's particles at target `t`.
+    #[inline(always)]
+    fn add_leaf(&self, f: &mut Field, t: &Target, leaf: std::ops::Range<usize>, soft: &Softening) {
+        for s in leaf {
+            if Some(self.order[s]) == t.skip {
+                continue;
+            }
+            let dx = t.x - self.pos[s];
+            let r = dx.length();
+            let m = self.mass[s];
+            if r == 0.0 {
+                // A coincident particle pulls in no direction but still
+                // binds: its softened φ at r = 0.
+                f.potential +=
+                    m * 0.5 * (soft.potential(0.0, t.h) + soft.potential(0.0, self.h[s]));
+                continue;
+            }
+            let (g_over_r, phi) = soft.pair(r, t.h, self.h[s]);
+            f.acc -= (m * g_over_r) * dx;
+            f.potential += m * phi;
+        }
     }
 
     /// Number of nodes (for diagnostics and tests).
@@ -341,17 +438,33 @@ mod tests {
         let (pos, mass, h) = cloud(10_000);
         let soft = Softening::of_kernel::<CubicSpline>();
         let tree = Octree::build(&pos, &mass, &h, &soft, super::super::DEFAULT_OPENING_ANGLE);
-        let (mut sum2, mut pot2) = (0.0, 0.0);
-        for i in 0..pos.len() {
-            let t = tree.field_at(pos[i], h[i], Some(i as u32), &soft);
+        // Every third particle left out: groups of part-filled boxes, as with
+        // individual time steps.
+        let wanted = |i: usize| i % 3 != 1;
+        let grouped = tree.fields_where(wanted, &soft);
+        let (mut sum2, mut pot2, mut single2, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for i in (0..pos.len()).filter(|&i| wanted(i)) {
+            let t = grouped[i];
+            let single = tree.field_at(pos[i], h[i], Some(i as u32), &soft);
             let d = direct(&pos, &mass, &h, i, &soft);
             sum2 += ((t.acc - d.acc).length() / d.acc.length()).powi(2);
+            single2 += ((single.acc - d.acc).length() / d.acc.length()).powi(2);
             pot2 += ((t.potential - d.potential) / d.potential).powi(2);
+            n += 1.0;
         }
-        let rms = (sum2 / pos.len() as f64).sqrt();
-        let rms_pot = (pot2 / pos.len() as f64).sqrt();
-        eprintln!("rms relative force error {rms:.3e}, potential {rms_pot:.3e}");
+        assert!(
+            grouped[1] == Field::default(),
+            "unwanted particles get no field"
+        );
+        let rms = (sum2 / n).sqrt();
+        let rms_single = (single2 / n).sqrt();
+        let rms_pot = (pot2 / n).sqrt();
+        eprintln!(
+            "rms relative force error {rms:.3e} (a walk per particle: {rms_single:.3e}), potential {rms_pot:.3e}"
+        );
         assert!(rms <= 1e-3, "rms relative force error {rms:.3e}");
+        // A group's walk opens at least the nodes a lone target's does.
+        assert!(rms <= rms_single, "{rms:.3e} against {rms_single:.3e}");
         assert!(
             rms_pot <= 1e-4,
             "rms relative potential error {rms_pot:.3e}"
@@ -365,8 +478,9 @@ mod tests {
         let soft = Softening::of_kernel::<CubicSpline>();
         let tree = Octree::build(&pos, &mass, &h, &soft, 1e-6);
         let mut p = DVec3::ZERO;
+        let grouped = tree.fields_where(|_| true, &soft);
         for i in 0..pos.len() {
-            let t = tree.field_at(pos[i], h[i], Some(i as u32), &soft);
+            let t = grouped[i];
             let d = direct(&pos, &mass, &h, i, &soft);
             assert!((t.acc - d.acc).length() <= 1e-12 * d.acc.length());
             p += mass[i] * t.acc;

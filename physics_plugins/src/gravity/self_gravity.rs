@@ -148,16 +148,7 @@ fn tree_fields(
 ) -> Vec<Field> {
     let soft = &gravity.softening;
     let tree = Octree::build(pos, mass, h, soft, gravity.opening_angle);
-    (0..pos.len())
-        .into_par_iter()
-        .map(|t| {
-            if wanted(t) {
-                tree.field_at(pos[t], h[t], Some(t as u32), soft)
-            } else {
-                Field::default()
-            }
-        })
-        .collect()
+    tree.fields_where(wanted, soft)
 }
 
 /// Builds the tree and adds the gravity of every rated fluid particle to its rates.
