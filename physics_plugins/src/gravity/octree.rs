@@ -299,7 +299,7 @@ impl Octree {
         groups
     }
 
-    /// Adds to `out[g]` the field at each target of one group (one walk).
+    /// Adds to `out[k]` the field at `targets[k]`, for one group's targets in one walk.
     fn walk_group(&self, targets: &[Target], soft: &Softening, out: &mut [Field]) {
         let (glo, ghi) = bounds(targets.iter().map(|t| t.x));
         let s_own = targets.iter().map(|t| t.h).fold(0.0, f64::max) * self.softening_radius;

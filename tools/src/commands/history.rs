@@ -82,14 +82,20 @@ struct Curves {
 }
 
 pub fn run(a: &HistoryArgs) -> Result<(), Failure> {
+    let files: Vec<PathBuf> = a
+        .runs
+        .iter()
+        .map(|run| {
+            if run.is_dir() {
+                run.join("Energy.dat")
+            } else {
+                run.clone()
+            }
+        })
+        .collect();
     let mut runs = Vec::new();
-    for run in &a.runs {
-        let file = if run.is_dir() {
-            run.join("Energy.dat")
-        } else {
-            run.clone()
-        };
-        let table = EnergyTable::read(&file)?;
+    for (run, file) in a.runs.iter().zip(&files) {
+        let table = EnergyTable::read(file)?;
         let (mut xs, mut cols) = select(&table, &a.x, &a.y, &a.log)
             .map_err(|m| Failure::input(format!("{}: {m}", file.display())))?;
         if let Some(from) = a.from {
@@ -108,13 +114,11 @@ pub fn run(a: &HistoryArgs) -> Result<(), Failure> {
             .unwrap_or_else(|| run.display().to_string());
         runs.push(Curves { label, xs, cols });
     }
-    let first = &a.runs[0];
     let out = a.out.clone().unwrap_or_else(|| {
-        if first.is_dir() {
-            first.join("history.png")
-        } else {
-            first.parent().unwrap_or(Path::new(".")).join("history.png")
-        }
+        files[0]
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join("history.png")
     });
     draw(&out, &a.x, &a.y, &a.log, &runs).map_err(Failure::run)?;
     let rows: usize = runs.iter().map(|r| r.xs.len()).sum();
