@@ -16,6 +16,7 @@ pub mod recording;
 pub mod relaxation;
 pub mod restart;
 pub mod run;
+pub mod run_files;
 pub mod schedule;
 pub mod time;
 

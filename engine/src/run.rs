@@ -7,16 +7,17 @@ use crate::domain::Domain;
 use crate::hash::state_hash;
 use crate::params::Params;
 use crate::plugin::{CorePlugin, RunMetadata};
-use crate::recording::{EnergyLog, Recording, collect_snapshot};
+use crate::recording::collect_snapshot;
 use crate::relaxation::relax_positions;
 use crate::restart::{RestartValues, RestoreFrom, RunState};
+use crate::run_files::{Claim, RunFiles};
 use crate::schedule::{Finalize, Measure, Setup, Step};
 use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugins};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -249,9 +250,11 @@ impl Simulation {
         let wall0 = Instant::now();
         let cpu0 = cpu_seconds();
         let params = self.world().resource::<Params>().clone();
-        if let Output::Files { overwrite: false } = output {
-            OutputFiles::refuse_overwrite(&params)?;
-        }
+        // The folder is locked and checked before the (possibly long) set-up.
+        let claim = match output {
+            Output::Files { overwrite } => Some(Claim::take(&params, overwrite)?),
+            Output::None => None,
+        };
         let t_end = params.f64("Time", "TEnd");
         let n_out = params.usize("IO", "OutputFileNumber");
         let every_steps = params.usize("IO", "dNstepOutput");
@@ -275,14 +278,17 @@ impl Simulation {
             self.state.next_out = (1..=n_out).find(|&k| t_out(k) > t).unwrap_or(n_out);
         }
 
-        let mut files = match output {
-            Output::Files { .. } => Some(OutputFiles::create(self, &params)?),
-            Output::None => None,
+        let mut files = match claim {
+            Some(c) => {
+                let report0 = self.world().resource::<EnergyReport>().clone();
+                Some(c.open(&run_info(self, &params), &params, &report0)?)
+            }
+            None => None,
         };
         if let Some(f) = files.as_mut() {
-            f.record(self)?;
+            record(f, self)?;
             if !resumed {
-                f.snapshot(self)?;
+                snapshot(f, self)?;
             }
         }
 
@@ -299,7 +305,7 @@ impl Simulation {
             if STOP.swap(false, Ordering::SeqCst) {
                 interrupted = true;
                 if let Some(f) = files.as_mut() {
-                    f.snapshot(self)?;
+                    snapshot(f, self)?;
                 }
                 break;
             }
@@ -353,7 +359,7 @@ impl Simulation {
             }
             progress.advance(clock.step, clock.t, dt);
             if let Some(f) = files.as_mut() {
-                f.record(self)?;
+                record(f, self)?;
                 let due = if every_steps > 1 {
                     clock.step.is_multiple_of(every_steps as u64)
                         || clock.t >= t_end * (1.0 - 1e-12)
@@ -361,7 +367,7 @@ impl Simulation {
                     landed
                 };
                 if due {
-                    f.snapshot(self)?;
+                    snapshot(f, self)?;
                 }
             }
         }
@@ -420,24 +426,29 @@ impl Simulation {
         for (k, v) in extras.0 {
             json.insert(k, v);
         }
-        let out_dir = files.as_ref().map(|f| f.dir.clone());
+        let out_dir = files.as_ref().map(|f| f.dir().to_path_buf());
         let summary = RunSummary {
             json,
             out_dir,
             interrupted,
         };
         if let Some(f) = files {
-            f.finish(&summary)?;
+            f.finish(Some(&summary.json))?;
         }
         Ok(summary)
     }
 
     /// Closes the outputs of a failed run and returns its error.
-    fn abort(&mut self, files: Option<OutputFiles>, msg: String) -> RunError {
+    fn abort(&mut self, files: Option<RunFiles>, msg: String) -> RunError {
         if let Some(mut f) = files {
-            // Keep what was written; the last state helps to see what broke.
-            let _ = f.snapshot(self);
-            let _ = f.close();
+            // Keep what was written; the last state helps to see what broke
+            // (a non-finite one is never written: readers could not use it).
+            if self.world().resource::<EnergyReport>().is_finite() {
+                let _ = snapshot(&mut f, self);
+            }
+            if let Err(e) = f.finish(None) {
+                return e;
+            }
         }
         RunError::Unstable(msg)
     }
@@ -447,114 +458,49 @@ impl Simulation {
 #[derive(Resource, Debug)]
 pub struct SetupError(pub String);
 
-struct OutputFiles {
-    dir: PathBuf,
-    recording: Recording,
-    energy: EnergyLog,
+/// The recording's `/run/info`: the problem, the box and the parameters.
+fn run_info(sim: &Simulation, params: &Params) -> serde_json::Value {
+    let world = sim.world();
+    let domain = world.resource::<Domain>();
+    let mut info = serde_json::json!({
+        "problem": sim.problem,
+        "engine_version": env!("CARGO_PKG_VERSION"),
+        "dim": domain.dim,
+        "box_lo": domain.lo.to_array(),
+        "box_hi": domain.hi.to_array(),
+        "periodic": domain.periodic,
+        "params": params.to_json(),
+        "param_toml": params.to_toml(),
+    });
+    for (k, v) in &world.resource::<RunMetadata>().0 {
+        info[k] = v.clone();
+    }
+    info
 }
 
-fn io(path: &Path, e: std::io::Error) -> RunError {
-    RunError::Io(format!("cannot write {}: {e}", path.display()))
+/// Writes the step's `Energy.dat` row and `/diagnostics` message.
+fn record(files: &mut RunFiles, sim: &Simulation) -> Result<(), RunError> {
+    let world = sim.world();
+    let clock = world.resource::<SimClock>();
+    let r = world.resource::<EnergyReport>();
+    files.energy_row(clock.t, clock.dt, r)?;
+    let mut row = serde_json::json!({
+        "t": clock.t, "step": clock.step, "dt": clock.dt,
+        "E_kin": r.e_kin, "E_th": r.e_th, "E_mag": r.e_mag, "E_tot": r.e_tot(),
+        "E_kin_y": r.e_kin_y, "E_mag_y": r.e_mag_y, "divB_mean": r.divb_mean, "divB_max": r.divb_max,
+    });
+    for (k, v) in r.extra.iter().chain(&r.diagnostics) {
+        row[*k] = (*v).into();
+    }
+    files.diagnostics(clock.t, &row)
 }
 
-impl OutputFiles {
-    fn paths(params: &Params) -> (PathBuf, PathBuf) {
-        let dir = PathBuf::from(params.str("IO", "OutDir"));
-        let mcap = dir.join(format!("{}.mcap", params.str("IO", "RunName")));
-        (dir, mcap)
-    }
-
-    /// A recording is never replaced silently.
-    fn refuse_overwrite(params: &Params) -> Result<(), RunError> {
-        let (_, mcap) = Self::paths(params);
-        if mcap.exists() {
-            return Err(RunError::Setup(format!(
-                "{} exists: refusing to overwrite a recording (use --overwrite, or another IO.OutDir or IO.RunName)",
-                mcap.display()
-            )));
-        }
-        Ok(())
-    }
-
-    fn create(sim: &Simulation, params: &Params) -> Result<OutputFiles, RunError> {
-        let (dir, mcap_path) = Self::paths(params);
-        std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        let report0 = sim.world().resource::<EnergyReport>().clone();
-        let world = sim.world();
-        let domain = world.resource::<Domain>();
-        let mut info = serde_json::json!({
-            "problem": sim.problem,
-            "engine_version": env!("CARGO_PKG_VERSION"),
-            "dim": domain.dim,
-            "box_lo": domain.lo.to_array(),
-            "box_hi": domain.hi.to_array(),
-            "periodic": domain.periodic,
-            "params": params.to_json(),
-            "param_toml": params.to_toml(),
-        });
-        for (k, v) in &world.resource::<RunMetadata>().0 {
-            info[k] = v.clone();
-        }
-        let recording = Recording::create(&mcap_path, &info).map_err(|e| io(&mcap_path, e))?;
-        // The effective parameters beside the outputs: `engine --param` reruns
-        // them, and an archived run folder keeps them without its recording.
-        let toml_path = dir.join("effective_param.toml");
-        std::fs::write(&toml_path, params.to_toml()).map_err(|e| io(&toml_path, e))?;
-        let energy_path = dir.join("Energy.dat");
-        let energy = EnergyLog::create(&energy_path, &report0).map_err(|e| io(&energy_path, e))?;
-        Ok(OutputFiles {
-            dir,
-            recording,
-            energy,
-        })
-    }
-
-    fn record(&mut self, sim: &Simulation) -> Result<(), RunError> {
-        let world = sim.world();
-        let clock = world.resource::<SimClock>();
-        let r = world.resource::<EnergyReport>();
-        let path = self.dir.join("Energy.dat");
-        self.energy
-            .row(clock.t, clock.dt, r)
-            .map_err(|e| io(&path, e))?;
-        let mut row = serde_json::json!({
-            "t": clock.t, "step": clock.step, "dt": clock.dt,
-            "E_kin": r.e_kin, "E_th": r.e_th, "E_mag": r.e_mag, "E_tot": r.e_tot(),
-            "E_kin_y": r.e_kin_y, "E_mag_y": r.e_mag_y, "divB_mean": r.divb_mean, "divB_max": r.divb_max,
-        });
-        for (k, v) in r.extra.iter().chain(&r.diagnostics) {
-            row[*k] = (*v).into();
-        }
-        let t = clock.t;
-        self.recording
-            .diagnostics(t, &row)
-            .map_err(|e| io(&self.dir, e))
-    }
-
-    fn snapshot(&mut self, sim: &mut Simulation) -> Result<(), RunError> {
-        let state = serde_json::to_value(sim.run_state()).expect("run state serialises");
-        let mut snap = collect_snapshot(sim.world_mut());
-        snap.restart = state;
-        self.recording
-            .snapshot(&snap)
-            .map_err(|e| io(&self.dir, e))?;
-        let path = self.dir.join("Energy.dat");
-        self.energy.flush().map_err(|e| io(&path, e))
-    }
-
-    fn close(mut self) -> Result<(), RunError> {
-        let path = self.dir.join("Energy.dat");
-        self.energy.flush().map_err(|e| io(&path, e))?;
-        self.recording.finish().map_err(|e| io(&self.dir, e))
-    }
-
-    fn finish(self, summary: &RunSummary) -> Result<(), RunError> {
-        let dir = self.dir.clone();
-        self.close()?;
-        let path = dir.join("summary.json");
-        let text = serde_json::to_string_pretty(&summary.json).expect("summary serialises");
-        std::fs::write(&path, text + "\n").map_err(|e| io(&path, e))
-    }
+/// Writes the current state, with the run loop's, as a snapshot.
+fn snapshot(files: &mut RunFiles, sim: &mut Simulation) -> Result<(), RunError> {
+    let state = serde_json::to_value(sim.run_state()).expect("run state serialises");
+    let mut snap = collect_snapshot(sim.world_mut());
+    snap.restart = state;
+    files.snapshot(&snap)
 }
 
 /// User + system CPU time of the whole process (all threads).

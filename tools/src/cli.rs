@@ -59,6 +59,9 @@ pub struct RunArgs {
     /// With --resume: the snapshot to continue from, its index or `last`.
     #[arg(long, value_name = "N|last", requires = "resume")]
     pub frame: Option<crate::recording::FrameChoice>,
+    /// With --resume: read a damaged recording's intact frames, skipping the damage.
+    #[arg(long, requires = "resume")]
+    pub salvage: bool,
 }
 
 #[derive(Subcommand, Debug)]

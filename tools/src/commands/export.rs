@@ -30,6 +30,9 @@ pub struct ExportArgs {
     /// Output file (.npz).
     #[arg(long)]
     pub out: PathBuf,
+    /// Read a damaged recording's intact frames, skipping the damage.
+    #[arg(long)]
+    pub salvage: bool,
 }
 
 /// `NX` or `NXxNY`.
@@ -76,7 +79,7 @@ fn numbered(out: &Path, index: usize) -> PathBuf {
 }
 
 pub fn run(a: &ExportArgs) -> Result<(), Failure> {
-    let rec = Recording::open(&a.recording)?;
+    let rec = Recording::open_with(&a.recording, a.salvage)?;
     let spec = a.grid.spec(&rec);
     let frames = rec.frames(a.frame)?;
     let many = frames.len() > 1;

@@ -26,13 +26,16 @@ pub struct ReplayArgs {
     /// Measure every frame with this build's diagnostics into FILE (Energy.dat columns, one row per frame).
     #[arg(long, value_name = "FILE", conflicts_with = "json")]
     pub measure: Option<PathBuf>,
+    /// Read a damaged recording's intact frames, skipping the damage.
+    #[arg(long)]
+    pub salvage: bool,
     /// With --measure: threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
 }
 
 pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
-    let rec = Recording::open(&a.recording)?;
+    let rec = Recording::open_with(&a.recording, a.salvage)?;
     if let Some(out) = &a.measure {
         return with_threads(a.threads, || measure(&rec, out))?;
     }
@@ -46,6 +49,7 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
     if a.json {
         let doc = serde_json::json!({
             "problem": rec.problem(), "frames": frames, "diagnostics": diagnostics, "complete": rec.complete,
+            "damage": rec.damage.iter().map(|d| serde_json::json!({"at": d.at, "resumed_at": d.resumed_at, "why": d.why})).collect::<Vec<_>>(),
         });
         println!(
             "{}",
@@ -59,11 +63,7 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
         rec.problem(),
         snaps.len(),
         diagnostics,
-        if rec.complete {
-            "complete"
-        } else {
-            "incomplete (the run did not finish the file: read up to its last complete chunk)"
-        }
+        rec.state(snaps.len())
     );
     println!(
         "{:>6} {:>14} {:>8} {:>10}",

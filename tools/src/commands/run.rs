@@ -87,7 +87,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
 /// `--param`/`--set` on top), the recorded particles and run state, a new
 /// recording in `OutDir/resume_from_FFFF` unless IO.OutDir is set.
 fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
-    let rec = Recording::open(recording)?;
+    let rec = Recording::open_with(recording, args.salvage)?;
     let problem = find_problem(rec.problem())?;
     let choice = args.frame.unwrap_or(FrameChoice::Last);
     if choice == FrameChoice::All {

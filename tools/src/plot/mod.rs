@@ -34,6 +34,9 @@ use std::path::{Path, PathBuf};
 pub struct PlotArgs {
     /// The run's recording (RunName.mcap); with --param, DataDir's recording by default.
     pub recording: Option<PathBuf>,
+    /// Read a damaged recording's intact frames, skipping the damage.
+    #[arg(long)]
+    pub salvage: bool,
     /// A seed-style plot parameter file (plot.toml).
     #[arg(long, value_name = "FILE")]
     pub param: Option<PathBuf>,
@@ -142,7 +145,7 @@ pub fn run(a: &PlotArgs) -> Result<(), Failure> {
             ));
         }
     };
-    let rec = Recording::open(&recording)?;
+    let rec = Recording::open_with(&recording, a.salvage)?;
     let section = seed.as_ref().map(|s| s.section_for(rec.problem()));
     let opts = PlotOptions {
         plot_type: a

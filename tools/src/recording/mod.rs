@@ -6,14 +6,23 @@ use spmhd_engine::kernels::KernelKind;
 use spmhd_engine::recording::{Snapshot, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};
 use std::path::{Path, PathBuf};
 
+pub mod scan;
+use scan::{Damage, Ending};
+
 /// A recording loaded into memory (the messages are decoded on demand). A
 /// recording whose end is missing (a killed or running run) is read up to its
-/// last complete chunk; `complete` tells which it was.
+/// last complete chunk; `complete` tells which it was. A damaged one (a
+/// chunk whose CRC does not match, a broken record where more follows) is
+/// refused unless opened with salvage.
 pub struct Recording {
     pub path: PathBuf,
     data: Vec<u8>,
     pub info: serde_json::Value,
+    /// Read to its end with every checksum right.
     pub complete: bool,
+    salvage: bool,
+    /// The damaged stretches skipped when opened with `salvage`.
+    pub damage: Vec<Damage>,
 }
 
 /// Which snapshot(s) a command works on: `--frame N|last|all`.
@@ -39,7 +48,20 @@ impl std::str::FromStr for FrameChoice {
 }
 
 impl Recording {
+    /// Opens a recording, checking every byte of it: a damaged one is an
+    /// error naming the byte (see [`Recording::open_salvaging`]).
     pub fn open(path: &Path) -> Result<Recording, Failure> {
+        Self::open_with(path, false)
+    }
+
+    /// Opens a recording, skipping damaged stretches to the next intact chunk
+    /// (`--salvage`); each one is reported on stderr and kept in `damage`.
+    pub fn open_salvaging(path: &Path) -> Result<Recording, Failure> {
+        Self::open_with(path, true)
+    }
+
+    /// [`open`](Self::open) or, with `salvage`, [`open_salvaging`](Self::open_salvaging).
+    pub fn open_with(path: &Path, salvage: bool) -> Result<Recording, Failure> {
         let data = std::fs::read(path).map_err(|e| {
             Failure::input(format!("cannot read recording '{}': {e}", path.display()))
         })?;
@@ -48,15 +70,53 @@ impl Recording {
             data,
             info: serde_json::Value::Null,
             complete: true,
+            salvage,
+            damage: Vec::new(),
         };
         let mut info = None;
-        rec.complete = rec.for_each_message(|topic, bytes| {
+        let mut frames = 0usize;
+        let walk = scan::walk(&rec.data, salvage, |topic, bytes| {
             if topic == TOPIC_RUN_INFO && info.is_none() {
                 info = serde_json::from_slice(bytes).ok();
             }
-            Ok(true)
+            frames += usize::from(topic == TOPIC_SNAPSHOT);
+            Ok::<bool, Failure>(true)
         })?;
+        match walk.ending {
+            // Nothing of a run before the damage: not one of our recordings.
+            Ending::Corrupt { at, why } if info.is_none() => {
+                return Err(Failure::input(format!(
+                    "'{}' is not a readable MCAP recording: {why} (byte {at})",
+                    path.display()
+                )));
+            }
+            Ending::Corrupt { at, why } => {
+                return Err(Failure::input(format!(
+                    "'{}' is corrupt at byte {at}: {why}; the {frames} frame(s) before it are \
+                     intact (--salvage reads the intact frames before and after the damage)",
+                    path.display()
+                )));
+            }
+            Ending::Truncated { .. } => rec.complete = false,
+            Ending::Complete => rec.complete = walk.damage.is_empty(),
+        }
+        for d in &walk.damage {
+            eprintln!(
+                "warning: '{}': skipped damaged bytes {}..{} ({})",
+                path.display(),
+                d.at,
+                d.resumed_at,
+                d.why
+            );
+        }
+        rec.damage = walk.damage;
         rec.info = info.ok_or_else(|| {
+            if !rec.complete {
+                return Failure::input(format!(
+                    "'{}' is incomplete and holds no complete chunk: its run stopped before it wrote anything readable",
+                    path.display()
+                ));
+            }
             Failure::input(format!(
                 "'{}' has no {TOPIC_RUN_INFO} message: not a run of this engine",
                 path.display()
@@ -65,38 +125,27 @@ impl Recording {
         Ok(rec)
     }
 
+    /// What the file's state is in one phrase, for listings.
+    pub fn state(&self, frames: usize) -> String {
+        match (self.complete, self.damage.len()) {
+            (true, _) => "complete".into(),
+            (false, 0) => format!(
+                "incomplete, {frames} frames readable (the run did not finish the file: read up to its last complete chunk)"
+            ),
+            (false, n) => {
+                format!("salvaged, {frames} frames readable ({n} damaged stretch(es) skipped)")
+            }
+        }
+    }
+
     /// Calls `f(topic, data)` for every message in order until it returns
-    /// false. Returns whether the file was read to its proper end; a file that
-    /// breaks off after some messages is read up to the break.
+    /// false (the file was checked when it was opened).
     fn for_each_message(
         &self,
         mut f: impl FnMut(&str, &[u8]) -> Result<bool, Failure>,
-    ) -> Result<bool, Failure> {
-        let bad = |e: mcap::McapError| {
-            Failure::input(format!(
-                "'{}' is not a readable MCAP recording: {e}",
-                self.path.display()
-            ))
-        };
-        let stream = mcap::MessageStream::new_with_options(
-            &self.data,
-            mcap::read::Options::IgnoreEndMagic.into(),
-        )
-        .map_err(bad)?;
-        let mut seen = 0usize;
-        for m in stream {
-            match m {
-                Ok(m) => {
-                    seen += 1;
-                    if !f(&m.channel.topic, &m.data)? {
-                        return Ok(true);
-                    }
-                }
-                Err(_) if seen > 0 => return Ok(false),
-                Err(e) => return Err(bad(e)),
-            }
-        }
-        Ok(self.data.ends_with(mcap::MAGIC))
+    ) -> Result<(), Failure> {
+        scan::walk(&self.data, self.salvage, |topic, bytes| f(topic, bytes))?;
+        Ok(())
     }
 
     /// Rows of `/diagnostics` (one per step).
