@@ -93,7 +93,7 @@ pub fn measure_energies(
         if frozen {
             continue;
         }
-        if !(rho.0 > 0.0 && p.0 >= 0.0 && u.0 >= u_floor && u.0.is_finite()) {
+        if crate::run_guards::unphysical(rho.0, p.0, u.0, u_floor) {
             r.n_negative += 1;
         }
         let (m, v, b) = (m.0, v.0, b.0);

@@ -17,6 +17,7 @@ pub mod relaxation;
 pub mod restart;
 pub mod run;
 pub mod run_files;
+pub mod run_guards;
 pub mod schedule;
 pub mod time;
 
@@ -33,7 +34,9 @@ pub mod prelude {
     pub use crate::particles::ParticleArrays;
     pub use crate::plugin::{KernelEta, RunMetadata};
     pub use crate::restart::{RestartValues, RestoreFrom};
-    pub use crate::run::{Output, Progress, RunError, RunSummary, SetupError, Silent, Simulation};
+    pub use crate::run::{
+        Output, Progress, RunError, RunSummary, SetupError, Silent, Simulation, StepFailure,
+    };
     pub use crate::schedule::{Finalize, Measure, Setup, SetupSet, Step, StepSet};
     pub use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
     pub use crate::with_kernel;

@@ -20,6 +20,10 @@ use std::collections::BTreeMap;
 pub struct RunState {
     /// Total energy and momentum at t = 0 (for the summary's errors).
     pub e_tot0: f64,
+    /// The initial energy terms' summed magnitudes (what energy errors are
+    /// relative to; 0 in recordings made before it was kept).
+    #[serde(default)]
+    pub e_scale0: f64,
     pub momentum0: [f64; 3],
     /// The first and the smallest time step the physics asked for (∞ before
     /// the first step, which JSON writes as null).

@@ -11,6 +11,7 @@ use crate::recording::collect_snapshot;
 use crate::relaxation::relax_positions;
 use crate::restart::{RestartValues, RestoreFrom, RunState};
 use crate::run_files::{Claim, RunFiles};
+use crate::run_guards::Guards;
 use crate::schedule::{Finalize, Measure, Setup, Step};
 use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugins};
@@ -47,6 +48,10 @@ pub trait Progress {
     fn begin(&mut self, _t_end: f64) {}
     fn advance(&mut self, _step: u64, _t: f64, _dt: f64) {}
     fn end(&mut self) {}
+    /// Something the user must hear of while the run goes on.
+    fn warn(&mut self, message: &str) {
+        eprintln!("warning: {message}");
+    }
 }
 
 /// No progress output.
@@ -70,6 +75,8 @@ pub struct RunSummary {
     pub out_dir: Option<PathBuf>,
     /// The run was stopped by SIGINT/SIGTERM before TEnd.
     pub interrupted: bool,
+    /// The run stopped cleanly at `Time.WallLimit` before TEnd.
+    pub wall_limited: bool,
 }
 
 impl RunSummary {
@@ -172,11 +179,17 @@ impl Simulation {
                 relax_positions(world, relax);
                 world.run_schedule(Step);
             }
+            if let Some(StepFailure(why)) = world.remove_resource::<StepFailure>() {
+                return Err(RunError::Unstable(format!(
+                    "the initial state cannot be evolved: {why}"
+                )));
+            }
             world.run_schedule(Measure);
             let report = world.resource::<EnergyReport>();
             let dt = world.resource::<TimestepLimit>().get();
             self.state = RunState {
                 e_tot0: report.e_tot(),
+                e_scale0: Guards::energy_scale(report),
                 momentum0: report.momentum.to_array(),
                 dt_first: dt,
                 dt_min: f64::INFINITY,
@@ -256,6 +269,7 @@ impl Simulation {
             Output::None => None,
         };
         let t_end = params.f64("Time", "TEnd");
+        let mut guards = Guards::new(&params);
         let n_out = params.usize("IO", "OutputFileNumber");
         let every_steps = params.usize("IO", "dNstepOutput");
         let t_out = |k: usize| t_end * k as f64 / n_out as f64;
@@ -267,6 +281,17 @@ impl Simulation {
         };
         self.world_mut().insert_resource(LandingTimes(landings));
         self.initialise()?;
+        if !self.world().resource::<EnergyReport>().is_finite() {
+            let culprit = collect_snapshot(self.world_mut())
+                .first_unusable()
+                .map(|(id, field)| {
+                    format!(": particle id {id} has a non-finite or non-positive {field}")
+                })
+                .unwrap_or_default();
+            return Err(RunError::Setup(format!(
+                "the initial state is not finite{culprit}"
+            )));
+        }
         let n = self.n_particles();
         let n_boundary = self.n_boundary();
         let resumed = self.world().contains_resource::<RestoreFrom>();
@@ -294,6 +319,7 @@ impl Simulation {
 
         progress.begin(t_end);
         let mut interrupted = false;
+        let mut wall_limited = false;
         loop {
             let (t, step) = {
                 let c = self.world().resource::<SimClock>();
@@ -309,6 +335,13 @@ impl Simulation {
                 }
                 break;
             }
+            if guards.wall_limit_reached(wall0) {
+                wall_limited = true;
+                if let Some(f) = files.as_mut() {
+                    snapshot(f, self)?;
+                }
+                break;
+            }
             let limit = *self.world().resource::<TimestepLimit>();
             let mut dt = limit.get();
             if !(dt.is_finite() && dt > 0.0) || dt < 1e-12 * self.state.dt_first {
@@ -317,7 +350,11 @@ impl Simulation {
                      outputs so far are kept — try Hydro.FacSrcTermDivB = 1 or a smaller Hydro.CFL",
                     limit.limited_by
                 );
-                return Err(self.abort(files, msg));
+                return Err(self.abort(files, msg, true));
+            }
+            if let Some(why) = guards.stalled(dt, t, t_end) {
+                let msg = format!("step {step}, t = {t:.6e}: {why}; outputs so far are kept");
+                return Err(self.abort(files, msg, true));
             }
             // Land exactly on output times and on TEnd.
             let target = if every_steps > 1 {
@@ -345,15 +382,53 @@ impl Simulation {
                 self.world_mut().resource_mut::<SimClock>().t = target;
             }
             let clock = *self.world().resource::<SimClock>();
-            let report = self.world().resource::<EnergyReport>().clone();
-            if !report.is_finite() {
+            if let Some(StepFailure(why)) = self.world_mut().remove_resource::<StepFailure>() {
                 let msg = format!(
-                    "state became non-finite at step {}, t = {:.6e}; outputs so far are kept",
+                    "stopped at step {}, t = {:.6e}: {why}; outputs so far are kept",
                     clock.step, clock.t
                 );
-                return Err(self.abort(files, msg));
+                return Err(self.abort(files, msg, false));
+            }
+            let report = self.world().resource::<EnergyReport>().clone();
+            if !report.is_finite() {
+                let culprit = collect_snapshot(self.world_mut())
+                    .first_unusable()
+                    .map(|(id, field)| format!(" (particle id {id}, {field})"))
+                    .unwrap_or_default();
+                let msg = format!(
+                    "state became non-finite at step {}, t = {:.6e}{culprit}; the last finite snapshot and the outputs before it are kept",
+                    clock.step, clock.t
+                );
+                return Err(self.abort(files, msg, false));
             }
             self.state.n_negative += report.n_negative;
+            let total = self.state.n_negative;
+            match guards.negative(self.world_mut(), report.n_negative, total) {
+                Err(why) => {
+                    let msg = format!(
+                        "stopped at step {}, t = {:.6e}: {why}; the state and the outputs before it are kept",
+                        clock.step, clock.t
+                    );
+                    return Err(self.abort(files, msg, true));
+                }
+                Ok(Some(warning)) => progress.warn(&format!(
+                    "step {}, t = {:.6e}: {warning}",
+                    clock.step, clock.t
+                )),
+                Ok(None) => {}
+            }
+            let scale = if self.state.e_scale0 > 0.0 {
+                self.state.e_scale0
+            } else {
+                self.state.e_tot0.abs()
+            };
+            if let Some(why) = guards.energy_runaway(&report, self.state.e_tot0, scale) {
+                let msg = format!(
+                    "stopped at step {}, t = {:.6e}: {why}; the state and the outputs before it are kept",
+                    clock.step, clock.t
+                );
+                return Err(self.abort(files, msg, true));
+            }
             if landed && every_steps <= 1 {
                 self.state.next_out += 1;
             }
@@ -387,6 +462,7 @@ impl Simulation {
             json.insert(k.to_string(), v);
         };
         put("problem", self.problem.clone().into());
+        put("run_name", params.str("IO", "RunName").into());
         put("dim", domain.dim.into());
         put("n_particles", n.into());
         put("n_boundary", n_boundary.into());
@@ -420,6 +496,9 @@ impl Simulation {
         put("final_state_hash", hash.into());
         put("threads", rayon::current_num_threads().into());
         put("interrupted", interrupted.into());
+        if wall_limited {
+            put("wall_limit_reached", true.into());
+        }
         if resumed {
             put("resumed", true.into());
         }
@@ -431,6 +510,7 @@ impl Simulation {
             json,
             out_dir,
             interrupted,
+            wall_limited,
         };
         if let Some(f) = files {
             f.finish(Some(&summary.json))?;
@@ -439,11 +519,11 @@ impl Simulation {
     }
 
     /// Closes the outputs of a failed run and returns its error.
-    fn abort(&mut self, files: Option<RunFiles>, msg: String) -> RunError {
+    /// `write_state`: the state is sound and helps to see what broke (a
+    /// collapsed step); a non-finite or failed one is never written.
+    fn abort(&mut self, files: Option<RunFiles>, msg: String, write_state: bool) -> RunError {
         if let Some(mut f) = files {
-            // Keep what was written; the last state helps to see what broke
-            // (a non-finite one is never written: readers could not use it).
-            if self.world().resource::<EnergyReport>().is_finite() {
+            if write_state && self.world().resource::<EnergyReport>().is_finite() {
                 let _ = snapshot(&mut f, self);
             }
             if let Err(e) = f.finish(None) {
@@ -453,6 +533,13 @@ impl Simulation {
         RunError::Unstable(msg)
     }
 }
+
+/// A system that finds the state unusable (a smoothing length that cannot
+/// be solved, say) inserts this: the run stops after the step with its
+/// message (naming the particle and the quantity), keeping the outputs
+/// written so far and not writing the broken state.
+#[derive(Resource, Debug)]
+pub struct StepFailure(pub String);
 
 /// A problem's setup reports bad input by inserting this resource.
 #[derive(Resource, Debug)]

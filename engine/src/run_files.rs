@@ -26,7 +26,7 @@ const SIDE_FILES: [&str; 3] = ["Energy.dat", "effective_param.toml", "summary.js
 
 fn io(path: &Path, e: std::io::Error) -> RunError {
     let hint = if e.raw_os_error() == Some(libc::ENOSPC) {
-        " (no space left on device: the files written so far are kept)"
+        "; the disk is full, the files written so far are kept"
     } else {
         ""
     };

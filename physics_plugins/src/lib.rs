@@ -45,7 +45,7 @@ pub fn declare_params(schema: &mut ParamSchema) {
                 Float(0.5),
                 "xi of the Borve source term -xi B (div B) that removes the tensile instability; 1 for the hardest cases, 0 conserves momentum exactly.",
             )
-            .check(Check::FloatAtLeast(0.0)),
+            .check(Check::FloatRange(0.0, 1.0)),
         )
         .declare(
             ParamSpec::new(

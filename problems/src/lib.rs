@@ -29,6 +29,13 @@ pub trait Problem: Sync {
     fn declare_params(&self, schema: &mut ParamSchema);
     /// Adds the problem's plugin (setup, extra physics, diagnostics).
     fn add_to(&self, sim: &mut Simulation);
+    /// About how many particles a run with `params` makes (within a factor
+    /// of 2) and the parameter that sets it, for problems that can tell
+    /// before making them: checked against the machine's memory before the
+    /// set-up allocates them.
+    fn particle_count(&self, _params: &Params) -> Option<(f64, String)> {
+        None
+    }
     /// Adds the equation of state: an ideal gas with `Hydro.Gamma` unless the
     /// problem needs another.
     fn add_eos(&self, sim: &mut Simulation) {
@@ -62,6 +69,41 @@ static PROBLEMS: [&dyn Problem; 9] = [
     &ohmic_decay::OhmicDecay,
     &user_ic::UserIc,
 ];
+
+/// Memory a particle needs at least (measured: 5.4–6.4 KB in 2-D runs of
+/// 16 384 and 262 144 particles, peak RSS over particles).
+pub const BYTES_PER_PARTICLE: f64 = 4096.0;
+
+/// The machine's memory in bytes (`MemTotal` of /proc/meminfo), if known.
+fn machine_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+/// Refuses a run whose particles cannot fit: more than the indices hold
+/// (2^32) or more memory than the machine has.
+pub fn check_size(problem: &dyn Problem, params: &Params) -> Result<(), String> {
+    let Some((n, key)) = problem.particle_count(params) else {
+        return Ok(());
+    };
+    if n >= u32::MAX as f64 {
+        return Err(format!(
+            "{key} makes about {n:.2e} particles: more than the 2^32 one run can index"
+        ));
+    }
+    let need = n * BYTES_PER_PARTICLE;
+    match machine_memory() {
+        Some(have) if need > have => Err(format!(
+            "{key} makes about {n:.2e} particles, which need at least {:.1} GiB: more than \
+             this machine's {:.1} GiB of memory",
+            need / 2f64.powi(30),
+            have / 2f64.powi(30)
+        )),
+        _ => Ok(()),
+    }
+}
 
 /// The built-in problems.
 pub fn all() -> &'static [&'static dyn Problem] {

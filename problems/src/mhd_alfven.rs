@@ -41,6 +41,14 @@ impl Problem for MhdAlfven {
             .declare(ParamSpec::new("Problem", "Pressure", Float(0.1), "P0.").check(Check::FloatAbove(0.0)));
     }
 
+    fn particle_count(&self, params: &Params) -> Option<(f64, String)> {
+        let n = params.i64("Mode", "NParticles") as f64;
+        Some((
+            4.0 * n * n,
+            format!("Mode.NParticles = {}", params.i64("Mode", "NParticles")),
+        ))
+    }
+
     fn add_to(&self, sim: &mut Simulation) {
         sim.add_plugins(AlfvenPlugin);
     }

@@ -77,6 +77,14 @@ impl Problem for MhdBox {
         );
     }
 
+    fn particle_count(&self, params: &Params) -> Option<(f64, String)> {
+        let n = params.i64("Mode", "NParticles") as f64;
+        Some((
+            n.powi(params.i64("Problem", "Dim") as i32),
+            format!("Mode.NParticles = {}", params.i64("Mode", "NParticles")),
+        ))
+    }
+
     fn add_to(&self, sim: &mut Simulation) {
         sim.add_plugins(BoxPlugin);
     }

@@ -180,6 +180,11 @@ impl Problem for MhdCollapse {
         }));
     }
 
+    fn particle_count(&self, params: &Params) -> Option<(f64, String)> {
+        let name = params.str("Mode", "ICFFile");
+        cached_glass_count(name).map(|n| (n as f64, format!("Mode.ICFFile = {name:?}")))
+    }
+
     fn add_to(&self, sim: &mut Simulation) {
         sim.add_plugins((SelfGravityPlugin, CollapsePlugin));
     }

@@ -106,6 +106,14 @@ impl Problem for MhdKh {
         );
     }
 
+    fn particle_count(&self, params: &Params) -> Option<(f64, String)> {
+        let n = params.i64("Mode", "NParticles") as f64;
+        Some((
+            3.0 * n * n,
+            format!("Mode.NParticles = {}", params.i64("Mode", "NParticles")),
+        ))
+    }
+
     fn add_to(&self, sim: &mut Simulation) {
         sim.add_plugins(KhPlugin);
     }

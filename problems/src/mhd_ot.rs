@@ -28,6 +28,14 @@ impl Problem for MhdOt {
             .set_default("Hydro", "Gamma", Float(5.0 / 3.0));
     }
 
+    fn particle_count(&self, params: &Params) -> Option<(f64, String)> {
+        let n = params.i64("Mode", "NParticles") as f64;
+        Some((
+            n * n,
+            format!("Mode.NParticles = {}", params.i64("Mode", "NParticles")),
+        ))
+    }
+
     fn add_to(&self, sim: &mut Simulation) {
         sim.add_plugins(OtPlugin);
     }

@@ -116,6 +116,14 @@ impl Problem for MhdRt {
         );
     }
 
+    fn particle_count(&self, params: &Params) -> Option<(f64, String)> {
+        let n = params.i64("Mode", "NParticles") as f64;
+        Some((
+            0.25 * n * n + 3.0 * n,
+            format!("Mode.NParticles = {}", params.i64("Mode", "NParticles")),
+        ))
+    }
+
     fn add_to(&self, sim: &mut Simulation) {
         let g = sim.world().resource::<Params>().f64("Problem", "Gravity");
         sim.add_plugins((

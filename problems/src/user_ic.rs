@@ -165,6 +165,12 @@ pub fn read_particles(
         return Err(format!("'{name}': no particles"));
     }
     let energy = match (&u, &p) {
+        (Some(_), Some(_)) => {
+            return Err(format!(
+                "'{name}': both 'u' and 'P' are given: give one (u, the specific internal \
+                 energy, or P, the pressure)"
+            ));
+        }
         (Some(u), _) => {
             shape(u, "u", None)?;
             u
@@ -180,6 +186,10 @@ pub fn read_particles(
         shape(h, "h", None)?;
     }
     let volume = domain.measure() / n as f64;
+    // A first guess for h must be usable: between a millionth of the mean
+    // spacing and the box's largest side.
+    let spacing = volume.powf(1.0 / domain.dim as f64);
+    let h_range = (1e-6 * spacing, domain.size().max_element());
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let x = DVec3::new(pos[[i, 0]], pos[[i, 1]], pos[[i, 2]]);
@@ -208,11 +218,18 @@ pub fn read_particles(
                 domain.hi.to_array()
             ));
         }
-        let hi = h
-            .as_ref()
-            .map(|h| h[[i]])
-            .filter(|h| *h > 0.0)
-            .unwrap_or(eta * volume.powf(1.0 / domain.dim as f64));
+        let hi = match h.as_ref().map(|h| h[[i]]) {
+            Some(hi) if !(hi >= h_range.0 && hi <= h_range.1) => {
+                return Err(format!(
+                    "'{name}': h[{i}] = {hi:e} is no usable first guess: it must lie in \
+                     [{:.3e}, {:.3e}] (a millionth of the mean spacing to the box's largest side); \
+                     omit 'h' and the engine guesses it",
+                    h_range.0, h_range.1
+                ));
+            }
+            Some(hi) => hi,
+            None => eta * spacing,
+        };
         let v = DVec3::new(vel[[i, 0]], vel[[i, 1]], vel[[i, 2]]);
         let bf = DVec3::new(b[[i, 0]], b[[i, 1]], b[[i, 2]]);
         // With P, a provisional u from the mean density; fixed on the first evaluation.

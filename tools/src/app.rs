@@ -100,6 +100,7 @@ impl Engine {
     /// A configured run of `problem` (not yet set up), for stepping by hand.
     pub fn simulation(&self, problem: &str, sets: &[&str]) -> Result<Simulation, Failure> {
         let (p, params) = self.resolve(problem, sets)?;
+        spmhd_problems::check_size(p, &params).map_err(Failure::input)?;
         Ok(self.catalogue.simulation(p, params))
     }
 

@@ -116,6 +116,11 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// The most worker threads a command accepts: 4 per core (more only queue).
+fn max_threads() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Runs `f` on a pool of `threads` workers (or rayon's default).
 pub fn with_threads<T: Send>(
     threads: Option<usize>,
@@ -124,6 +129,10 @@ pub fn with_threads<T: Send>(
     match threads {
         None => Ok(f()),
         Some(0) => Err(Failure::input("--threads 0: need at least 1 thread")),
+        Some(n) if n > max_threads() => Err(Failure::input(format!(
+            "--threads {n}: at most {} on this machine (4 per core)",
+            max_threads()
+        ))),
         Some(n) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n)

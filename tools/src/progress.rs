@@ -42,6 +42,13 @@ impl Progress for Bar {
         }
     }
 
+    fn warn(&mut self, message: &str) {
+        match &self.bar {
+            Some(b) => b.suspend(|| eprintln!("warning: {message}")),
+            None => eprintln!("warning: {message}"),
+        }
+    }
+
     fn end(&mut self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();

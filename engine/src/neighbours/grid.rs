@@ -45,8 +45,10 @@ impl CellGrid {
             }
             nc
         };
+        // In floats: a tiny width (a collapsed h) overflows an integer product.
+        let count = |nc: [i64; 3]| nc.iter().map(|&c| c as f64).product::<f64>();
         let mut nc = cells(width);
-        while (nc[0] * nc[1] * nc[2]) as f64 > max_cells {
+        while count(nc) > max_cells {
             width *= 1.25;
             nc = cells(width);
         }
@@ -87,6 +89,15 @@ impl CellGrid {
         }
         grid.cell_start = start;
         (grid, perm)
+    }
+
+    /// The largest search radius whose images [`Self::encode`] can code:
+    /// half the coded range of box lengths on the shortest periodic axis.
+    pub fn max_radius(&self) -> f64 {
+        (0..self.dim)
+            .filter(|&a| self.periodic[a])
+            .map(|a| 0.5 * (WRAP_BIAS - 1) as f64 * self.len[a])
+            .fold(f64::INFINITY, f64::min)
     }
 
     fn cell_coord(&self, x: DVec3) -> [i64; 3] {

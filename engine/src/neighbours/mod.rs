@@ -44,6 +44,15 @@ impl<'a> Search<'a> {
         }
     }
 
+    /// The largest radius a search may ask for: the grid codes periodic
+    /// images up to a few box lengths away (∞ in a box without periodic axes).
+    pub fn max_radius(&self) -> f64 {
+        match self {
+            Search::Grid(g) => g.max_radius(),
+            Search::Tree(_) => f64::INFINITY,
+        }
+    }
+
     /// A superset (in a fixed order) of the particle images j with
     /// |dx| < radius·max(h, h_j), `h_max` being the largest h_j.
     #[inline]

@@ -39,7 +39,7 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
                 Int(10),
                 "Snapshots written up to TEnd, evenly spaced by TEnd/OutputFileNumber (plus t = 0).",
             )
-            .check(Check::IntAtLeast(1)),
+            .check(Check::IntRange(1, 100_000)),
         )
         .declare(
             ParamSpec::new(
@@ -53,6 +53,42 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
         .declare(
             ParamSpec::new("Time", "TEnd", Float(1.0), "End time of the run (code units).")
                 .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Time",
+                "WallLimit",
+                Float(0.0),
+                "Wall-clock seconds after which the run stops cleanly with a resumable snapshot (as Phantom's twallmax); 0 = no limit.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Time",
+                "MaxEnergyError",
+                Float(1.0),
+                "The run stops (exit 1) when |E_tot - E_0| exceeds this fraction of the initial energy terms' summed magnitudes (checked where every particle is in step).",
+            )
+            .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Time",
+                "StallSteps",
+                Float(1e9),
+                "The run stops (exit 1) when its time step would need more than this many steps to reach TEnd (a stalled run).",
+            )
+            .check(Check::FloatAbove(1.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "NegativePressure",
+                Str("stop".into()),
+                "What a step that leaves a particle with P < 0, u < 0 or rho <= 0 does: \"stop\" (the run ends, exit 1, naming the particle) or \"warn\" (it goes on, with warnings on stderr; summary.json's n_negative counts them).",
+            )
+            .check(Check::StrOneOf(&["stop", "warn"])),
         )
         .declare(
             ParamSpec::new(

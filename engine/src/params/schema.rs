@@ -8,6 +8,10 @@ use std::path::Path;
 pub enum Check {
     None,
     IntAtLeast(i64),
+    /// Inclusive range.
+    IntRange(i64, i64),
+    /// Allowed strings.
+    StrOneOf(&'static [&'static str]),
     /// Allowed integers, and a description of them for the error message.
     IntOneOf(&'static [i64], &'static str),
     FloatAbove(f64),
@@ -25,6 +29,18 @@ impl Check {
         match (*self, v) {
             (Check::None, _) => Ok(()),
             (Check::IntAtLeast(m), ParamValue::Int(i)) if *i < m => bad(format!("must be ≥ {m}")),
+            (Check::IntRange(lo, hi), ParamValue::Int(i)) if !(lo..=hi).contains(i) => {
+                bad(format!("must lie in [{lo}, {hi}]"))
+            }
+            (Check::StrOneOf(set), ParamValue::Str(s)) if !set.contains(&s.as_str()) => {
+                bad(format!(
+                    "is not allowed: use one of {}",
+                    set.iter()
+                        .map(|s| format!("\"{s}\""))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            }
             (Check::IntOneOf(set, desc), ParamValue::Int(i)) if !set.contains(i) => {
                 bad(format!("is not allowed: use one of {desc}"))
             }

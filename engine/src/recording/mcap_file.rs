@@ -34,8 +34,13 @@ fn log_time(t: f64) -> u64 {
     (t.max(0.0) * 1e9).round() as u64
 }
 
+/// The underlying I/O error where there is one (so "No space left on
+/// device" reaches the user), else the MCAP error as text.
 fn mcap_err(e: mcap::McapError) -> std::io::Error {
-    std::io::Error::other(e.to_string())
+    match e {
+        mcap::McapError::Io(io) => io,
+        other => std::io::Error::other(other.to_string()),
+    }
 }
 
 impl Recording {

@@ -55,6 +55,28 @@ impl Snapshot {
         self.columns.iter().find(|c| c.0 == name).map(|c| &c.1)
     }
 
+    /// The first particle (in id order) with a non-finite value, or with a
+    /// smoothing length or mass that is not positive: (id, field).
+    pub fn first_unusable(&self) -> Option<(u64, String)> {
+        let ids = match self.column("id") {
+            Some(Column::U64(v)) => v.clone(),
+            _ => (0..self.n() as u64).collect(),
+        };
+        (0..self.n()).find_map(|i| {
+            self.columns.iter().find_map(|(name, col)| {
+                let ok = match col {
+                    Column::U64(_) => true,
+                    Column::F64(v) if name == "h" || name == "mass" => {
+                        v[i] > 0.0 && v[i].is_finite()
+                    }
+                    Column::F64(v) => v[i].is_finite(),
+                    Column::Vec3(v) => v[i].is_finite(),
+                };
+                (!ok).then(|| (ids[i], name.clone()))
+            })
+        })
+    }
+
     pub fn encode(&self) -> Vec<u8> {
         let n = self.n();
         let mut fields = Vec::new();

@@ -21,37 +21,80 @@ const MAX_ITERATIONS: usize = 100;
 /// that h can grow a little without a new search.
 const SEARCH_MARGIN: f64 = 1.05;
 
+/// The smallest η for which h = η n^(−1/d) can be solved: below it a
+/// particle's own kernel term W(0, h) alone exceeds the number density η asks
+/// for at every h (both scale as h^(−d)). With 5% to spare.
+pub fn smallest_eta(kernel: KernelKind, dim: usize) -> f64 {
+    with_kernel!(kernel, K => {
+        let w0 = KernelEval::<K>::new(dim).w(0.0, 1.0);
+        1.05 * w0.powf(1.0 / dim as f64)
+    })
+}
+
+/// Refuses a `Hydro.KernelEta` that no smoothing length can satisfy.
+pub fn check_kernel_eta(
+    domain: Res<Domain>,
+    kernel: Res<KernelChoice>,
+    eta: Res<KernelEta>,
+    earlier: Option<Res<SetupError>>,
+    mut commands: Commands,
+) {
+    let least = smallest_eta(kernel.0, domain.dim);
+    if earlier.is_none() && eta.0 < least {
+        commands.insert_resource(SetupError(format!(
+            "Hydro.KernelEta = {}: too small for the {} kernel in {}-D (below {least:.3} a particle's \
+             own kernel alone outweighs the density η asks for, so no h solves it); the default is 1.2",
+            eta.0,
+            kernel.0.name(),
+            domain.dim
+        )));
+    }
+}
+
 /// Solves every particle, or with individual time steps the rated (active)
 /// ones first and then their neighbours ([`ParticleArrays::mark_near`], which
 /// needs the active particles' solved h); the others keep their last solve.
+/// A particle whose h has no solution stops the run ([`StepFailure`]).
 pub fn compute_density(
     mut arr: ResMut<ParticleArrays>,
     kernel: Res<KernelChoice>,
     domain: Res<Domain>,
     eta: Res<KernelEta>,
+    mut commands: Commands,
 ) {
-    with_kernel!(kernel.0, K => {
+    let failed = with_kernel!(kernel.0, K => {
         if arr.all_rated() {
-            solve_where::<K>(&mut arr, domain.dim, eta.0, |_, _| true);
+            solve_where::<K>(&mut arr, domain.dim, eta.0, |_, _| true)
         } else {
-            solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.rated[i]);
-            arr.mark_near(kernel.0.radius());
-            solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.near[i] && !a.rated[i]);
+            solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.rated[i]).or_else(|| {
+                arr.mark_near(kernel.0.radius());
+                solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.near[i] && !a.rated[i])
+            })
         }
     });
+    if let Some(why) = failed {
+        commands.insert_resource(StepFailure(why));
+    }
 }
 
+/// A particle's (h, ρ, Ω), or why it has none.
+type Solved = Result<(f64, f64, f64), String>;
+
+/// Solves the particles `which` selects; on failure, what failed (for the
+/// lowest particle id among the failures) and how many did.
 fn solve_where<K: Kernel>(
     arr: &mut ParticleArrays,
     dim: usize,
     eta: f64,
     which: impl Fn(&ParticleArrays, usize) -> bool + Sync,
-) {
+) -> Option<String> {
     let k = KernelEval::<K>::new(dim);
     let n = arr.len();
     let a = &*arr;
     let (pos, mass, h0, search) = (&a.pos, &a.mass, &a.h, a.search());
-    let out: Vec<Option<(f64, f64, f64)>> = (0..n)
+    // The kernel may not reach past the images the search can code.
+    let h_cap = search.max_radius() / (SEARCH_MARGIN * K::RADIUS);
+    let out: Vec<Option<Solved>> = (0..n)
         .into_par_iter()
         .with_min_len(64)
         .map_init(Vec::new, |buf, i| {
@@ -62,34 +105,61 @@ fn solve_where<K: Kernel>(
                 buf.clear();
                 search.for_each_within(pos, pos[i], radius, |_, _, _, r2| buf.push(r2.sqrt()));
             };
-            let (h, n, omega) = solve_one(&k, dim, eta, h0[i], collect, buf);
-            Some((h, mass[i] * n, omega))
+            let solved = solve_one(&k, dim, eta, h0[i], h_cap, collect, buf);
+            Some(solved.map(|(h, n, omega)| (h, mass[i] * n, omega)))
         })
         .collect();
+    let mut failure: Option<(u64, String)> = None;
+    let mut failures = 0usize;
     for (i, solved) in out.into_iter().enumerate() {
-        if let Some((h, rho, omega)) = solved {
-            arr.h[i] = h;
-            arr.rho[i] = rho;
-            arr.omega[i] = omega;
+        match solved {
+            Some(Ok((h, rho, omega))) => {
+                arr.h[i] = h;
+                arr.rho[i] = rho;
+                arr.omega[i] = omega;
+            }
+            Some(Err(why)) => {
+                failures += 1;
+                if failure.as_ref().is_none_or(|f| arr.id[i] < f.0) {
+                    let x = arr.pos[i];
+                    let at = format!(
+                        "particle id {} at ({:.4e}, {:.4e}, {:.4e})",
+                        arr.id[i], x.x, x.y, x.z
+                    );
+                    failure = Some((arr.id[i], format!("{at}: {why}")));
+                }
+            }
+            None => {}
         }
     }
+    failure.map(|(_, why)| format!("density: {why} ({failures} particle(s) failed)"))
 }
 
 /// Solves one particle for (h, n, Ω); `collect(radius, buf)` fills `buf` with
-/// the distances of all neighbours (the particle itself included) within `radius`.
+/// the distances of all neighbours (the particle itself included) within
+/// `radius`. An h that cannot be solved for (it collapses onto the particle
+/// alone, grows past `h_cap`, or does not settle) is an error saying which.
 fn solve_one<K: Kernel>(
     k: &KernelEval<K>,
     dim: usize,
     eta: f64,
     h_guess: f64,
+    h_cap: f64,
     collect: impl Fn(f64, &mut Vec<f64>),
     buf: &mut Vec<f64>,
-) -> (f64, f64, f64) {
+) -> Result<(f64, f64, f64), String> {
+    if !(h_guess.is_finite() && h_guess > 0.0) {
+        return Err(format!(
+            "smoothing length h = {h_guess:e} is not a positive number"
+        ));
+    }
     let d = dim as f64;
-    let mut h = h_guess;
+    let mut h = h_guess.min(h_cap);
     let mut reach = SEARCH_MARGIN * k.support(h);
     collect(reach, buf);
     let (mut n, mut dn_dh) = (0.0, 0.0);
+    let mut converged = false;
+    let mut residual = 0.0;
     for _ in 0..MAX_ITERATIONS {
         if k.support(h) > reach {
             reach = SEARCH_MARGIN * k.support(h);
@@ -104,6 +174,7 @@ fn solve_one<K: Kernel>(
         }
         let n_h = (eta / h).powi(dim as i32);
         let f = n - n_h;
+        residual = f / n_h;
         let fp = dn_dh + d * n_h / h;
         // Newton step, kept within a factor of the current h; where the
         // derivative misbehaves, fall back to the fixed-point update.
@@ -112,12 +183,37 @@ fn solve_one<K: Kernel>(
         } else {
             eta * (1.0 / n.max(1e-300)).powf(1.0 / d)
         };
-        h_new = h_new.clamp(0.7 * h, 1.4 * h);
+        h_new = h_new.clamp(0.7 * h, 1.4 * h).min(h_cap);
         if (h_new - h).abs() < TOLERANCE * h {
+            converged = true;
             break;
         }
         h = h_new;
     }
+    // Unsettled after every iteration with the density still far off: no h
+    // solves this particle (a settled or nearly settled h is used as before).
+    let settled = residual.abs() < 0.5; // false for a NaN residual too
+    if !converged && !settled {
+        let why = if buf.len() <= 1 {
+            format!(
+                "no neighbour within its kernel as h shrank to {h:.3e} (Hydro.KernelEta = {eta} \
+                 is too small for this kernel, or the particle is isolated)"
+            )
+        } else if h >= h_cap {
+            format!(
+                "h grew to {h:.3e}, where its kernel spans several periodic boxes (too few \
+                 particles or too low a density for the box)"
+            )
+        } else {
+            format!(
+                "h does not settle (h = {h:.3e}, {} neighbours, number density {n:.3e} against \
+                 the {:.3e} that η asks for: coincident particles?)",
+                buf.len() - 1,
+                (eta / h).powi(dim as i32)
+            )
+        };
+        return Err(why);
+    }
     let omega = 1.0 + h / (d * n) * dn_dh;
-    (h, n, omega)
+    Ok((h, n, omega))
 }

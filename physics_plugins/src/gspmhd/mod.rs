@@ -43,6 +43,7 @@ impl Plugin for GodunovSpmhdPlugin {
         })
         .init_resource::<gradients::PrimitiveField>()
         .init_resource::<force::PairFluxes>()
+        .add_systems(Setup, density::check_kernel_eta.in_set(SetupSet::Prepare))
         .add_systems(Step, density::compute_density.in_set(StepSet::Density))
         .add_systems(
             Step,

@@ -99,8 +99,9 @@ pub fn run(a: &ExportArgs) -> Result<(), Failure> {
 fn write_npz(path: &Path, g: &crate::gridding::Gridded, time: f64) -> Result<(), Failure> {
     let fail =
         |e: &dyn std::fmt::Display| Failure::run(format!("cannot write {}: {e}", path.display()));
-    let file = std::fs::File::create(path).map_err(|e| fail(&e))?;
-    let mut npz = NpzWriter::new(file);
+    // Built in memory and written in one go: a full disk or a missing folder
+    // is then one plain I/O error, and no half-written archive is left behind.
+    let mut npz = NpzWriter::new(std::io::Cursor::new(Vec::new()));
     let (nx, ny) = (g.spec.nx, g.spec.ny);
     for (name, v) in g.names.iter().zip(&g.values) {
         let a = Array2::from_shape_vec((ny, nx), v.clone()).expect("grid of NY × NX values");
@@ -111,6 +112,19 @@ fn write_npz(path: &Path, g: &crate::gridding::Gridded, time: f64) -> Result<(),
     npz.add_array("y", &Array1::from(g.spec.y()))
         .map_err(|e| fail(&e))?;
     npz.add_array("time", &arr0(time)).map_err(|e| fail(&e))?;
-    npz.finish().map_err(|e| fail(&e))?;
-    Ok(())
+    let bytes = npz.finish().map_err(|e| fail(&e))?.into_inner();
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| fail(&e))?;
+    }
+    // A device or a pipe is written as it is; a file is replaced whole.
+    if path.exists() && !path.is_file() {
+        return std::fs::write(path, &bytes).map_err(|e| fail(&e));
+    }
+    let partial = path.with_extension("npz.partial");
+    std::fs::write(&partial, &bytes)
+        .and_then(|()| std::fs::rename(&partial, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&partial);
+            fail(&e)
+        })
 }

@@ -57,6 +57,16 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if let Some(recording) = &args.resume {
         return resume(args, recording);
     }
+    for (given, flag) in [
+        (args.frame.is_some(), "--frame"),
+        (args.salvage, "--salvage"),
+    ] {
+        if given {
+            return Err(Failure::input(format!(
+                "{flag} applies to --resume RUN.mcap only"
+            )));
+        }
+    }
     let name = match (&args.problem, &args.ic) {
         (Some(p), _) => p.as_str(),
         (None, Some(_)) => "user_ic",
@@ -75,6 +85,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         print!("{}", params.to_toml());
         return Ok(());
     }
+    spmhd_problems::check_size(problem, &params).map_err(Failure::input)?;
     let (quiet, overwrite) = (args.quiet, args.overwrite);
     let summary = with_threads(args.threads, move || {
         let mut sim = catalogue().simulation(problem, params);
@@ -99,6 +110,7 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
     let schema = catalogue().schema_for(problem);
     let (mut params, from) = restore_point(&rec, index, snapshot)?;
     let recorded_dir = params.str("IO", "OutDir").to_string();
+    let recorded = params.clone();
     if let Some(file) = &args.param {
         let text = std::fs::read_to_string(file).map_err(|e| {
             Failure::input(format!(
@@ -110,6 +122,15 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
     }
     for o in &args.set {
         schema.apply_override(&mut params, o)?;
+    }
+    refuse_setup_changes(&recorded, &params)?;
+    let t_frame = from.snapshot.time;
+    let t_end = params.f64("Time", "TEnd");
+    if t_end <= t_frame * (1.0 + 1e-12) {
+        return Err(Failure::input(format!(
+            "Time.TEnd = {t_end} is not after frame {index}'s t = {t_frame}: nothing to run \
+             (set a later Time.TEnd to continue the run)"
+        )));
     }
     if params.str("IO", "OutDir") == recorded_dir {
         let dir = std::path::Path::new(&recorded_dir).join(format!("resume_from_{index:04}"));
@@ -123,6 +144,35 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
         sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
     })??;
     report(name, &summary, quiet)
+}
+
+/// The sections whose keys make the particles (`[Mode]`: their number, the
+/// initial-condition file, the relaxation; `[Domain]`: the box): a resumed run
+/// restores its particles, so these cannot change.
+const SET_BY_THE_RECORDING: [&str; 2] = ["Mode", "Domain"];
+
+/// Refuses a resume whose `--param`/`--set` change keys the recording fixes.
+fn refuse_setup_changes(recorded: &Params, params: &Params) -> Result<(), Failure> {
+    let (was, now) = (recorded.to_json(), params.to_json());
+    let mut changed = Vec::new();
+    for section in SET_BY_THE_RECORDING {
+        let (Some(was), Some(now)) = (was[section].as_object(), now[section].as_object()) else {
+            continue;
+        };
+        for (key, v) in now {
+            if was.get(key) != Some(v) {
+                changed.push(format!("{section}.{key}"));
+            }
+        }
+    }
+    if changed.is_empty() {
+        return Ok(());
+    }
+    Err(Failure::input(format!(
+        "--resume restores the recorded particles and box, so {} cannot change (remove it, \
+         or start a new run)",
+        changed.join(", ")
+    )))
 }
 
 /// The recorded parameters of `rec` and the restart of its frame `index`.
@@ -160,6 +210,20 @@ fn report(name: &str, summary: &RunSummary, quiet: bool) -> Result<(), Failure> 
             "{name}: interrupted at t = {:.6}; the recording and summary.json in {dir} are complete up to there (resume with --resume)",
             summary.f64("t_end").unwrap_or(0.0)
         )));
+    }
+    if summary.wall_limited {
+        eprintln!(
+            "{name}: reached Time.WallLimit at t = {:.6}; the recording in {dir} ends with a resumable snapshot \
+             (continue with --resume {dir}/{}.mcap --frame last)",
+            summary.f64("t_end").unwrap_or(0.0),
+            summary.json["run_name"].as_str().unwrap_or("RUN")
+        );
+    }
+    let negative = summary.json["n_negative"].as_u64().unwrap_or(0);
+    if negative > 0 {
+        eprintln!(
+            "warning: {name}: {negative} particle-steps had negative pressure or density (summary.json n_negative)"
+        );
     }
     if !quiet {
         eprintln!(

@@ -184,7 +184,7 @@ impl Recording {
             if topic == TOPIC_SNAPSHOT {
                 let snap = Snapshot::decode(bytes)
                     .map_err(|e| Failure::input(format!("{}: {e}", self.path.display())))?;
-                f(index, snap)?;
+                f(index, self.usable(index, snap)?)?;
                 index += 1;
             }
             Ok(true)
@@ -192,8 +192,29 @@ impl Recording {
         Ok(())
     }
 
-    /// The snapshots a `--frame` choice selects.
+    /// A frame that holds a non-finite value (or h ≤ 0) cannot be used.
+    fn usable(&self, index: usize, s: Snapshot) -> Result<Snapshot, Failure> {
+        match s.first_unusable() {
+            None => Ok(s),
+            Some((id, field)) => Err(Failure::input(format!(
+                "'{}' frame {index} (t = {:.6e}): particle id {id} has a non-finite or non-positive {field}; \
+                 the frame cannot be used (choose an earlier one with --frame)",
+                self.path.display(),
+                s.time
+            ))),
+        }
+    }
+
+    /// The snapshots a `--frame` choice selects (each checked usable).
     pub fn frames(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, Failure> {
+        let chosen = self.frames_unchecked(choice)?;
+        chosen
+            .into_iter()
+            .map(|(i, s)| Ok((i, self.usable(i, s)?)))
+            .collect()
+    }
+
+    fn frames_unchecked(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, Failure> {
         let all = self.snapshots()?;
         let n = all.len();
         if n == 0 {
