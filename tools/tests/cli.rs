@@ -68,7 +68,7 @@ fn bad_parameter_files_are_refused_with_one_line() {
         ),
         (
             "[IO]\nOutputFileNumber = 0\n",
-            "OutputFileNumber = 0 must be ≥ 1",
+            "OutputFileNumber = 0 must lie in [1, 100000]",
         ),
         (
             "[Hydro]\nSelectKernelType = 4\n",

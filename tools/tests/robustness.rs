@@ -7,7 +7,6 @@
 use spmhd_engine::recording::Snapshot;
 use spmhd_tools::recording::Recording;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 mod common;
@@ -176,12 +175,7 @@ fn damage_in_the_middle_is_corruption_and_salvage_reads_around_it() {
 fn kill_after(dir: &Path, extra: &[&str], after: Duration) {
     let mut args = blast_args(dir);
     args.extend(extra.iter().map(|s| s.to_string()));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_engine"))
-        .args(&args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = common::spawn_engine(&args);
     std::thread::sleep(after);
     let _ = child.kill();
     child.wait().unwrap();
@@ -242,12 +236,7 @@ fn a_second_engine_into_a_busy_folder_is_refused() {
     let dir = common::scratch("busy");
     let mut args = blast_args(&dir);
     args.extend(["--set", "Time.TEnd=0.2"].map(String::from));
-    let mut first = Command::new(env!("CARGO_BIN_EXE_engine"))
-        .args(&args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut first = common::spawn_engine(&args);
     // Wait for its recording to appear (it holds the lock from before then).
     let t0 = std::time::Instant::now();
     while !dir.join("mhd_blast.mcap").exists() {

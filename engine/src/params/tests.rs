@@ -71,7 +71,7 @@ fn wrong_types_and_ranges_are_refused() {
         ("[Hydro]\nKernelEta = 0\n", "> 0"),
         ("[Hydro]\nKernelEta = \"big\"\n", "expected a number"),
         ("[Time]\nTEnd = -1\n", "> 0"),
-        ("[IO]\nOutputFileNumber = 0\n", "≥ 1"),
+        ("[IO]\nOutputFileNumber = 0\n", "must lie in [1, 100000]"),
         (
             "[Hydro]\nSelectKernelType = 3\n",
             "1 (cubic spline), 2 (Wendland C2), 5 (Gaussian)",

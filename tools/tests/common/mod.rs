@@ -25,6 +25,17 @@ pub fn engine_ok(args: &[&str]) -> Output {
     o
 }
 
+/// Starts the `engine` binary with `args`, its output discarded.
+#[allow(dead_code)] // not every test file spawns
+pub fn spawn_engine(args: &[String]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_engine"))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("engine starts")
+}
+
 /// A fresh folder under the temp dir, unique per process and call.
 pub fn scratch(tag: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
