@@ -7,6 +7,7 @@ pub mod components;
 pub mod diagnostics;
 pub mod domain;
 pub mod hash;
+pub mod input_file;
 pub mod kernels;
 pub mod neighbours;
 pub mod params;

@@ -44,7 +44,10 @@ impl Guards {
             },
             max_energy_error: params.f64("Time", "MaxEnergyError"),
             stall_steps: params.f64("Time", "StallSteps"),
-            wall_limit: (wall > 0.0).then(|| Duration::from_secs_f64(wall)),
+            // A limit past what a Duration holds is no limit.
+            wall_limit: (wall > 0.0)
+                .then(|| Duration::try_from_secs_f64(wall).ok())
+                .flatten(),
             warned_at: 0,
         }
     }

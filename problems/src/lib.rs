@@ -75,7 +75,7 @@ static PROBLEMS: [&dyn Problem; 9] = [
 pub const BYTES_PER_PARTICLE: f64 = 4096.0;
 
 /// The machine's memory in bytes (`MemTotal` of /proc/meminfo), if known.
-fn machine_memory() -> Option<f64> {
+pub fn machine_memory() -> Option<f64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;

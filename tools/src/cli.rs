@@ -93,8 +93,25 @@ pub fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
-    // SIGINT/SIGTERM: finish the step, write the state and close the files.
-    let _ = ctrlc::set_handler(spmhd_engine::run::request_stop);
+    // SIGINT/SIGTERM, for the commands that run simulations or relax a glass:
+    // finish the step, write the state and close the files; a second signal
+    // ends the process at once. The readers (export, plot, replay, history,
+    // growth) keep the default: a signal ends them.
+    let stoppable = matches!(
+        cli.command,
+        None | Some(Command::Convergence(_))
+            | Some(Command::Bench(_))
+            | Some(Command::Scan(_))
+            | Some(Command::Glass(_))
+    );
+    if stoppable {
+        let _ = ctrlc::set_handler(|| {
+            if spmhd_engine::run::stop_requested() {
+                std::process::exit(130);
+            }
+            spmhd_engine::run::request_stop();
+        });
+    }
     let result = match cli.command {
         Some(Command::Convergence(a)) => commands::convergence::run(&a),
         Some(Command::Bench(a)) => commands::bench::run(&a),

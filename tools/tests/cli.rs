@@ -60,7 +60,7 @@ fn bad_parameter_files_are_refused_with_one_line() {
         ("[Mode]\nNParticles = 3\n", "NParticles = 3 must be ≥ 4"),
         (
             "[Hydro]\nKernelEta = 0.0\n",
-            "KernelEta = 0.0 must be a finite number > 0",
+            "KernelEta = 0.0 must lie in (0, 4]",
         ),
         (
             "[Time]\nTEnd = -1.0\n",

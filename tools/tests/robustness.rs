@@ -4,6 +4,7 @@
 //! ours destroys another run's files (a lock per folder, one run per folder,
 //! `--overwrite` moving its files in only when it ends).
 
+use spmhd_engine::prelude::*;
 use spmhd_engine::recording::Snapshot;
 use spmhd_tools::recording::Recording;
 use std::path::{Path, PathBuf};
@@ -309,4 +310,68 @@ fn bad_run_names_are_refused_before_any_folder_is_made() {
         assert!(!dir.exists(), "{name:.20}: a folder was made");
     }
     assert_eq!(std::fs::read_dir(&parent).unwrap().count(), 0);
+}
+
+/// Unmounts the scratch tmpfs when the test ends, however it ends.
+struct Mounted(PathBuf);
+impl Drop for Mounted {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_is_named_and_what_was_written_stays_readable() {
+    // A 120 KiB file system (needs root, as CI has): the blast's recording is 290 KiB.
+    let dir = common::scratch("full_disk");
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=120k", "tmpfs"])
+        .arg(&dir)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("skipped: cannot mount a tmpfs here (not root)");
+        return;
+    }
+    let _guard = Mounted(dir.clone());
+    let o = run_blast(&dir.join("run"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("No space left on device") && err.lines().count() == 1, "{err}");
+    let rec = Recording::open(&dir.join("run").join("mhd_blast.mcap")).unwrap();
+    assert!(!rec.complete && !rec.snapshots().unwrap().is_empty());
+}
+
+/// Makes one particle's velocity NaN in the state of step 5 (as a scheme
+/// that broke down would).
+fn poison_at_step_5(clock: Res<SimClock>, mut q: Query<(&ParticleId, &mut Velocity)>) {
+    if clock.step == 5 {
+        for (id, mut v) in &mut q {
+            if id.0 == 77 {
+                v.0.x = f64::NAN;
+            }
+        }
+    }
+}
+
+#[test]
+fn a_state_that_turns_non_finite_is_named_and_never_written() {
+    let dir = common::scratch("nan_state");
+    let out = format!("IO.OutDir={}", dir.display());
+    let sets = ["Mode.NParticles=16", "Time.TEnd=0.002", "IO.OutputFileNumber=20", &out];
+    let mut sim = spmhd_tools::Engine::new().simulation("mhd_blast", &sets).unwrap();
+    sim.app.add_systems(Measure, poison_at_step_5.before(spmhd_engine::diagnostics::measure_energies));
+    let err = sim
+        .run(Output::Files { overwrite: false }, &mut Silent)
+        .expect_err("the run stops");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("state became non-finite at step 5") && msg.contains("particle id 77, vel"),
+        "{msg}"
+    );
+    let rec = Recording::open(&dir.join("mhd_blast.mcap")).unwrap();
+    let frames = rec.snapshots().unwrap();
+    assert!(frames.iter().all(|s| s.first_unusable().is_none()));
+    assert_eq!(frames.last().unwrap().step, 4, "the last finite snapshot is kept");
 }

@@ -22,7 +22,7 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
                 Int(0),
                 "Quenched steps (v = 0, the set-up's pressure re-imposed) that relax the initial positions before t = 0; 0 = none.",
             )
-            .check(Check::IntAtLeast(0)),
+            .check(Check::IntRange(0, 100_000)),
         )
         .declare(
             ParamSpec::new("IO", "OutDir", Str("runs/run".into()), "Directory for the run's outputs (created if missing).")
@@ -109,7 +109,7 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
             .check(Check::IntOneOf(&[1], "1 (Newton iteration of h and rho)")),
         )
         .declare(
-            ParamSpec::new("Hydro", "KernelEta", Float(1.2), "eta in h = eta (m/rho)^(1/d).")
-                .check(Check::FloatAbove(0.0)),
+            ParamSpec::new("Hydro", "KernelEta", Float(1.2), "eta in h = eta (m/rho)^(1/d); at most 4 (beyond, a kernel holds thousands of neighbours in 3-D).")
+                .check(Check::FloatAboveAtMost(0.0, 4.0)),
         );
 }

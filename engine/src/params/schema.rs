@@ -190,7 +190,7 @@ impl ParamSchema {
     pub fn resolve(&self, file: Option<&Path>, overrides: &[String]) -> Result<Params, ParamError> {
         let mut params = self.defaults();
         if let Some(path) = file {
-            let text = std::fs::read_to_string(path).map_err(|e| {
+            let text = crate::input_file::read_text(path).map_err(|e| {
                 ParamError(format!(
                     "cannot read parameter file '{}': {}",
                     path.display(),

@@ -68,7 +68,7 @@ fn wrong_types_and_ranges_are_refused() {
     for (text, needle) in [
         ("[Mode]\nNParticles = 3\n", "must be ≥ 4"),
         ("[Mode]\nNParticles = 32.5\n", "expected an integer"),
-        ("[Hydro]\nKernelEta = 0\n", "> 0"),
+        ("[Hydro]\nKernelEta = 0\n", "must lie in (0, 4]"),
         ("[Hydro]\nKernelEta = \"big\"\n", "expected a number"),
         ("[Time]\nTEnd = -1\n", "> 0"),
         ("[IO]\nOutputFileNumber = 0\n", "must lie in [1, 100000]"),

@@ -42,11 +42,14 @@ pub struct GridSize {
     pub ny: Option<usize>,
 }
 
+/// The most cells along a side of a grid (8192² float64 cells are 512 MiB a field).
+pub const MAX_GRID: usize = 8192;
+
 impl std::str::FromStr for GridSize {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || {
-            format!("'{s}' is not a grid size: use NX or NXxNY with sizes ≥ 2, e.g. 256 or 128x256")
+            format!("'{s}' is not a grid size: use NX or NXxNY with sizes 2 to {MAX_GRID}, e.g. 256 or 128x256")
         };
         let mut it = s.split('x');
         let nx: usize = it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?;
@@ -54,7 +57,8 @@ impl std::str::FromStr for GridSize {
             Some(v) => Some(v.parse().map_err(|_| bad())?),
             None => None,
         };
-        if it.next().is_some() || nx < 2 || ny.is_some_and(|n| n < 2) {
+        let fits = |n: usize| (2..=MAX_GRID).contains(&n);
+        if it.next().is_some() || !fits(nx) || ny.is_some_and(|n| !fits(n)) {
             return Err(bad());
         }
         Ok(GridSize { nx, ny })
@@ -68,7 +72,7 @@ impl GridSize {
         let l = d.size();
         let ny = self
             .ny
-            .unwrap_or(((self.nx as f64) * l.y / l.x).round().max(2.0) as usize);
+            .unwrap_or(((self.nx as f64) * l.y / l.x).round().clamp(2.0, MAX_GRID as f64) as usize);
         GridSpec::whole(&d, self.nx, ny)
     }
 }

@@ -42,6 +42,17 @@ pub fn run(a: &GlassArgs) -> Result<(), Failure> {
             a.tolerance
         )));
     }
+    // A glass keeps a few arrays and one neighbour pass per particle: ~1 KiB.
+    if let Some(have) = spmhd_problems::machine_memory()
+        && a.n * 1024.0 > have
+    {
+        return Err(Failure::input(format!(
+            "--n {}: a glass of that many particles needs about {:.1} GiB, more than this machine's {:.1} GiB",
+            a.n,
+            a.n * 1024.0 / 2f64.powi(30),
+            have / 2f64.powi(30)
+        )));
+    }
     let n = a.n.round() as usize;
     let sphere = crate::cli::with_threads(a.threads, || {
         glass::make_glass_sphere(n, a.seed, a.tolerance, a.max_steps, |s, r| {

@@ -45,7 +45,8 @@ pub struct EnergyTable {
 
 impl EnergyTable {
     pub fn read(path: &Path) -> Result<EnergyTable, Failure> {
-        let text = std::fs::read_to_string(path)
+        let text = spmhd_engine::input_file::require_regular_file(path)
+            .and_then(|()| std::fs::read_to_string(path))
             .map_err(|e| Failure::input(format!("cannot read {}: {e}", path.display())))?;
         let header = text
             .lines()

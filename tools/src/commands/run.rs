@@ -112,7 +112,7 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
     let recorded_dir = params.str("IO", "OutDir").to_string();
     let recorded = params.clone();
     if let Some(file) = &args.param {
-        let text = std::fs::read_to_string(file).map_err(|e| {
+        let text = spmhd_engine::input_file::read_text(file).map_err(|e| {
             Failure::input(format!(
                 "cannot read parameter file '{}': {e}",
                 file.display()

@@ -179,8 +179,12 @@ pub fn run(a: &PlotArgs) -> Result<(), Failure> {
             opts.plot_type
         )));
     }
-    if opts.grid_y < 2 {
-        return Err(Failure::input("--grid: need at least 2 cells"));
+    let most = crate::commands::export::MAX_GRID;
+    if !(2..=most).contains(&opts.grid_y) {
+        return Err(Failure::input(format!(
+            "--grid {}: give 2 to {most} cells",
+            opts.grid_y
+        )));
     }
     if let Some(note) = seed.as_ref().and_then(|s| s.format_note()) {
         eprintln!("{note}");
@@ -273,7 +277,7 @@ fn region_spec(rec: &Recording, opts: &PlotOptions) -> GridSpec {
     spec.ny = opts.grid_y;
     spec.nx = ((opts.grid_y as f64) * (spec.xmax - spec.xmin) / (spec.ymax - spec.ymin))
         .round()
-        .max(2.0) as usize;
+        .clamp(2.0, crate::commands::export::MAX_GRID as f64) as usize;
     spec
 }
 

@@ -62,7 +62,9 @@ impl Recording {
 
     /// [`open`](Self::open) or, with `salvage`, [`open_salvaging`](Self::open_salvaging).
     pub fn open_with(path: &Path, salvage: bool) -> Result<Recording, Failure> {
-        let data = std::fs::read(path).map_err(|e| {
+        let data = spmhd_engine::input_file::require_regular_file(path)
+            .and_then(|()| std::fs::read(path))
+            .map_err(|e| {
             Failure::input(format!("cannot read recording '{}': {e}", path.display()))
         })?;
         let mut rec = Recording {
