@@ -51,7 +51,11 @@ impl Progress for Bar {
             *last = Instant::now();
             let done = t / self.t_end;
             let wall = began.elapsed().as_secs_f64();
-            let eta = if done > 0.0 { wall * (1.0 / done - 1.0) } else { f64::NAN };
+            let eta = if done > 0.0 {
+                wall * (1.0 / done - 1.0)
+            } else {
+                f64::NAN
+            };
             eprintln!(
                 "progress: step {step}, t = {t:.6e} ({:.1}% of TEnd), dt = {dt:.3e}, {wall:.0} s so far, ETA {eta:.0} s",
                 100.0 * done

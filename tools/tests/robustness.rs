@@ -338,7 +338,10 @@ fn a_full_disk_is_named_and_what_was_written_stays_readable() {
     let o = run_blast(&dir.join("run"), &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("No space left on device") && err.lines().count() == 1, "{err}");
+    assert!(
+        err.contains("No space left on device") && err.lines().count() == 1,
+        "{err}"
+    );
     let rec = Recording::open(&dir.join("run").join("mhd_blast.mcap")).unwrap();
     assert!(!rec.complete && !rec.snapshots().unwrap().is_empty());
 }
@@ -359,9 +362,19 @@ fn poison_at_step_5(clock: Res<SimClock>, mut q: Query<(&ParticleId, &mut Veloci
 fn a_state_that_turns_non_finite_is_named_and_never_written() {
     let dir = common::scratch("nan_state");
     let out = format!("IO.OutDir={}", dir.display());
-    let sets = ["Mode.NParticles=16", "Time.TEnd=0.002", "IO.OutputFileNumber=20", &out];
-    let mut sim = spmhd_tools::Engine::new().simulation("mhd_blast", &sets).unwrap();
-    sim.app.add_systems(Measure, poison_at_step_5.before(spmhd_engine::diagnostics::measure_energies));
+    let sets = [
+        "Mode.NParticles=16",
+        "Time.TEnd=0.002",
+        "IO.OutputFileNumber=20",
+        &out,
+    ];
+    let mut sim = spmhd_tools::Engine::new()
+        .simulation("mhd_blast", &sets)
+        .unwrap();
+    sim.app.add_systems(
+        Measure,
+        poison_at_step_5.before(spmhd_engine::diagnostics::measure_energies),
+    );
     let err = sim
         .run(Output::Files { overwrite: false }, &mut Silent)
         .expect_err("the run stops");
@@ -373,5 +386,9 @@ fn a_state_that_turns_non_finite_is_named_and_never_written() {
     let rec = Recording::open(&dir.join("mhd_blast.mcap")).unwrap();
     let frames = rec.snapshots().unwrap();
     assert!(frames.iter().all(|s| s.first_unusable().is_none()));
-    assert_eq!(frames.last().unwrap().step, 4, "the last finite snapshot is kept");
+    assert_eq!(
+        frames.last().unwrap().step,
+        4,
+        "the last finite snapshot is kept"
+    );
 }

@@ -49,7 +49,9 @@ impl std::str::FromStr for GridSize {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || {
-            format!("'{s}' is not a grid size: use NX or NXxNY with sizes 2 to {MAX_GRID}, e.g. 256 or 128x256")
+            format!(
+                "'{s}' is not a grid size: use NX or NXxNY with sizes 2 to {MAX_GRID}, e.g. 256 or 128x256"
+            )
         };
         let mut it = s.split('x');
         let nx: usize = it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?;
@@ -70,9 +72,11 @@ impl GridSize {
     pub fn spec(&self, rec: &Recording) -> GridSpec {
         let d = rec.domain();
         let l = d.size();
-        let ny = self
-            .ny
-            .unwrap_or(((self.nx as f64) * l.y / l.x).round().clamp(2.0, MAX_GRID as f64) as usize);
+        let ny = self.ny.unwrap_or(
+            ((self.nx as f64) * l.y / l.x)
+                .round()
+                .clamp(2.0, MAX_GRID as f64) as usize,
+        );
         GridSpec::whole(&d, self.nx, ny)
     }
 }

@@ -65,8 +65,8 @@ impl Recording {
         let data = spmhd_engine::input_file::require_regular_file(path)
             .and_then(|()| std::fs::read(path))
             .map_err(|e| {
-            Failure::input(format!("cannot read recording '{}': {e}", path.display()))
-        })?;
+                Failure::input(format!("cannot read recording '{}': {e}", path.display()))
+            })?;
         let mut rec = Recording {
             path: path.to_path_buf(),
             data,
