@@ -168,6 +168,7 @@ impl Claim {
             claim: self,
             recording,
             energy,
+            last_snapshot_step: None,
         })
     }
 
@@ -258,6 +259,9 @@ pub(crate) struct RunFiles {
     claim: Claim,
     recording: Recording,
     energy: EnergyLog,
+    /// The step of the last snapshot written (a stop right after one writes
+    /// no second copy of it).
+    last_snapshot_step: Option<u64>,
 }
 
 impl RunFiles {
@@ -286,6 +290,10 @@ impl RunFiles {
 
     /// Writes a snapshot and flushes `Energy.dat` with it.
     pub(crate) fn snapshot(&mut self, s: &crate::recording::Snapshot) -> Result<(), RunError> {
+        if self.last_snapshot_step == Some(s.step) {
+            return Ok(());
+        }
+        self.last_snapshot_step = Some(s.step);
         let path = self.mcap_path();
         self.recording.snapshot(s).map_err(|e| io(&path, e))?;
         let path = self.energy_path();
@@ -303,6 +311,7 @@ impl RunFiles {
             claim,
             recording,
             mut energy,
+            ..
         } = self;
         energy.flush().map_err(|e| io(&energy_path, e))?;
         recording.finish().map_err(|e| io(&mcap_path, e))?;

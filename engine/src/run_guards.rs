@@ -10,6 +10,16 @@ use crate::params::Params;
 use bevy_ecs::prelude::*;
 use std::time::{Duration, Instant};
 
+/// A parameter value as a user would write it: plain where that is short,
+/// else in exponent form (1e300, not three hundred digits).
+fn number(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// What a step that leaves unphysical particles does.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum NegativePolicy {
@@ -67,7 +77,8 @@ impl Guards {
         (steps_left > self.stall_steps).then(|| {
             format!(
                 "the run stalled: at dt = {dt:.3e} it would need {steps_left:.2e} more steps to reach \
-                 TEnd = {t_end} (Time.StallSteps = {:.0e})",
+                 TEnd = {} (Time.StallSteps = {:.0e})",
+                number(t_end),
                 self.stall_steps
             )
         })
@@ -88,7 +99,7 @@ impl Guards {
             format!(
                 "the energy error reached {err:.3e} of the initial energy (Time.MaxEnergyError = {}): \
                  the run is no longer trustworthy — try a smaller Hydro.CFL or Hydro.FacSrcTermDivB",
-                self.max_energy_error
+                number(self.max_energy_error)
             )
         })
     }

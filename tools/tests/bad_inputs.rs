@@ -220,7 +220,12 @@ fn bad_parameters_are_refused_or_stop_the_run_with_one_line() {
     assert_eq!(summary["wall_limit_reached"], true);
     let t_stop = summary["t_end"].as_f64().unwrap();
     let rec = Recording::open(&dir.join("mhd_blast.mcap")).unwrap();
-    assert_eq!(rec.snapshots().unwrap().last().unwrap().time, t_stop);
+    let frames = rec.snapshots().unwrap();
+    assert_eq!(frames.last().unwrap().time, t_stop);
+    assert!(
+        frames.windows(2).all(|w| w[0].step < w[1].step),
+        "no frame is written twice"
+    );
 }
 
 /// Particles for `--ic`: a 24 × 24 lattice in the unit box, P = 1, B = 0.1 x̂.
