@@ -17,6 +17,7 @@ pub mod recording;
 pub mod relaxation;
 pub mod restart;
 pub mod run;
+pub mod run_error;
 pub mod run_files;
 pub mod run_guards;
 pub mod schedule;

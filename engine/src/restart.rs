@@ -144,7 +144,7 @@ pub fn restore_particles(
 ) {
     *domain = from.domain.clone();
     let Ok(particles) = particles_of(&from.snapshot) else {
-        commands.insert_resource(crate::run::SetupError(
+        commands.insert_resource(crate::run_error::SetupError(
             "the recording's snapshot is incomplete".into(),
         ));
         return;

@@ -10,6 +10,7 @@ use crate::plugin::{CorePlugin, RunMetadata};
 use crate::recording::collect_snapshot;
 use crate::relaxation::relax_positions;
 use crate::restart::{RestartValues, RestoreFrom, RunState};
+pub use crate::run_error::{RunError, SetupError, StepFailure};
 use crate::run_files::{Claim, RunFiles};
 use crate::run_guards::Guards;
 use crate::schedule::{Finalize, Measure, Setup, Step};
@@ -17,31 +18,9 @@ use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugins};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-use std::fmt;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-
-/// Why a run stopped early.
-#[derive(Debug)]
-pub enum RunError {
-    /// The problem could not be set up from the parameters (bad input).
-    Setup(String),
-    /// Output could not be written.
-    Io(String),
-    /// The state became non-finite or the time step collapsed.
-    Unstable(String),
-}
-
-impl fmt::Display for RunError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RunError::Setup(m) | RunError::Io(m) | RunError::Unstable(m) => f.write_str(m),
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
 
 /// Progress reporting, implemented by the front end (a progress bar).
 pub trait Progress {
@@ -533,17 +512,6 @@ impl Simulation {
         RunError::Unstable(msg)
     }
 }
-
-/// A system that finds the state unusable (a smoothing length that cannot
-/// be solved, say) inserts this: the run stops after the step with its
-/// message (naming the particle and the quantity), keeping the outputs
-/// written so far and not writing the broken state.
-#[derive(Resource, Debug)]
-pub struct StepFailure(pub String);
-
-/// A problem's setup reports bad input by inserting this resource.
-#[derive(Resource, Debug)]
-pub struct SetupError(pub String);
 
 /// The recording's `/run/info`: the problem, the box and the parameters.
 fn run_info(sim: &Simulation, params: &Params) -> serde_json::Value {

@@ -12,7 +12,7 @@
 use crate::diagnostics::EnergyReport;
 use crate::params::Params;
 use crate::recording::{EnergyLog, Recording};
-use crate::run::RunError;
+use crate::run_error::RunError;
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
