@@ -125,7 +125,7 @@ impl Problem for MhdCollapse {
             "Mode",
             "ICFFile",
             Str("3e5_sphere.bin".into()),
-            "Glass sphere of the initial particles: COUNT_sphere.bin (e.g. 3e5_sphere.bin, 6e5_sphere.bin, 2e4_sphere.bin) is a glass of about COUNT particles, made on first use and cached (see the README); any other value is the path of an .npz with `pos` (N, 3) inside the unit sphere, as `engine glass` writes.",
+            "Glass sphere of the initial particles: COUNT_sphere.bin (e.g. 3e5_sphere.bin, 6e5_sphere.bin, 2e4_sphere.bin) is a glass of about COUNT particles, made on first use and cached (see docs/collapse.md); any other value is the path of an .npz with `pos` (N, 3) inside the unit sphere, as `engine glass` writes.",
         ))
         .declare(
             ParamSpec::new("Problem", "Eth2Egrv", Float(0.3), "alpha = E_th/|E_grav| (sets R0).")

@@ -1,4 +1,4 @@
-//! The README's Python reader, run as written on a complete and on a killed
+//! The Python reader of docs/outputs.md, run as written on a complete and on a killed
 //! recording, where Python with `mcap` and `numpy` is installed (skipped, with a
 //! note, elsewhere: the Rust reader tests cover the same layout).
 
@@ -8,11 +8,11 @@ use std::time::{Duration, Instant};
 
 fn readme_python() -> String {
     let readme =
-        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../README.md"))
+        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../docs/outputs.md"))
             .unwrap();
     let start = readme
         .find("```python\nimport json")
-        .expect("the README's Python reader")
+        .expect("the Python reader of docs/outputs.md")
         + "```python\n".len();
     let end = start + readme[start..].find("```").unwrap();
     readme[start..end].to_string()

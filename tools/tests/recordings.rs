@@ -259,7 +259,7 @@ fn broken_recordings_are_refused_with_one_line() {
     }
 }
 
-/// A Brio–Wu-like tube written the way the README's Python example does.
+/// A Brio–Wu-like tube written the way docs/initial_conditions.md's Python example does.
 fn write_tube(path: &Path, nx: usize, edit: impl FnOnce(&mut Tube)) {
     let ny = 6;
     let (lx, ly) = (2.0, 0.03);

@@ -1,6 +1,6 @@
 //! Newtonian cooling, du/dt = −(u − u_eq)/t_cool, as a physics plugin written
-//! outside the engine: the worked example of the README's "Writing a physics
-//! plugin". It shows the three things such a plugin does:
+//! outside the engine: the worked example of "Writing a physics plugin" in
+//! docs/developing.md. It shows the three things such a plugin does:
 //!
 //! 1. declare its `param.toml` keys (`[Cooling] Enabled, Time, EquilibriumEnergy,
 //!    StepFraction`) ([`NewtonianCooling`], a `PhysicsExtension`),

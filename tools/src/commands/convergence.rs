@@ -43,7 +43,7 @@ pub struct ConvergenceArgs {
     #[arg(
         long,
         value_name = "FILE",
-        default_value = "../shared/reference/athena/cpaw/cpaw_errors.txt"
+        default_value = "docs/reference/athena/cpaw/cpaw_errors.txt"
     )]
     pub reference: PathBuf,
 }

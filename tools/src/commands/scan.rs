@@ -35,7 +35,7 @@ pub struct ScanArgs {
     #[arg(long, value_delimiter = ',', value_name = "T")]
     pub at: Vec<f64>,
     /// Folder of Athena++ reference histories (kh/kh_B0.1.hst, rt/rt_B0.05.hst, ...).
-    #[arg(long, default_value = "../shared/reference/athena")]
+    #[arg(long, default_value = "docs/reference/athena")]
     pub reference: PathBuf,
     /// Where the runs, the table and the plot go [default: runs/scan_PROBLEM].
     #[arg(long, value_name = "DIR")]
