@@ -222,6 +222,12 @@ impl Simulation {
             .count()
     }
 
+    /// The first particle (in id order) with a non-finite value or h, m ≤ 0:
+    /// (id, field), the same test every reader applies to a recorded frame.
+    fn first_unusable(&mut self) -> Option<(u64, String)> {
+        collect_snapshot(self.world_mut()).first_unusable()
+    }
+
     /// The run loop's state now (stored with every snapshot).
     fn run_state(&self) -> RunState {
         let world = self.world();
@@ -261,7 +267,7 @@ impl Simulation {
         self.world_mut().insert_resource(LandingTimes(landings));
         self.initialise()?;
         if !self.world().resource::<EnergyReport>().is_finite() {
-            let culprit = collect_snapshot(self.world_mut())
+            let culprit = self
                 .first_unusable()
                 .map(|(id, field)| {
                     format!(": particle id {id} has a non-finite or non-positive {field}")
@@ -370,7 +376,7 @@ impl Simulation {
             }
             let report = self.world().resource::<EnergyReport>().clone();
             if !report.is_finite() {
-                let culprit = collect_snapshot(self.world_mut())
+                let culprit = self
                     .first_unusable()
                     .map(|(id, field)| format!(" (particle id {id}, {field})"))
                     .unwrap_or_default();

@@ -119,17 +119,19 @@ impl Guards {
         if now == 0 {
             return Ok(None);
         }
-        let worst = worst_particle(world);
+        // The worst particle is looked for only when it is reported.
         match self.negative {
             NegativePolicy::Stop => Err(format!(
-                "{now} particle(s) with negative pressure or density{worst}; \
-                 set Hydro.NegativePressure = \"warn\" to let such a run go on"
+                "{now} particle(s) with negative pressure or density{}; \
+                 set Hydro.NegativePressure = \"warn\" to let such a run go on",
+                worst_particle(world)
             )),
-            NegativePolicy::Warn if total >= 2 * self.warned_at.max(1) || self.warned_at == 0 => {
+            NegativePolicy::Warn if self.warned_at == 0 || total >= 2 * self.warned_at => {
                 self.warned_at = total;
                 Ok(Some(format!(
-                    "{now} particle(s) with negative pressure or density{worst} \
-                     ({total} particle-steps so far; Hydro.NegativePressure = \"warn\")"
+                    "{now} particle(s) with negative pressure or density{} \
+                     ({total} particle-steps so far; Hydro.NegativePressure = \"warn\")",
+                    worst_particle(world)
                 )))
             }
             NegativePolicy::Warn => Ok(None),
@@ -137,8 +139,7 @@ impl Guards {
     }
 }
 
-/// The unphysical particle with the lowest pressure, as ", lowest P = …
-/// at particle id …".
+/// The worst unphysical particle, as ": the worst is particle id … (u, P, ρ)".
 fn worst_particle(world: &mut World) -> String {
     let u_floor = if world.contains_resource::<PassiveInternalEnergy>() {
         f64::NEG_INFINITY

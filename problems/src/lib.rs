@@ -75,7 +75,7 @@ static PROBLEMS: [&dyn Problem; 9] = [
 pub const BYTES_PER_PARTICLE: f64 = 4096.0;
 
 /// The machine's memory in bytes (`MemTotal` of /proc/meminfo), if known.
-pub fn machine_memory() -> Option<f64> {
+fn machine_memory() -> Option<f64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
@@ -93,16 +93,23 @@ pub fn check_size(problem: &dyn Problem, params: &Params) -> Result<(), String> 
             "{key} makes about {n:.2e} particles: more than the 2^32 one run can index"
         ));
     }
-    let need = n * BYTES_PER_PARTICLE;
-    match machine_memory() {
-        Some(have) if need > have => Err(format!(
-            "{key} makes about {n:.2e} particles, which need at least {:.1} GiB: more than \
-             this machine's {:.1} GiB of memory",
-            need / 2f64.powi(30),
-            have / 2f64.powi(30)
-        )),
-        _ => Ok(()),
+    match beyond_memory(n * BYTES_PER_PARTICLE) {
+        Some(why) => Err(format!("{key} makes about {n:.2e} particles, which {why}")),
+        None => Ok(()),
     }
+}
+
+/// Why `need` bytes cannot be had ("need at least … GiB: more than this
+/// machine's … GiB of memory"), or `None` if they fit (or memory is unknown).
+pub fn beyond_memory(need: f64) -> Option<String> {
+    let gib = |b: f64| b / 2f64.powi(30);
+    machine_memory().filter(|&have| need > have).map(|have| {
+        format!(
+            "need at least {:.1} GiB: more than this machine's {:.1} GiB of memory",
+            gib(need),
+            gib(have)
+        )
+    })
 }
 
 /// The built-in problems.

@@ -43,14 +43,10 @@ pub fn run(a: &GlassArgs) -> Result<(), Failure> {
         )));
     }
     // A glass keeps a few arrays and one neighbour pass per particle: ~1 KiB.
-    if let Some(have) = spmhd_problems::machine_memory()
-        && a.n * 1024.0 > have
-    {
+    if let Some(why) = spmhd_problems::beyond_memory(a.n * 1024.0) {
         return Err(Failure::input(format!(
-            "--n {}: a glass of that many particles needs about {:.1} GiB, more than this machine's {:.1} GiB",
-            a.n,
-            a.n * 1024.0 / 2f64.powi(30),
-            have / 2f64.powi(30)
+            "--n {}: a glass of that many particles would {why}",
+            a.n
         )));
     }
     let n = a.n.round() as usize;
