@@ -1,103 +1,58 @@
-//! Per-particle components. Every particle entity carries the whole [`ParticleBundle`],
-//! so all particles share one ECS table (cheap, ordered gathers).
+//! Per-particle components: the table of core fields, each named once here.
+//! [`particle_fields!`](crate::store::fields) makes from each line the
+//! component, its place in the [`ParticleBundle`] every particle entity carries
+//! (so all particles share one ECS table: cheap, ordered gathers), its snapshot
+//! column and its restore on `--resume`. Plugins add their own per-particle
+//! state as [`ParticleColumn`](crate::store::ParticleColumn)s.
 //!
 //! Units are code units (seed §1.2): B carries no 4π, magnetic pressure is B²/2.
 
+use crate::store::fields::particle_fields;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
-/// Stable particle identity, assigned by the problem setup (0..N). Hashes,
-/// snapshots and replays are ordered by it.
-#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct ParticleId(pub u64);
-
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct Mass(pub f64);
-
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct Position(pub DVec3);
-
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct Velocity(pub DVec3);
-
-/// Specific internal energy u = P / ((γ − 1) ρ).
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct InternalEnergy(pub f64);
-
-/// Magnetic field B (code units, no 4π).
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct MagneticField(pub DVec3);
-
-/// Divergence-cleaning scalar ψ (same units as B·v).
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct Psi(pub f64);
-
-/// Smoothing length h. Set as a first guess by the setup; the density system
-/// solves for it together with ρ.
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct SmoothingLength(pub f64);
-
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct Density(pub f64);
-
-/// Grad-h term Ω of the last density solve (kept for particles a step does
-/// not re-solve, see [`ParticleArrays::near`](crate::particles::ParticleArrays::near)).
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct GradH(pub f64);
-
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct Pressure(pub f64);
-
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct SoundSpeed(pub f64);
-
-/// dv/dt from the last rate evaluation.
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct Acceleration(pub DVec3);
-
-/// du/dt from the last rate evaluation.
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct EnergyRate(pub f64);
-
-/// dB/dt from the last rate evaluation.
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct InductionRate(pub DVec3);
-
-/// dψ/dt from the last rate evaluation.
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct PsiRate(pub f64);
-
-/// ∇·B at the particle (difference form), for diagnostics.
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct DivergenceB(pub f64);
+particle_fields! {
+    /// Stable particle identity, assigned by the problem setup (0..N). Hashes,
+    /// snapshots and replays are ordered by it.
+    #[derive(PartialEq, Eq, PartialOrd, Ord, Hash)]
+    ParticleId(u64) as id: ("id");
+    Mass(f64) as mass: ("mass");
+    Position(DVec3) as position: ("pos");
+    Velocity(DVec3) as velocity: ("vel");
+    /// Specific internal energy u = P / ((γ − 1) ρ).
+    InternalEnergy(f64) as internal_energy: ("u");
+    /// Magnetic field B (code units, no 4π).
+    MagneticField(DVec3) as magnetic_field: ("B");
+    /// Divergence-cleaning scalar ψ (same units as B·v).
+    Psi(f64) as psi: ("psi");
+    /// Smoothing length h. Set as a first guess by the setup; the density system
+    /// solves for it together with ρ.
+    SmoothingLength(f64) as smoothing_length: ("h");
+    Density(f64) as density: ("rho");
+    /// Grad-h term Ω of the last density solve (kept for particles a step does
+    /// not re-solve, see [`ParticleArrays::near`](crate::particles::ParticleArrays::near)).
+    /// Not recorded: the first step after a resume solves every density.
+    GradH(f64) as grad_h: (unrecorded 1.0);
+    Pressure(f64) as pressure: ("P");
+    SoundSpeed(f64) as sound_speed: ("cs");
+    /// ∇·B at the particle (difference form), for diagnostics.
+    DivergenceB(f64) as divergence_b: ("divB");
+    /// dv/dt from the last rate evaluation.
+    Acceleration(DVec3) as acceleration: ("acc");
+    /// du/dt from the last rate evaluation.
+    EnergyRate(f64) as energy_rate: ("dudt");
+    /// dB/dt from the last rate evaluation.
+    InductionRate(DVec3) as induction_rate: ("dBdt");
+    /// dψ/dt from the last rate evaluation.
+    PsiRate(f64) as psi_rate: ("dpsidt");
+}
 
 /// Marks a boundary particle: it is a neighbour in every sum (so walls can be
 /// made of frozen layers of particles) but it never moves, its state never
 /// changes, and it counts neither in the time step nor in the diagnostics.
+/// Recorded as the snapshot column `frozen` (1 or 0).
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct Frozen;
-
-/// Everything a particle entity carries.
-#[derive(Bundle, Clone, Copy, Debug, Default)]
-pub struct ParticleBundle {
-    pub id: ParticleId,
-    pub mass: Mass,
-    pub position: Position,
-    pub velocity: Velocity,
-    pub internal_energy: InternalEnergy,
-    pub magnetic_field: MagneticField,
-    pub psi: Psi,
-    pub smoothing_length: SmoothingLength,
-    pub density: Density,
-    pub grad_h: GradH,
-    pub pressure: Pressure,
-    pub sound_speed: SoundSpeed,
-    pub acceleration: Acceleration,
-    pub energy_rate: EnergyRate,
-    pub induction_rate: InductionRate,
-    pub psi_rate: PsiRate,
-    pub divergence_b: DivergenceB,
-}
 
 impl ParticleBundle {
     /// A particle from its primitive state. `h_guess` only seeds the density solve.

@@ -21,6 +21,8 @@ pub mod run_error;
 pub mod run_files;
 pub mod run_guards;
 pub mod schedule;
+pub mod step_timing;
+pub mod store;
 pub mod time;
 
 pub use bevy_app;
@@ -39,7 +41,12 @@ pub mod prelude {
     pub use crate::run::{
         Output, Progress, RunError, RunSummary, SetupError, Silent, Simulation, StepFailure,
     };
-    pub use crate::schedule::{Finalize, Measure, Setup, SetupSet, Step, StepSet};
+    pub use crate::schedule::{
+        ClosingKickSet, Finalize, GatherSet, KickSet, Measure, MeasureSet, Setup, SetupSet, Step,
+        StepSet, TimestepSet,
+    };
+    pub use crate::store::plugin_columns::Persistence;
+    pub use crate::store::{AddParticleColumn, ParticleColumn, PluginColumns};
     pub use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
     pub use crate::with_kernel;
     pub use bevy_app::{App, Plugin};

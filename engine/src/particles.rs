@@ -147,7 +147,7 @@ pub fn gather_particles(
     kernel: Res<KernelChoice>,
     mut arr: ResMut<ParticleArrays>,
 ) {
-    let rows: Vec<Row> = q
+    let mut rows: Vec<Row> = q
         .iter()
         .map(
             |(entity, id, m, x, v, u, b, psi, h, rho, omega, frozen)| Row {
@@ -166,6 +166,13 @@ pub fn gather_particles(
             },
         )
         .collect();
+    // In particle-id order, whatever order the ECS iterates its tables in (it
+    // changes with the archetypes, e.g. of boundary particles, and with
+    // unrelated code): the grid's sort breaks ties by this order, and so fixes
+    // every summation order. Already sorted with one table: a check only.
+    if !rows.is_sorted_by_key(|r| r.id) {
+        rows.sort_by_key(|r| r.id);
+    }
     let n = rows.len();
     let pos_rows: Vec<DVec3> = rows.iter().map(|r| r.pos).collect();
     let h_max = rows.iter().map(|r| r.h).fold(0.0, f64::max);

@@ -7,7 +7,10 @@ use crate::kernels::{KernelChoice, KernelKind};
 use crate::params::Params;
 use crate::particles::{ParticleArrays, build_pair_list, gather_particles, scatter_particles};
 use crate::restart::{RestartValues, RestoreFrom, restore_particles};
-use crate::schedule::{Finalize, Measure, Setup, SetupSet, Step, StepSet};
+use crate::schedule::{
+    ClosingKickSet, Finalize, GatherSet, KickSet, Measure, MeasureSet, Setup, SetupSet, Step,
+    StepSet, TimestepSet,
+};
 use crate::time::{SimClock, TimestepLimit, WorkCounters};
 use bevy_app::{App, Plugin};
 use bevy_ecs::prelude::*;
@@ -59,13 +62,48 @@ impl Plugin for CorePlugin {
             .init_resource::<SummaryExtras>()
             .init_resource::<RunMetadata>()
             .add_systems(Step, reset_timestep_limit.in_set(StepSet::OpeningKick))
-            .add_systems(Step, gather_particles.in_set(StepSet::Gather))
+            .add_systems(Step, gather_particles.in_set(GatherSet::Build))
             .add_systems(Step, build_pair_list.in_set(StepSet::PairList))
             .add_systems(Step, scatter_particles.in_set(StepSet::Scatter))
-            .add_systems(Measure, measure_energies);
+            .add_systems(Measure, measure_energies.in_set(MeasureSet::Core));
         for pair in StepSet::ORDER.windows(2) {
             app.configure_sets(Step, pair[1].after(pair[0]));
         }
+        app.configure_sets(
+            Step,
+            (GatherSet::Build, GatherSet::Select)
+                .chain()
+                .in_set(StepSet::Gather),
+        )
+        .configure_sets(
+            Step,
+            (TimestepSet::Propose, TimestepSet::Assign)
+                .chain()
+                .in_set(StepSet::Timestep),
+        )
+        .configure_sets(
+            Step,
+            (KickSet::Hydro, KickSet::Cleaning, KickSet::Sources)
+                .chain()
+                .in_set(StepSet::Kick),
+        )
+        .configure_sets(
+            Step,
+            (ClosingKickSet::Kick, ClosingKickSet::Split)
+                .chain()
+                .in_set(StepSet::ClosingKick),
+        )
+        .configure_sets(
+            Measure,
+            (
+                MeasureSet::Core,
+                MeasureSet::Gravity,
+                MeasureSet::Cleaning,
+                MeasureSet::Extra,
+            )
+                .chain(),
+        );
+        crate::step_timing::add_stamps(app);
         let mut meta = app.world_mut().resource_mut::<RunMetadata>();
         meta.0.insert(
             "kernel".into(),

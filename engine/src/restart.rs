@@ -11,7 +11,6 @@ use crate::components::*;
 use crate::domain::Domain;
 use crate::recording::{Column, Snapshot};
 use bevy_ecs::prelude::*;
-use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -66,72 +65,18 @@ impl RestoreFrom {
     }
 }
 
-fn f64s<'a>(s: &'a Snapshot, name: &str) -> Result<&'a [f64], String> {
-    match s.column(name) {
-        Some(Column::F64(v)) => Ok(v),
-        _ => Err(format!("the snapshot lacks the column '{name}'")),
-    }
-}
-
-fn vec3s<'a>(s: &'a Snapshot, name: &str) -> Result<&'a [DVec3], String> {
-    match s.column(name) {
-        Some(Column::Vec3(v)) => Ok(v),
-        _ => Err(format!("the snapshot lacks the column '{name}'")),
-    }
-}
-
-/// Every particle of a snapshot as the bundle it was recorded from.
+/// Every particle of a snapshot as the bundle it was recorded from, and
+/// whether it is a boundary particle.
 pub fn particles_of(s: &Snapshot) -> Result<Vec<(ParticleBundle, bool)>, String> {
-    let Some(Column::U64(id)) = s.column("id") else {
-        return Err("the snapshot lacks the column 'id'".into());
-    };
+    let bundles = ParticleBundle::all_of_snapshot(s)?;
     let frozen = match s.column("frozen") {
         Some(Column::U64(f)) => f.clone(),
-        _ => vec![0; id.len()],
+        _ => vec![0; bundles.len()],
     };
-    let (mass, u, psi, h, rho, p, cs, divb, dudt, dpsi) = (
-        f64s(s, "mass")?,
-        f64s(s, "u")?,
-        f64s(s, "psi")?,
-        f64s(s, "h")?,
-        f64s(s, "rho")?,
-        f64s(s, "P")?,
-        f64s(s, "cs")?,
-        f64s(s, "divB")?,
-        f64s(s, "dudt")?,
-        f64s(s, "dpsidt")?,
-    );
-    let (pos, vel, b, acc, dbdt) = (
-        vec3s(s, "pos")?,
-        vec3s(s, "vel")?,
-        vec3s(s, "B")?,
-        vec3s(s, "acc")?,
-        vec3s(s, "dBdt")?,
-    );
-    Ok((0..id.len())
-        .map(|i| {
-            let bundle = ParticleBundle {
-                id: ParticleId(id[i]),
-                mass: Mass(mass[i]),
-                position: Position(pos[i]),
-                velocity: Velocity(vel[i]),
-                internal_energy: InternalEnergy(u[i]),
-                magnetic_field: MagneticField(b[i]),
-                psi: Psi(psi[i]),
-                smoothing_length: SmoothingLength(h[i]),
-                density: Density(rho[i]),
-                // Not recorded: the first step after a resume solves every density.
-                grad_h: GradH(1.0),
-                pressure: Pressure(p[i]),
-                sound_speed: SoundSpeed(cs[i]),
-                acceleration: Acceleration(acc[i]),
-                energy_rate: EnergyRate(dudt[i]),
-                induction_rate: InductionRate(dbdt[i]),
-                psi_rate: PsiRate(dpsi[i]),
-                divergence_b: DivergenceB(divb[i]),
-            };
-            (bundle, frozen[i] != 0)
-        })
+    Ok(bundles
+        .into_iter()
+        .zip(frozen)
+        .map(|(b, f)| (b, f != 0))
         .collect())
 }
 

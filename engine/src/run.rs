@@ -456,6 +456,12 @@ impl Simulation {
         put("wall_seconds", wall0.elapsed().as_secs_f64().into());
         put("cpu_seconds", (cpu_seconds() - cpu0).into());
         put("particle_updates", state.particle_updates.into());
+        put(
+            "step_set_seconds",
+            world
+                .resource::<crate::step_timing::StepTimings>()
+                .to_json(),
+        );
         // From the last in-step row: between the block ends of individual
         // time steps E_tot is approximate (EnergyReport::in_step).
         let (t_checked, e_checked) = self.in_step_energy;

@@ -22,9 +22,14 @@
 //! | `Scatter` | arrays complete | components: ρ, h, P, c_s, rates and ∇·B of the evaluated particles |
 //! | `ClosingKick` | components with new rates | the state at t + dt |
 //!
+//! Inside some sets, public sub-sets fix the order plugins need without naming
+//! each other's systems: [`GatherSet`], [`TimestepSet`], [`KickSet`] and
+//! [`ClosingKickSet`].
+//!
 //! After every step (and whenever the run loop needs figures, e.g. on resume)
 //! the [`Measure`] schedule fills the `EnergyReport`: the core's
-//! `measure_energies` first, then plugins' extra terms `.after(measure_energies)`.
+//! `measure_energies` in [`MeasureSet::Core`], then plugins' extra terms in
+//! the later [`MeasureSet`]s.
 //!
 //! A rate plugin adds to the arrays' rates in `Sources` (here a uniform heating
 //! rate; with global time steps the integrator's kicks apply it, with individual
@@ -107,6 +112,52 @@ pub enum StepSet {
     Kick,
     Scatter,
     ClosingKick,
+}
+
+/// Sub-sets of [`StepSet::Gather`]: the core fills the arrays, then an
+/// integrator marks which particles this step evaluates.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GatherSet {
+    Build,
+    Select,
+}
+
+/// Sub-sets of [`StepSet::Timestep`]: plugins propose their limits (global or
+/// per particle), then the integrator assigns the steps.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TimestepSet {
+    Propose,
+    Assign,
+}
+
+/// Sub-sets of [`StepSet::Kick`] (individual time steps), in this order, so
+/// that the kicks are summed in a fixed order: the hydrodynamic pair kicks,
+/// divergence cleaning, then source terms (gravity, resistivity, cooling, …).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum KickSet {
+    Hydro,
+    Cleaning,
+    Sources,
+}
+
+/// Sub-sets of [`StepSet::ClosingKick`]: the integrator's closing kick, then
+/// operator-split updates of the kicked state (e.g. super-time-stepped diffusion).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ClosingKickSet {
+    Kick,
+    Split,
+}
+
+/// Sets of the [`Measure`] schedule, in this order: the core's energies, the
+/// gravitational energy, the energy booked by cleaning, then every other
+/// plugin's terms. The order of the energy terms is the order of their
+/// `Energy.dat` columns, so it is fixed here.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MeasureSet {
+    Core,
+    Gravity,
+    Cleaning,
+    Extra,
 }
 
 impl StepSet {

@@ -39,7 +39,6 @@ use crate::gspmhd::pair::fast_speeds;
 use crate::integrator::timestep::Cfl;
 use crate::integrator::{ActiveSet, StateDelta};
 use rayon::prelude::*;
-use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
@@ -71,11 +70,10 @@ impl Plugin for GlmCleaningPlugin {
             .add_systems(
                 Step,
                 kick_cleaning
-                    .in_set(StepSet::Kick)
-                    .after(crate::gspmhd::force::kick_forces)
+                    .in_set(KickSet::Cleaning)
                     .run_if(resource_exists::<ActiveSet>),
             )
-            .add_systems(Measure, report_cleaned_energy.after(measure_energies))
+            .add_systems(Measure, report_cleaned_energy.in_set(MeasureSet::Cleaning))
             .add_systems(
                 Setup,
                 restore_cleaned_energy

@@ -43,3 +43,26 @@ pub fn cartesian(dim: usize, n: [usize; 3], lo: DVec3, hi: DVec3) -> Vec<DVec3> 
     }
     out
 }
+
+/// Close-packed (hcp, AB-stacked) lattice in [0, lx) × [0, ly) × [0, lz):
+/// `nz` layers of the [`triangular`] lattice (`nx` per row, `ny` rows, both
+/// periodic when `ny` and `nz` are even), every second layer shifted by
+/// (dx/2, dy/3) so each particle sits over a hollow of the layer below.
+pub fn close_packed(nx: usize, ny: usize, nz: usize, size: DVec3) -> Vec<DVec3> {
+    let layer = triangular(nx, ny, size.x, size.y);
+    let (dx, dy, dz) = (size.x / nx as f64, size.y / ny as f64, size.z / nz as f64);
+    let mut out = Vec::with_capacity(layer.len() * nz);
+    for k in 0..nz {
+        let shift = if k % 2 == 0 {
+            DVec3::ZERO
+        } else {
+            DVec3::new(0.5 * dx, dy / 3.0, 0.0)
+        };
+        let z = (k as f64 + 0.5) * dz;
+        out.extend(layer.iter().map(|&p| {
+            let q = p + shift;
+            DVec3::new(q.x % size.x, q.y % size.y, z)
+        }));
+    }
+    out
+}

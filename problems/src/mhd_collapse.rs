@@ -32,7 +32,6 @@
 use crate::Problem;
 use crate::collapse_units::PhysicalUnits;
 use crate::glass;
-use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
     ParamValue::Str,
@@ -201,7 +200,7 @@ impl Plugin for CollapsePlugin {
             .insert("physical_units".into(), cloud.units.to_json());
         app.insert_resource(cloud)
             .add_systems(Setup, spawn.in_set(SetupSet::Spawn))
-            .add_systems(Measure, measure_collapse.after(measure_energies))
+            .add_systems(Measure, measure_collapse.in_set(MeasureSet::Extra))
             .add_systems(Finalize, summarise);
     }
 }

@@ -113,10 +113,7 @@ impl Plugin for DecayPlugin {
             start: None,
         })
         .add_systems(Setup, spawn.in_set(SetupSet::Spawn))
-        .add_systems(
-            Measure,
-            measure_amplitude.after(spmhd_engine::diagnostics::measure_energies),
-        )
+        .add_systems(Measure, measure_amplitude.in_set(MeasureSet::Extra))
         .add_systems(Finalize, summarise);
     }
 }

@@ -146,6 +146,40 @@ fn resume_from_the_middle_is_bitwise_the_uninterrupted_run() {
 }
 
 #[test]
+fn an_individual_step_run_resumes_bitwise() {
+    // The integrator's bins, their ticks and the half-step states are store
+    // columns, restored with the block: the resumed run takes the same steps.
+    let dir = scratch();
+    let full = dir.join("full");
+    let base = [
+        "--problem",
+        "mhd_blast",
+        "--set",
+        "Mode.NParticles=32",
+        "--set",
+        "Time.TEnd=0.01",
+        "--set",
+        "Time.IndividualTimeSteps=true",
+        "--set",
+        "IO.OutputFileNumber=4",
+        "--quiet",
+    ];
+    let set = format!("IO.OutDir={}", full.display());
+    let mut args = base.to_vec();
+    args.extend(["--set", &set]);
+    engine_ok(&args);
+    let rec = full.join("mhd_blast.mcap").display().to_string();
+    let resumed = dir.join("resumed");
+    let set = format!("IO.OutDir={}", resumed.display());
+    engine_ok(&["--resume", &rec, "--frame", "2", "--set", &set, "--quiet"]);
+    assert_eq!(
+        summary(&resumed)["final_state_hash"],
+        summary(&full)["final_state_hash"]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn resume_with_another_end_time_lands_on_its_outputs() {
     // The recorded output index belongs to the recorded TEnd: resuming from
     // t = 0.15 with TEnd = 0.2 (outputs every 0.0333) once took a negative step

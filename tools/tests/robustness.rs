@@ -371,10 +371,8 @@ fn a_state_that_turns_non_finite_is_named_and_never_written() {
     let mut sim = spmhd_tools::Engine::new()
         .simulation("mhd_blast", &sets)
         .unwrap();
-    sim.app.add_systems(
-        Measure,
-        poison_at_step_5.before(spmhd_engine::diagnostics::measure_energies),
-    );
+    sim.app
+        .add_systems(Measure, poison_at_step_5.before(MeasureSet::Core));
     let err = sim
         .run(Output::Files { overwrite: false }, &mut Silent)
         .expect_err("the run stops");

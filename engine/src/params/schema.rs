@@ -10,6 +10,8 @@ pub enum Check {
     IntAtLeast(i64),
     /// Inclusive range.
     IntRange(i64, i64),
+    /// An even integer in an inclusive range.
+    EvenIntRange(i64, i64),
     /// Allowed strings.
     StrOneOf(&'static [&'static str]),
     /// Allowed integers, and a description of them for the error message.
@@ -31,6 +33,11 @@ impl Check {
             (Check::IntAtLeast(m), ParamValue::Int(i)) if *i < m => bad(format!("must be ≥ {m}")),
             (Check::IntRange(lo, hi), ParamValue::Int(i)) if !(lo..=hi).contains(i) => {
                 bad(format!("must lie in [{lo}, {hi}]"))
+            }
+            (Check::EvenIntRange(lo, hi), ParamValue::Int(i))
+                if !(lo..=hi).contains(i) || i % 2 != 0 =>
+            {
+                bad(format!("must be an even number in [{lo}, {hi}]"))
             }
             (Check::StrOneOf(set), ParamValue::Str(s)) if !set.contains(&s.as_str()) => {
                 bad(format!(

@@ -13,6 +13,7 @@
 //! ```
 
 use crate::components::*;
+use crate::store::PluginColumns;
 use crate::time::SimClock;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
@@ -198,57 +199,26 @@ impl Snapshot {
     }
 }
 
-/// Reads every particle field from the world, ordered by particle id.
+/// Reads every recorded particle field (the core's and the plugins'
+/// [`ParticleColumn`](crate::store::ParticleColumn)s) from the world, ordered
+/// by particle id.
 pub fn collect_snapshot(world: &mut World) -> Snapshot {
     let clock = *world.resource::<SimClock>();
-    let mut q = world.query::<(
-        &ParticleId,
-        &Mass,
-        (&Position, &Velocity, &InternalEnergy, &MagneticField, &Psi),
-        (
-            &SmoothingLength,
-            &Density,
-            &Pressure,
-            &SoundSpeed,
-            &DivergenceB,
-        ),
-        (
-            &Acceleration,
-            &EnergyRate,
-            &InductionRate,
-            &PsiRate,
-            Has<Frozen>,
-        ),
-    )>();
-    let mut rows: Vec<_> = q.iter(world).collect();
-    rows.sort_by_key(|r| r.0.0);
-    let f = |g: &dyn Fn(usize) -> f64| Column::F64((0..rows.len()).map(g).collect());
-    let v = |g: &dyn Fn(usize) -> DVec3| Column::Vec3((0..rows.len()).map(g).collect());
-    let columns = vec![
-        (
-            "id".to_string(),
-            Column::U64(rows.iter().map(|r| r.0.0).collect()),
-        ),
-        ("mass".into(), f(&|i| rows[i].1.0)),
-        ("pos".into(), v(&|i| rows[i].2.0.0)),
-        ("vel".into(), v(&|i| rows[i].2.1.0)),
-        ("u".into(), f(&|i| rows[i].2.2.0)),
-        ("B".into(), v(&|i| rows[i].2.3.0)),
-        ("psi".into(), f(&|i| rows[i].2.4.0)),
-        ("h".into(), f(&|i| rows[i].3.0.0)),
-        ("rho".into(), f(&|i| rows[i].3.1.0)),
-        ("P".into(), f(&|i| rows[i].3.2.0)),
-        ("cs".into(), f(&|i| rows[i].3.3.0)),
-        ("divB".into(), f(&|i| rows[i].3.4.0)),
-        ("acc".into(), v(&|i| rows[i].4.0.0)),
-        ("dudt".into(), f(&|i| rows[i].4.1.0)),
-        ("dBdt".into(), v(&|i| rows[i].4.2.0)),
-        ("dpsidt".into(), f(&|i| rows[i].4.3.0)),
-        (
-            "frozen".into(),
-            Column::U64(rows.iter().map(|r| r.4.4 as u64).collect()),
-        ),
-    ];
+    let mut rows: Vec<(u64, Entity, bool)> = world
+        .query::<(Entity, &ParticleId, Has<Frozen>)>()
+        .iter(world)
+        .map(|(e, id, frozen)| (id.0, e, frozen))
+        .collect();
+    rows.sort_by_key(|r| r.0);
+    let entities: Vec<Entity> = rows.iter().map(|r| r.1).collect();
+    let mut columns = ParticleBundle::recorded_columns(world, &entities);
+    columns.push((
+        "frozen".into(),
+        Column::U64(rows.iter().map(|r| r.2 as u64).collect()),
+    ));
+    if let Some(plugins) = world.get_resource::<PluginColumns>() {
+        columns.extend(plugins.recorded(world, &entities));
+    }
     Snapshot {
         time: clock.t,
         step: clock.step,

@@ -9,11 +9,9 @@
 //! 3. book the energy it removes as an `Energy.dat` column that counts in
 //!    E_tot (`E_radiated`), kept across `--resume` in the restart values.
 
-use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::params::{Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float};
 use spmhd_engine::prelude::*;
 use spmhd_physics::extension::PhysicsExtension;
-use spmhd_physics::integrator::individual::AssignSteps;
 use spmhd_physics::integrator::{ActiveSet, ParticleStepLimits, StateDelta};
 
 /// Declares the `[Cooling]` keys and adds
@@ -111,17 +109,16 @@ impl Plugin for CoolingPlugin {
             .add_systems(
                 Step,
                 limit_particle_steps
-                    .in_set(StepSet::Timestep)
-                    .before(AssignSteps)
+                    .in_set(TimestepSet::Propose)
                     .run_if(resource_exists::<ActiveSet>),
             )
             .add_systems(
                 Step,
-                kick.in_set(StepSet::Kick)
+                kick.in_set(KickSet::Sources)
                     .run_if(resource_exists::<ActiveSet>),
             )
-            .add_systems(Measure, report.after(measure_energies))
-            .add_systems(Setup, attach_opened.in_set(SetupSet::Prepare))
+            .add_systems(Measure, report.in_set(MeasureSet::Extra))
+            .add_particle_column::<OpenedCooling>(Persistence::Restored)
             .add_systems(
                 Setup,
                 restore
@@ -175,9 +172,21 @@ fn limit_particle_steps(
 }
 
 /// With individual time steps: the energy of a particle's last opening half
-/// kick, which its state shows only once its step has closed.
+/// kick, which its state shows only once its step has closed (recorded and
+/// restored by the store, so a resumed run books the same E_radiated).
 #[derive(Component, Clone, Copy, Debug, Default)]
 struct OpenedCooling(f64);
+
+impl ParticleColumn for OpenedCooling {
+    type Value = f64;
+    const NAME: &'static str = "cooling.opened";
+    fn value(&self) -> f64 {
+        self.0
+    }
+    fn from_value(v: f64) -> Self {
+        OpenedCooling(v)
+    }
+}
 
 /// With individual time steps: each active particle's own half-step kicks.
 fn kick(
@@ -200,15 +209,6 @@ fn kick(
         if let Ok(mut o) = opened.get_mut(arr.entity[i]) {
             o.0 = arr.mass[i] * open.u;
         }
-    }
-}
-
-fn attach_opened(
-    mut commands: Commands,
-    q: Query<Entity, (With<ParticleId>, Without<OpenedCooling>)>,
-) {
-    for e in &q {
-        commands.entity(e).insert(OpenedCooling::default());
     }
 }
 

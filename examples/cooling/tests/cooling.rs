@@ -85,3 +85,64 @@ fn the_extension_is_off_unless_enabled_and_its_keys_are_checked() {
     let bad = engine.params("mhd_box", &["Cooling.Time=0"]).unwrap_err();
     assert!(bad.message.contains("Cooling.Time"), "{}", bad.message);
 }
+
+/// Runs the example's own binary; panics with its stderr unless it succeeds.
+fn engine_cooling(args: &[&str]) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_engine_cooling"))
+        .args(args)
+        .output()
+        .expect("engine_cooling runs");
+    assert!(
+        out.status.success(),
+        "engine_cooling {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn energy_rows(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("Energy.dat"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn a_resumed_cooling_run_with_individual_steps_is_bitwise_the_uninterrupted_one() {
+    // The plugin's per-particle column (the opening halves of its kicks, part
+    // of E_radiated) is recorded and restored by the store.
+    let dir = std::env::temp_dir().join(format!("cooling_resume_{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let (full, resumed) = (dir.join("full"), dir.join("resumed"));
+    let mut args: Vec<String> = ["--problem", "mhd_box", "--quiet"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for set in SETS.iter().chain(&[
+        "Cooling.Time=0.05",
+        "Time.IndividualTimeSteps=true",
+        "Problem.VelocityPerturbation=0.3",
+        "IO.OutputFileNumber=4",
+    ]) {
+        args.extend(["--set".to_string(), set.to_string()]);
+    }
+    args.extend(["--set".into(), format!("IO.OutDir={}", full.display())]);
+    engine_cooling(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let rec = full.join("mhd_box.mcap").display().to_string();
+    let out = format!("IO.OutDir={}", resumed.display());
+    engine_cooling(&["--resume", &rec, "--frame", "2", "--set", &out, "--quiet"]);
+
+    let summary = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    assert_eq!(
+        summary(&resumed)["final_state_hash"],
+        summary(&full)["final_state_hash"]
+    );
+    let (a, b) = (energy_rows(&full), energy_rows(&resumed));
+    // Every row of the resumed run, from the restored frame on, E_radiated included.
+    let tail = &a[a.len() - b.len()..];
+    assert_eq!(tail, &b[..], "Energy.dat rows after the resume");
+    std::fs::remove_dir_all(&dir).ok();
+}

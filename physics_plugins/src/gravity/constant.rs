@@ -4,7 +4,6 @@
 //! reported as `E_grav` and counts in E_tot.
 
 use crate::integrator::{ActiveSet, StateDelta};
-use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::prelude::*;
 
 #[derive(Resource, Clone, Copy, Debug)]
@@ -21,11 +20,10 @@ impl Plugin for ConstantGravityPlugin {
             .add_systems(Step, accelerate.in_set(StepSet::Sources))
             .add_systems(
                 Step,
-                kick.in_set(StepSet::Kick)
-                    .after(crate::cleaning::kick_cleaning)
+                kick.in_set(KickSet::Sources)
                     .run_if(resource_exists::<ActiveSet>),
             )
-            .add_systems(Measure, report_potential_energy.after(measure_energies));
+            .add_systems(Measure, report_potential_energy.in_set(MeasureSet::Gravity));
         app.world_mut().resource_mut::<RunMetadata>().0.insert(
             "gravity".into(),
             serde_json::json!({"constant": self.g.to_array()}),

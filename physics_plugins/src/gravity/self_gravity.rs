@@ -26,9 +26,7 @@ use super::softening::Softening;
 use crate::integrator::leapfrog::attach;
 use crate::integrator::{ActiveSet, StateDelta};
 use rayon::prelude::*;
-use spmhd_engine::diagnostics::measure_energies;
 use spmhd_engine::neighbours::image_dx;
-use spmhd_engine::particles::scatter_particles;
 use spmhd_engine::prelude::*;
 
 /// Gravitational potential φ at the particle from its last evaluation (G = 1).
@@ -78,17 +76,11 @@ impl Plugin for SelfGravityPlugin {
         .add_systems(Step, accelerate.in_set(StepSet::Sources))
         .add_systems(
             Step,
-            kick.in_set(StepSet::Kick)
-                .after(crate::cleaning::kick_cleaning)
+            kick.in_set(KickSet::Sources)
                 .run_if(resource_exists::<ActiveSet>),
         )
-        .add_systems(
-            Step,
-            store_potential
-                .in_set(StepSet::Scatter)
-                .after(scatter_particles),
-        )
-        .add_systems(Measure, report_potential_energy.after(measure_energies));
+        .add_systems(Step, store_potential.in_set(StepSet::Scatter))
+        .add_systems(Measure, report_potential_energy.in_set(MeasureSet::Gravity));
         app.world_mut().resource_mut::<RunMetadata>().0.insert(
             "gravity".into(),
             serde_json::json!({"self": {"G": 1.0, "opening_angle": theta}}),

@@ -53,7 +53,7 @@ impl Plugin for GodunovSpmhdPlugin {
         .add_systems(
             Step,
             force::kick_forces
-                .in_set(StepSet::Kick)
+                .in_set(KickSet::Hydro)
                 .run_if(resource_exists::<crate::integrator::ActiveSet>),
         );
     }

@@ -23,10 +23,9 @@
 //! mismatch is a first-order error of those pairs, not a loss of conservation.
 
 use super::active_set::{ActiveSet, StateDelta};
-use super::leapfrog::{HalfStepState, attach};
+use super::leapfrog::HalfStepState;
 use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
-use spmhd_engine::particles::gather_particles;
 use spmhd_engine::prelude::*;
 
 /// Levels of halving within a block (ticks per block = 2^MAX_BIN).
@@ -62,6 +61,10 @@ pub struct Block {
     planned: u64,
     /// False until the first block starts (and after a dt = 0 evaluation).
     started: bool,
+    /// Restored from a recording and not yet stepped: the run loop's first
+    /// step may differ from the planned one (another TEnd or output cadence
+    /// moves the landings), and then the block starts afresh.
+    resumed: bool,
 }
 
 impl Block {
@@ -69,11 +72,6 @@ impl Block {
         self.dt / END as f64
     }
 }
-
-/// The step assignment, in `StepSet::Timestep`: plugins propose their
-/// [`ParticleStepLimits`] `.before(AssignSteps)`.
-#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
-pub struct AssignSteps;
 
 /// Per-particle bins in sorted order, during a step.
 #[derive(Resource, Default)]
@@ -84,22 +82,101 @@ struct SortedBins {
 }
 
 pub(super) fn add_systems(app: &mut App) {
+    record_particle_state(app);
     app.init_resource::<Block>()
         .init_resource::<ActiveSet>()
         .init_resource::<SortedBins>()
         .init_resource::<ParticleStepLimits>()
-        .add_systems(Setup, attach::<TimeBin>.in_set(SetupSet::Prepare))
+        .add_systems(Measure, keep_block.in_set(MeasureSet::Extra))
+        .add_systems(
+            Setup,
+            restore_block
+                .in_set(SetupSet::Prepare)
+                .run_if(resource_exists::<RestoreFrom>),
+        )
         .add_systems(Step, begin_step.in_set(StepSet::OpeningKick))
         .add_systems(Step, drift_and_predict.in_set(StepSet::Drift))
-        .add_systems(
-            Step,
-            mark_active.in_set(StepSet::Gather).after(gather_particles),
-        )
-        .add_systems(
-            Step,
-            assign_steps.in_set(StepSet::Timestep).in_set(AssignSteps),
-        )
-        .add_systems(Step, apply_kicks.in_set(StepSet::ClosingKick));
+        .add_systems(Step, mark_active.in_set(GatherSet::Select))
+        .add_systems(Step, assign_steps.in_set(TimestepSet::Assign))
+        .add_systems(Step, apply_kicks.in_set(ClosingKickSet::Kick));
+}
+
+/// Every particle's bin, its last and next tick, its state at its last
+/// evaluation and its half-step state are recorded and restored by the store
+/// (and the block by [`keep_block`]), so a run resumed from any snapshot, even
+/// one taken inside a block (an interrupt), continues bitwise.
+fn record_particle_state(app: &mut App) {
+    use Persistence::Restored;
+    app.add_particle_field::<TimeBin, u64>(
+        "steps.bin",
+        Restored,
+        |t| t.bin as u64,
+        |t, v| t.bin = v as u32,
+    )
+    .add_particle_field::<TimeBin, u64>("steps.last", Restored, |t| t.last, |t, v| t.last = v)
+    .add_particle_field::<TimeBin, u64>("steps.next", Restored, |t| t.next, |t, v| t.next = v)
+    .add_particle_field::<TimeBin, DVec3>(
+        "steps.base_vel",
+        Restored,
+        |t| t.base.v,
+        |t, v| t.base.v = v,
+    )
+    .add_particle_field::<TimeBin, f64>("steps.base_u", Restored, |t| t.base.u, |t, v| t.base.u = v)
+    .add_particle_field::<TimeBin, DVec3>(
+        "steps.base_B",
+        Restored,
+        |t| t.base.b,
+        |t, v| t.base.b = v,
+    )
+    .add_particle_field::<TimeBin, f64>(
+        "steps.base_psi",
+        Restored,
+        |t| t.base.psi,
+        |t, v| t.base.psi = v,
+    )
+    .add_particle_field::<HalfStepState, DVec3>("steps.half_vel", Restored, |s| s.v, |s, v| s.v = v)
+    .add_particle_field::<HalfStepState, f64>("steps.half_u", Restored, |s| s.u, |s, v| s.u = v)
+    .add_particle_field::<HalfStepState, DVec3>("steps.half_B", Restored, |s| s.b, |s, v| s.b = v)
+    .add_particle_field::<HalfStepState, f64>(
+        "steps.half_psi",
+        Restored,
+        |s| s.psi,
+        |s, v| s.psi = v,
+    );
+}
+
+const BLOCK_KEYS: [&str; 4] = [
+    "steps.block_dt",
+    "steps.block_tick",
+    "steps.block_planned",
+    "steps.block_started",
+];
+
+/// Keeps the block in the restart values (ticks are below 2^53: exact as f64).
+fn keep_block(block: Res<Block>, mut keep: ResMut<RestartValues>) {
+    let values = [
+        block.dt,
+        block.tick as f64,
+        block.planned as f64,
+        block.started as u8 as f64,
+    ];
+    for (k, v) in BLOCK_KEYS.iter().zip(values) {
+        keep.0.insert(k.to_string(), v);
+    }
+}
+
+/// The recorded block (a recording without it resumes with a global step).
+fn restore_block(from: Res<RestoreFrom>, mut block: ResMut<Block>) {
+    if let [Some(dt), Some(tick), Some(planned), Some(started)] = BLOCK_KEYS.map(|k| from.value(k))
+    {
+        *block = Block {
+            dt,
+            tick: tick as u64,
+            planned: planned as u64,
+            started: started != 0.0,
+            resumed: true,
+        };
+    }
 }
 
 type Evolved = (
@@ -139,12 +216,19 @@ fn begin_step(
         }
         return;
     }
+    if std::mem::take(&mut block.resumed) {
+        let planned_dt = (block.planned - block.tick) as f64 * block.tau();
+        if (clock.dt - planned_dt).abs() > 1e-9 * planned_dt {
+            block.started = false;
+        }
+    }
     if !block.started {
         *block = Block {
             dt: clock.dt,
             tick: 0,
             planned: END,
             started: true,
+            resumed: false,
         };
         let h = 0.5 * clock.dt;
         for (mut s, mut tb, v, u, b, psi, a, du, db, dpsi) in &mut q {
@@ -243,7 +327,7 @@ fn bin_for(dt: f64, block_dt: f64) -> u32 {
 
 /// New steps for the active particles (and wake-ups), the next step of the
 /// run loop, and the time to every particle's next evaluation. Plugins'
-/// [`ParticleStepLimits`] are proposed before it ([`AssignSteps`]).
+/// [`ParticleStepLimits`] are proposed before it, in `TimestepSet::Propose`.
 #[allow(clippy::too_many_arguments)]
 fn assign_steps(
     arr: Res<ParticleArrays>,
@@ -292,6 +376,7 @@ fn assign_steps(
             tick: 0,
             planned: 0,
             started: true,
+            resumed: false,
         };
     }
     let tick = block.tick;

@@ -30,7 +30,7 @@ impl Plugin for LeapfrogPlugin {
         } else {
             app.add_systems(Step, opening_kick.in_set(StepSet::OpeningKick))
                 .add_systems(Step, drift.in_set(StepSet::Drift))
-                .add_systems(Step, closing_kick.in_set(StepSet::ClosingKick))
+                .add_systems(Step, closing_kick.in_set(ClosingKickSet::Kick))
                 .add_systems(Step, propose_timestep.in_set(StepSet::Timestep));
         }
     }

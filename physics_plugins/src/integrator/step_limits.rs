@@ -1,8 +1,8 @@
 //! Per-particle step limits that rate plugins add with individual time steps
 //! (a global step takes them through `TimestepLimit` instead): e.g. a diffusion
-//! step C h_i²/η. Proposed in `StepSet::Timestep` before
-//! [`AssignSteps`](super::individual::AssignSteps), for the active particles in
-//! sorted order; the integrator takes each particle's smallest and clears them.
+//! step C h_i²/η. Proposed in `TimestepSet::Propose`, for the active
+//! particles in sorted order; the integrator takes each particle's smallest in
+//! `TimestepSet::Assign` and clears them.
 
 use spmhd_engine::prelude::*;
 

@@ -22,8 +22,6 @@ pub mod diffusion;
 pub mod super_steps;
 
 use crate::extension::PhysicsExtension;
-use crate::integrator::individual::AssignSteps;
-use crate::integrator::leapfrog::closing_kick;
 use crate::integrator::{ActiveSet, ParticleStepLimits, StateDelta};
 use diffusion::{explicit_step, ohmic_rates, ohmic_terms};
 use rayon::prelude::*;
@@ -142,9 +140,7 @@ impl Plugin for OhmicResistivityPlugin {
                         Step,
                         (
                             limit_super_step.in_set(StepSet::Timestep),
-                            diffuse_split
-                                .in_set(StepSet::ClosingKick)
-                                .after(closing_kick),
+                            diffuse_split.in_set(ClosingKickSet::Split),
                         ),
                     );
             }
@@ -162,12 +158,8 @@ impl Plugin for OhmicResistivityPlugin {
                     Step,
                     (
                         add_rates.in_set(StepSet::Sources),
-                        limit_particle_steps
-                            .in_set(StepSet::Timestep)
-                            .before(AssignSteps),
-                        kick_ohmic
-                            .in_set(StepSet::Kick)
-                            .after(crate::cleaning::kick_cleaning),
+                        limit_particle_steps.in_set(TimestepSet::Propose),
+                        kick_ohmic.in_set(KickSet::Sources),
                     ),
                 );
             }

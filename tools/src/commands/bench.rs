@@ -6,6 +6,10 @@
 //! * `alfven2d`: the Alfvén wave at NParticles = 128 (32 768 particles, Gaussian kernel);
 //! * `box3d`: a 3-D periodic uniform MHD box of 64³ particles, cubic spline,
 //!   η = 1.2 (≈ 58 neighbours within 2h), slightly perturbed velocities;
+//! * `ot3d_slab`: the Orszag–Tang vortex as a 3-D periodic slab, 128 × 148 × 24
+//!   particles (454 656) on a close-packed lattice, cubic spline, η = 1.2, MHD
+//!   with cleaning: the 3-D Orszag–Tang of particle codes, whose order-unity
+//!   gradients make every Riemann problem non-trivial (box3d's 1% ones do not);
 //! * `blast_global`, `blast_individual`: a Sedov-like `mhd_blast` at 256²
 //!   (B0 = 0.1, P_hot = 10⁴, so the centre's steps are ~100× shorter than the
 //!   ambient gas's) run to TEnd = 0.004, where the shock is at r ≈ 0.35, with one
@@ -31,8 +35,8 @@ pub struct BenchArgs {
     /// Also write the results as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Cases to run, comma separated (alfven2d, box3d, blast_global, blast_individual;
-    /// the blasts take minutes each).
+    /// Cases to run, comma separated (alfven2d, box3d, ot3d_slab, blast_global,
+    /// blast_individual; the blasts take minutes each).
     #[arg(long, value_delimiter = ',', default_value = "alfven2d,box3d")]
     pub cases: Vec<String>,
     /// Thread counts, comma separated.
@@ -59,7 +63,7 @@ const SEDOV_BLAST: [&str; 5] = [
     "IO.OutputFileNumber=1",
 ];
 
-const CASES: [Case; 4] = [
+const CASES: [Case; 5] = [
     Case {
         name: "alfven2d",
         problem: "mhd_alfven",
@@ -75,6 +79,18 @@ const CASES: [Case; 4] = [
             "Hydro.SelectKernelType=1",
             "Problem.VelocityPerturbation=0.01",
             "Problem.FieldPerturbation=0.01",
+        ],
+        to_end: false,
+    },
+    Case {
+        name: "ot3d_slab",
+        problem: "mhd_ot",
+        sets: &[
+            "Problem.Dim=3",
+            "Mode.NParticles=128",
+            "Problem.SlabLayers=24",
+            "Hydro.SelectKernelType=1",
+            "Hydro.KernelEta=1.2",
         ],
         to_end: false,
     },
