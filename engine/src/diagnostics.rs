@@ -43,6 +43,28 @@ impl EnergyReport {
         self.e_kin + self.e_th + self.e_mag + self.extra.iter().map(|e| e.1).sum::<f64>()
     }
 
+    /// The measured columns by name, in the order both `Energy.dat` (which
+    /// puts t first and dt after `divB_max`) and the recording's diagnostics
+    /// use: the core's energies and ∇·B figures, E_tot, the extra energies,
+    /// then the plugins' diagnostics.
+    pub fn columns(&self) -> Vec<(&'static str, f64)> {
+        let mut out = vec![
+            ("E_kin", self.e_kin),
+            ("E_th", self.e_th),
+            ("E_mag", self.e_mag),
+            ("E_tot", self.e_tot()),
+            ("E_kin_y", self.e_kin_y),
+            ("E_mag_y", self.e_mag_y),
+            ("divB_mean", self.divb_mean),
+            ("divB_max", self.divb_max),
+        ];
+        out.extend(self.extra.iter().chain(&self.diagnostics).copied());
+        out
+    }
+
+    /// How many of [`columns`](Self::columns) come before the extra energies.
+    pub const CORE_COLUMNS: usize = 8;
+
     pub fn is_finite(&self) -> bool {
         self.e_tot().is_finite() && self.momentum.is_finite()
     }

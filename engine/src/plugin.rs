@@ -98,6 +98,7 @@ impl Plugin for CorePlugin {
             (
                 MeasureSet::Core,
                 MeasureSet::Gravity,
+                MeasureSet::Problem,
                 MeasureSet::Cleaning,
                 MeasureSet::Extra,
             )

@@ -11,7 +11,7 @@
 
 use crate::diagnostics::EnergyReport;
 use crate::params::Params;
-use crate::recording::{EnergyLog, Recording};
+use crate::recording::{EnergyLog, RecordingWriter};
 use crate::run_error::RunError;
 use std::fs::File;
 use std::io::Write;
@@ -157,7 +157,7 @@ impl Claim {
         let w = self.write_dir.clone();
         std::fs::create_dir_all(&w).map_err(|e| io(&w, e))?;
         let mcap_path = self.recording_path(&w);
-        let recording = Recording::create(&mcap_path, info).map_err(|e| io(&mcap_path, e))?;
+        let recording = RecordingWriter::create(&mcap_path, info).map_err(|e| io(&mcap_path, e))?;
         // The effective parameters beside the outputs: `engine --param` reruns
         // them, and an archived run folder keeps them without its recording.
         let toml_path = w.join("effective_param.toml");
@@ -257,7 +257,7 @@ fn other_run_in(dir: &Path, run_name: &str) -> Option<String> {
 /// A run's open files.
 pub(crate) struct RunFiles {
     claim: Claim,
-    recording: Recording,
+    recording: RecordingWriter,
     energy: EnergyLog,
     /// The step of the last snapshot written (a stop right after one writes
     /// no second copy of it).

@@ -149,13 +149,14 @@ pub enum ClosingKickSet {
 }
 
 /// Sets of the [`Measure`] schedule, in this order: the core's energies, the
-/// gravitational energy, the energy booked by cleaning, then every other
-/// plugin's terms. The order of the energy terms is the order of their
-/// `Energy.dat` columns, so it is fixed here.
+/// gravitational energy, the problem's own figures, the energy booked by
+/// cleaning, then every other plugin's terms. The order in which they report
+/// is the order of their `Energy.dat` columns, so it is fixed here.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum MeasureSet {
     Core,
     Gravity,
+    Problem,
     Cleaning,
     Extra,
 }

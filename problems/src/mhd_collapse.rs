@@ -200,7 +200,7 @@ impl Plugin for CollapsePlugin {
             .insert("physical_units".into(), cloud.units.to_json());
         app.insert_resource(cloud)
             .add_systems(Setup, spawn.in_set(SetupSet::Spawn))
-            .add_systems(Measure, measure_collapse.in_set(MeasureSet::Extra))
+            .add_systems(Measure, measure_collapse.in_set(MeasureSet::Problem))
             .add_systems(Finalize, summarise);
     }
 }

@@ -113,7 +113,7 @@ impl Plugin for DecayPlugin {
             start: None,
         })
         .add_systems(Setup, spawn.in_set(SetupSet::Spawn))
-        .add_systems(Measure, measure_amplitude.in_set(MeasureSet::Extra))
+        .add_systems(Measure, measure_amplitude.in_set(MeasureSet::Problem))
         .add_systems(Finalize, summarise);
     }
 }

@@ -6,7 +6,7 @@
 use ndarray::{Array1, Array2};
 use ndarray_npy::NpzWriter;
 use spmhd_engine::glam::DVec3;
-use spmhd_engine::recording::{Column, Recording as Writer};
+use spmhd_engine::recording::{Column, RecordingWriter as Writer};
 use spmhd_tools::recording::Recording;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

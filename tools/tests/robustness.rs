@@ -86,8 +86,8 @@ fn every_cut_reads_the_frames_before_it() {
             }
             Err(f) => {
                 // Only a cut before the first complete chunk leaves nothing.
-                assert_eq!(readable_before, 0, "cut at {cut}: {}", f.message);
-                assert!(f.message.contains("incomplete") || f.message.contains("MCAP magic"));
+                assert_eq!(readable_before, 0, "cut at {cut}: {}", f.0);
+                assert!(f.0.contains("incomplete") || f.0.contains("MCAP magic"));
             }
         }
     }
@@ -121,9 +121,9 @@ fn every_flipped_bit_is_reported_or_harmless() {
             }
             Err(f) => {
                 assert!(
-                    f.message.contains("corrupt at byte") || f.message.contains("not a readable"),
+                    f.0.contains("corrupt at byte") || f.0.contains("not a readable"),
                     "bit {bit} of byte {at}: {}",
-                    f.message
+                    f.0
                 );
                 reported += 1;
             }
@@ -141,7 +141,8 @@ fn damage_in_the_middle_is_corruption_and_salvage_reads_around_it() {
     let mid = bytes.len() / 2;
     b[mid] ^= 0x10;
     std::fs::write(&damaged, &b).unwrap();
-    let err = Recording::open(&damaged).err().expect("refused");
+    // The command line reports it as bad input (exit 2).
+    let err: spmhd_tools::Failure = Recording::open(&damaged).err().expect("refused").into();
     assert_eq!(err.status, 2);
     assert!(err.message.contains("corrupt at byte"), "{}", err.message);
     let rec = Recording::open_salvaging(&damaged).unwrap();

@@ -10,27 +10,11 @@ pub struct EnergyLog {
 }
 
 impl EnergyLog {
-    pub const COLUMNS: [&'static str; 10] = [
-        "t",
-        "E_kin",
-        "E_th",
-        "E_mag",
-        "E_tot",
-        "E_kin_y",
-        "E_mag_y",
-        "divB_mean",
-        "divB_max",
-        "dt",
-    ];
-
-    /// Creates the file with a `#` header naming the columns, the report's
-    /// extra energy terms, the problem's diagnostics and `in_step` last.
+    /// Creates the file with a `#` header naming the columns: t, the report's
+    /// core columns, dt, its extra energies and diagnostics, and `in_step` last.
     pub fn create(path: &Path, report: &EnergyReport) -> std::io::Result<EnergyLog> {
         let mut out = BufWriter::new(File::create(path)?);
-        let mut names: Vec<String> = Self::COLUMNS.iter().map(|s| s.to_string()).collect();
-        names.extend(report.extra.iter().map(|e| e.0.to_string()));
-        names.extend(report.diagnostics.iter().map(|e| e.0.to_string()));
-        names.push("in_step".into());
+        let names: Vec<&str> = Self::layout(report, "t", "dt", "in_step", |c| c.0);
         writeln!(
             out,
             "# divB = h|div B|/|B| over magnetised particles; energies are sums of m q (volume integrals)"
@@ -45,23 +29,28 @@ impl EnergyLog {
     }
 
     pub fn row(&mut self, t: f64, dt: f64, r: &EnergyReport) -> std::io::Result<()> {
-        let mut vals = vec![
-            t,
-            r.e_kin,
-            r.e_th,
-            r.e_mag,
-            r.e_tot(),
-            r.e_kin_y,
-            r.e_mag_y,
-            r.divb_mean,
-            r.divb_max,
-            dt,
-        ];
-        vals.extend(r.extra.iter().map(|e| e.1));
-        vals.extend(r.diagnostics.iter().map(|e| e.1));
-        vals.push(if r.in_step { 1.0 } else { 0.0 });
+        let in_step = if r.in_step { 1.0 } else { 0.0 };
+        let vals: Vec<f64> = Self::layout(r, t, dt, in_step, |c| c.1);
         let line: Vec<String> = vals.iter().map(|v| format!("{v:.12e}")).collect();
         writeln!(self.out, "{}", line.join(" "))
+    }
+
+    /// The row's order: t, the core columns, dt, the rest, in_step.
+    fn layout<T: Copy>(
+        r: &EnergyReport,
+        t: T,
+        dt: T,
+        in_step: T,
+        pick: impl Fn(&(&'static str, f64)) -> T,
+    ) -> Vec<T> {
+        let columns = r.columns();
+        let (core, rest) = columns.split_at(EnergyReport::CORE_COLUMNS);
+        let mut out = vec![t];
+        out.extend(core.iter().map(&pick));
+        out.push(dt);
+        out.extend(rest.iter().map(&pick));
+        out.push(in_step);
+        out
     }
 
     pub fn flush(&mut self) -> std::io::Result<()> {

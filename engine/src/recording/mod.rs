@@ -1,11 +1,16 @@
-//! What a run writes: the MCAP recording, `Energy.dat`, `summary.json`.
+//! A run's recording, written and read here: the MCAP file ([`writer`],
+//! [`reader`], with [`scan`] verifying every checksum), its snapshot messages
+//! ([`Snapshot`]), `Energy.dat` and the Foxglove point cloud.
 
 mod energy_log;
-mod mcap_file;
 mod point_cloud;
+pub mod reader;
+pub mod scan;
 mod snapshot;
+pub mod writer;
 
 pub use energy_log::EnergyLog;
-pub use mcap_file::{Recording, TOPIC_DIAGNOSTICS, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};
 pub use point_cloud::TOPIC_POINT_CLOUD;
+pub use reader::{FrameChoice, ReadError, Recording};
 pub use snapshot::{Column, SNAPSHOT_ENCODING, Snapshot, collect_snapshot};
+pub use writer::{RecordingWriter, TOPIC_DIAGNOSTICS, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};

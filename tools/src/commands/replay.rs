@@ -97,7 +97,7 @@ fn measure(rec: &Recording, out: &Path) -> Result<(), Failure> {
         let log = log.as_mut().expect("created above");
         log.row(clock.t, clock.dt, report).map_err(fail)?;
         eprintln!("frame {index}: t = {:.6}", clock.t);
-        Ok(())
+        Ok::<(), Failure>(())
     })?;
     match log {
         Some(mut log) => log.flush().map_err(fail),

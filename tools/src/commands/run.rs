@@ -7,7 +7,7 @@ use crate::progress::Bar;
 use crate::recording::{FrameChoice, Recording};
 use spmhd_engine::params::{ParamValue, Params};
 use spmhd_engine::recording::Snapshot;
-use spmhd_engine::restart::{RestoreFrom, RunState};
+use spmhd_engine::restart::RestoreFrom;
 use spmhd_engine::run::{Output, RunSummary};
 use spmhd_problems::{Catalogue, Problem};
 
@@ -175,28 +175,15 @@ fn refuse_setup_changes(recorded: &Params, params: &Params) -> Result<(), Failur
     )))
 }
 
-/// The recorded parameters of `rec` and the restart of its frame `index`.
+/// The recorded parameters of `rec` and the restart of its frame `index`,
+/// with the recorded problem's parameter schema from this engine's catalogue.
 pub fn restore_point(
     rec: &Recording,
     index: usize,
     snapshot: Snapshot,
 ) -> Result<(Params, RestoreFrom), Failure> {
-    let state: RunState = serde_json::from_value(snapshot.restart.clone()).map_err(|_| {
-        Failure::input(format!(
-            "frame {index} of '{}' carries no restart state",
-            rec.path.display()
-        ))
-    })?;
     let schema = catalogue().schema_for(find_problem(rec.problem())?);
-    let mut params = schema.defaults();
-    let text = rec.info["param_toml"].as_str().unwrap_or_default();
-    schema.apply_toml(&mut params, text, &rec.path.display().to_string())?;
-    let from = RestoreFrom {
-        snapshot,
-        state,
-        domain: rec.domain(),
-    };
-    Ok((params, from))
+    Ok(rec.restore_point(index, snapshot, &schema)?)
 }
 
 fn report(name: &str, summary: &RunSummary, quiet: bool) -> Result<(), Failure> {

@@ -1,13 +1,33 @@
-//! Reading a run's MCAP recording: its `/run/info` and its snapshots.
+//! Reading a run's MCAP recording: its `/run/info` and its snapshots, with
+//! every checksum verified ([`scan`](super::scan)), and the state a run
+//! resumes from ([`Recording::restore_point`]).
 
-use crate::Failure;
-use spmhd_engine::domain::Domain;
-use spmhd_engine::kernels::KernelKind;
-use spmhd_engine::recording::{Snapshot, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};
+use super::scan::{self, Damage, Ending};
+use super::{Snapshot, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};
+use crate::domain::Domain;
+use crate::kernels::KernelKind;
+use crate::params::{ParamSchema, Params};
+use crate::restart::{RestoreFrom, RunState};
 use std::path::{Path, PathBuf};
 
-pub mod scan;
-use scan::{Damage, Ending};
+/// Why a recording cannot be read (or a frame of it used), in one line that
+/// names the file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ReadError(pub String);
+
+impl std::fmt::Display for ReadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ReadError {}
+
+impl ReadError {
+    fn new(message: impl Into<String>) -> ReadError {
+        ReadError(message.into())
+    }
+}
 
 /// A recording loaded into memory (the messages are decoded on demand). A
 /// recording whose end is missing (a killed or running run) is read up to its
@@ -50,22 +70,22 @@ impl std::str::FromStr for FrameChoice {
 impl Recording {
     /// Opens a recording, checking every byte of it: a damaged one is an
     /// error naming the byte (see [`Recording::open_salvaging`]).
-    pub fn open(path: &Path) -> Result<Recording, Failure> {
+    pub fn open(path: &Path) -> Result<Recording, ReadError> {
         Self::open_with(path, false)
     }
 
     /// Opens a recording, skipping damaged stretches to the next intact chunk
     /// (`--salvage`); each one is reported on stderr and kept in `damage`.
-    pub fn open_salvaging(path: &Path) -> Result<Recording, Failure> {
+    pub fn open_salvaging(path: &Path) -> Result<Recording, ReadError> {
         Self::open_with(path, true)
     }
 
     /// [`open`](Self::open) or, with `salvage`, [`open_salvaging`](Self::open_salvaging).
-    pub fn open_with(path: &Path, salvage: bool) -> Result<Recording, Failure> {
-        let data = spmhd_engine::input_file::require_regular_file(path)
+    pub fn open_with(path: &Path, salvage: bool) -> Result<Recording, ReadError> {
+        let data = crate::input_file::require_regular_file(path)
             .and_then(|()| std::fs::read(path))
             .map_err(|e| {
-                Failure::input(format!("cannot read recording '{}': {e}", path.display()))
+                ReadError::new(format!("cannot read recording '{}': {e}", path.display()))
             })?;
         let mut rec = Recording {
             path: path.to_path_buf(),
@@ -82,18 +102,18 @@ impl Recording {
                 info = serde_json::from_slice(bytes).ok();
             }
             frames += usize::from(topic == TOPIC_SNAPSHOT);
-            Ok::<bool, Failure>(true)
+            Ok::<bool, ReadError>(true)
         })?;
         match walk.ending {
             // Nothing of a run before the damage: not one of our recordings.
             Ending::Corrupt { at, why } if info.is_none() => {
-                return Err(Failure::input(format!(
+                return Err(ReadError::new(format!(
                     "'{}' is not a readable MCAP recording: {why} (byte {at})",
                     path.display()
                 )));
             }
             Ending::Corrupt { at, why } => {
-                return Err(Failure::input(format!(
+                return Err(ReadError::new(format!(
                     "'{}' is corrupt at byte {at}: {why}; the {frames} frame(s) before it are \
                      intact (--salvage reads the intact frames before and after the damage)",
                     path.display()
@@ -114,12 +134,12 @@ impl Recording {
         rec.damage = walk.damage;
         rec.info = info.ok_or_else(|| {
             if !rec.complete {
-                return Failure::input(format!(
+                return ReadError::new(format!(
                     "'{}' is incomplete and holds no complete chunk: its run stopped before it wrote anything readable",
                     path.display()
                 ));
             }
-            Failure::input(format!(
+            ReadError::new(format!(
                 "'{}' has no {TOPIC_RUN_INFO} message: not a run of this engine",
                 path.display()
             ))
@@ -142,32 +162,32 @@ impl Recording {
 
     /// Calls `f(topic, data)` for every message in order until it returns
     /// false (the file was checked when it was opened).
-    fn for_each_message(
+    fn for_each_message<E>(
         &self,
-        mut f: impl FnMut(&str, &[u8]) -> Result<bool, Failure>,
-    ) -> Result<(), Failure> {
+        mut f: impl FnMut(&str, &[u8]) -> Result<bool, E>,
+    ) -> Result<(), E> {
         scan::walk(&self.data, self.salvage, |topic, bytes| f(topic, bytes))?;
         Ok(())
     }
 
     /// Rows of `/diagnostics` (one per step).
-    pub fn diagnostics_count(&self) -> Result<usize, Failure> {
+    pub fn diagnostics_count(&self) -> Result<usize, ReadError> {
         let mut n = 0;
         self.for_each_message(|topic, _| {
-            n += usize::from(topic == spmhd_engine::recording::TOPIC_DIAGNOSTICS);
-            Ok(true)
+            n += usize::from(topic == super::TOPIC_DIAGNOSTICS);
+            Ok::<bool, ReadError>(true)
         })?;
         Ok(n)
     }
 
     /// Every snapshot, decoded.
-    pub fn snapshots(&self) -> Result<Vec<Snapshot>, Failure> {
+    pub fn snapshots(&self) -> Result<Vec<Snapshot>, ReadError> {
         let mut out = Vec::new();
         self.for_each_message(|topic, bytes| {
             if topic == TOPIC_SNAPSHOT {
                 out.push(
                     Snapshot::decode(bytes)
-                        .map_err(|e| Failure::input(format!("{}: {e}", self.path.display())))?,
+                        .map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))?,
                 );
             }
             Ok(true)
@@ -177,28 +197,29 @@ impl Recording {
 
     /// Calls `f(index, snapshot)` for every snapshot in order, decoding one
     /// at a time (a long run's snapshots need not fit in memory together).
-    pub fn for_each_snapshot(
+    /// `f`'s own error type only has to hold a [`ReadError`].
+    pub fn for_each_snapshot<E: From<ReadError>>(
         &self,
-        mut f: impl FnMut(usize, Snapshot) -> Result<(), Failure>,
-    ) -> Result<(), Failure> {
+        mut f: impl FnMut(usize, Snapshot) -> Result<(), E>,
+    ) -> Result<(), E> {
         let mut index = 0;
         self.for_each_message(|topic, bytes| {
             if topic == TOPIC_SNAPSHOT {
                 let snap = Snapshot::decode(bytes)
-                    .map_err(|e| Failure::input(format!("{}: {e}", self.path.display())))?;
+                    .map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))?;
                 f(index, self.usable(index, snap)?)?;
                 index += 1;
             }
-            Ok(true)
+            Ok::<bool, E>(true)
         })?;
         Ok(())
     }
 
     /// A frame that holds a non-finite value (or h ≤ 0) cannot be used.
-    fn usable(&self, index: usize, s: Snapshot) -> Result<Snapshot, Failure> {
+    fn usable(&self, index: usize, s: Snapshot) -> Result<Snapshot, ReadError> {
         match s.first_unusable() {
             None => Ok(s),
-            Some((id, field)) => Err(Failure::input(format!(
+            Some((id, field)) => Err(ReadError::new(format!(
                 "'{}' frame {index} (t = {:.6e}): particle id {id} has a non-finite or non-positive {field}; \
                  the frame cannot be used (choose an earlier one with --frame)",
                 self.path.display(),
@@ -208,7 +229,7 @@ impl Recording {
     }
 
     /// The snapshots a `--frame` choice selects (each checked usable).
-    pub fn frames(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, Failure> {
+    pub fn frames(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, ReadError> {
         let chosen = self.frames_unchecked(choice)?;
         chosen
             .into_iter()
@@ -216,11 +237,11 @@ impl Recording {
             .collect()
     }
 
-    fn frames_unchecked(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, Failure> {
+    fn frames_unchecked(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, ReadError> {
         let all = self.snapshots()?;
         let n = all.len();
         if n == 0 {
-            return Err(Failure::input(format!(
+            return Err(ReadError::new(format!(
                 "'{}' holds no snapshot",
                 self.path.display()
             )));
@@ -230,7 +251,7 @@ impl Recording {
             FrameChoice::Last => vec![(n - 1, all.into_iter().last().unwrap())],
             FrameChoice::Index(i) if i < n => vec![(i, all.into_iter().nth(i).unwrap())],
             FrameChoice::Index(i) => {
-                return Err(Failure::input(format!(
+                return Err(ReadError::new(format!(
                     "--frame {i}: the recording has frames 0..{}",
                     n - 1
                 )));
@@ -271,5 +292,35 @@ impl Recording {
     /// A parameter of the run, e.g. `param("Problem", "AngleDeg")`.
     pub fn param(&self, section: &str, key: &str) -> Option<f64> {
         self.info["params"][section][key].as_f64()
+    }
+
+    /// What a run resumed from frame `index` (its `snapshot`) starts with:
+    /// the recorded parameters, read with the recorded problem's `schema`,
+    /// and the state to restore. A library user resumes with
+    /// `Simulation::new(problem, params)`, its plugins, then
+    /// [`resume_from`](crate::run::Simulation::resume_from) and `run`.
+    pub fn restore_point(
+        &self,
+        index: usize,
+        snapshot: Snapshot,
+        schema: &ParamSchema,
+    ) -> Result<(Params, RestoreFrom), ReadError> {
+        let state: RunState = serde_json::from_value(snapshot.restart.clone()).map_err(|_| {
+            ReadError::new(format!(
+                "frame {index} of '{}' carries no restart state",
+                self.path.display()
+            ))
+        })?;
+        let mut params = schema.defaults();
+        let text = self.info["param_toml"].as_str().unwrap_or_default();
+        schema
+            .apply_toml(&mut params, text, &self.path.display().to_string())
+            .map_err(|e| ReadError::new(e.to_string()))?;
+        let from = RestoreFrom {
+            snapshot,
+            state,
+            domain: self.domain(),
+        };
+        Ok((params, from))
     }
 }

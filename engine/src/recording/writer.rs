@@ -22,7 +22,7 @@ pub const TOPIC_RUN_INFO: &str = "/run/info";
 pub const TOPIC_SNAPSHOT: &str = "/snapshot";
 pub const TOPIC_DIAGNOSTICS: &str = "/diagnostics";
 
-pub struct Recording {
+pub struct RecordingWriter {
     w: mcap::Writer<BufWriter<File>>,
     ch_snapshot: u16,
     ch_diag: u16,
@@ -43,8 +43,8 @@ fn mcap_err(e: mcap::McapError) -> std::io::Error {
     }
 }
 
-impl Recording {
-    pub fn create(path: &Path, info: &serde_json::Value) -> std::io::Result<Recording> {
+impl RecordingWriter {
+    pub fn create(path: &Path, info: &serde_json::Value) -> std::io::Result<RecordingWriter> {
         let file = BufWriter::new(File::create(path)?);
         let opts = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
@@ -71,7 +71,7 @@ impl Recording {
                 &none,
             )
             .map_err(mcap_err)?;
-        let mut rec = Recording {
+        let mut rec = RecordingWriter {
             w,
             ch_snapshot,
             ch_diag,

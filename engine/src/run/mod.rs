@@ -1,0 +1,246 @@
+//! A run: [`Simulation`] sets up, evaluates the initial rates and steps
+//! ([`initialise`](Simulation::initialise), [`step`](Simulation::step)); the
+//! run loop ([`run_loop`]) steps it to `TEnd` landing on the outputs
+//! ([`cadence`]), writing the recording, `Energy.dat` ([`outputs`]) and
+//! `summary.json` ([`summary`]).
+
+mod cadence;
+mod outputs;
+mod run_loop;
+mod summary;
+
+pub use summary::RunSummary;
+
+use crate::components::{Frozen, ParticleId};
+use crate::diagnostics::EnergyReport;
+use crate::params::Params;
+use crate::plugin::CorePlugin;
+use crate::recording::collect_snapshot;
+use crate::relaxation::relax_positions;
+use crate::restart::{RestartValues, RestoreFrom, RunState};
+pub use crate::run_error::{RunError, SetupError, StepFailure};
+use crate::run_guards::Guards;
+use crate::schedule::{Measure, Setup, Step};
+use crate::time::{SimClock, TimestepLimit, WorkCounters};
+use bevy_app::{App, Plugins};
+use bevy_ecs::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Progress reporting, implemented by the front end (a progress bar).
+pub trait Progress {
+    fn begin(&mut self, _t_end: f64) {}
+    fn advance(&mut self, _step: u64, _t: f64, _dt: f64) {}
+    fn end(&mut self) {}
+    /// Something the user must hear of while the run goes on.
+    fn warn(&mut self, message: &str) {
+        eprintln!("warning: {message}");
+    }
+}
+
+/// No progress output.
+pub struct Silent;
+impl Progress for Silent {}
+
+/// Where a run's files go; `None` runs in memory (benchmarks, tests).
+#[derive(Clone, Debug)]
+pub enum Output {
+    /// Into `IO.OutDir`; an existing recording is replaced only if `overwrite`.
+    Files {
+        overwrite: bool,
+    },
+    None,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Asks the running run loop to stop after the current step, write its state
+/// and close its files (signal handlers call this).
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Whether a stop was asked for (and not yet taken by a run loop): long
+/// set-up work (e.g. relaxing a glass) checks it to give up early.
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::SeqCst)
+}
+
+/// A configured run: the bevy `App` with the core plugin, to which the
+/// physics plugins and one problem plugin are added.
+pub struct Simulation {
+    pub app: App,
+    problem: String,
+    state: RunState,
+    /// (t, E_tot) of the last in-step measurement ([`EnergyReport::in_step`]),
+    /// which the summary's energy error is taken from.
+    in_step_energy: (f64, f64),
+}
+
+impl Simulation {
+    pub fn new(problem: &str, params: Params) -> Simulation {
+        let mut app = App::empty();
+        app.insert_resource(params);
+        app.add_plugins(CorePlugin);
+        Simulation {
+            app,
+            problem: problem.to_string(),
+            state: RunState::default(),
+            in_step_energy: (0.0, f64::NAN),
+        }
+    }
+
+    /// A run that continues from a recorded state instead of setting up.
+    pub fn resume_from(&mut self, from: RestoreFrom) -> &mut Self {
+        self.app.insert_resource(from);
+        self
+    }
+
+    pub fn add_plugins<M>(&mut self, plugins: impl Plugins<M>) -> &mut Self {
+        self.app.add_plugins(plugins);
+        self
+    }
+
+    /// The problem's name.
+    pub fn problem(&self) -> &str {
+        &self.problem
+    }
+
+    pub fn world(&self) -> &World {
+        self.app.world()
+    }
+
+    pub fn world_mut(&mut self) -> &mut World {
+        self.app.world_mut()
+    }
+
+    /// Runs the problem's setup and the first rate evaluation (a step with
+    /// dt = 0), or restores a recorded state.
+    pub fn initialise(&mut self) -> Result<(), RunError> {
+        self.app.finish();
+        self.app.cleanup();
+        let world = self.app.world_mut();
+        world
+            .try_run_schedule(Setup)
+            .map_err(|e| RunError::Setup(format!("setup failed: {e}")))?;
+        if let Some(err) = world.remove_resource::<SetupError>() {
+            return Err(RunError::Setup(err.0));
+        }
+        let n = world.query::<&ParticleId>().iter(world).count();
+        if n == 0 {
+            return Err(RunError::Setup(format!(
+                "problem {} created no particles",
+                self.problem
+            )));
+        }
+        if let Some(from) = world.get_resource::<RestoreFrom>().cloned() {
+            let mut clock = world.resource_mut::<SimClock>();
+            (clock.t, clock.step, clock.dt) =
+                (from.snapshot.time, from.snapshot.step, from.snapshot.dt);
+            world
+                .resource_mut::<TimestepLimit>()
+                .propose(from.state.dt_next, "the recorded state");
+            world.resource_mut::<WorkCounters>().particle_updates = from.state.particle_updates;
+            world.run_schedule(Measure);
+            self.state = from.state;
+        } else {
+            world.resource_mut::<SimClock>().dt = 0.0;
+            world.run_schedule(Step);
+            let relax = world.resource::<Params>().usize("Mode", "RelaxationSteps");
+            if relax > 0 {
+                relax_positions(world, relax);
+                world.run_schedule(Step);
+            }
+            if let Some(StepFailure(why)) = world.remove_resource::<StepFailure>() {
+                return Err(RunError::Unstable(format!(
+                    "the initial state cannot be evolved: {why}"
+                )));
+            }
+            world.run_schedule(Measure);
+            let report = world.resource::<EnergyReport>();
+            let dt = world.resource::<TimestepLimit>().get();
+            self.state = RunState {
+                e_tot0: report.e_tot(),
+                e_scale0: Guards::energy_scale(report),
+                momentum0: report.momentum.to_array(),
+                dt_first: dt,
+                dt_min: f64::INFINITY,
+                dt_next: dt,
+                n_negative: report.n_negative,
+                particle_updates: 0,
+                next_out: 1,
+                values: Default::default(),
+            };
+        }
+        self.note_in_step_energy();
+        Ok(())
+    }
+
+    /// Keeps (t, E_tot) of the current measurement if it is in step.
+    fn note_in_step_energy(&mut self) {
+        let world = self.app.world();
+        let report = world.resource::<EnergyReport>();
+        if report.in_step {
+            self.in_step_energy = (world.resource::<SimClock>().t, report.e_tot());
+        }
+    }
+
+    /// Advances by one step of length `dt` and measures the new state.
+    pub fn step(&mut self, dt: f64) {
+        let world = self.app.world_mut();
+        world.resource_mut::<SimClock>().dt = dt;
+        world.run_schedule(Step);
+        let mut clock = world.resource_mut::<SimClock>();
+        clock.t += dt;
+        clock.step += 1;
+        world.run_schedule(Measure);
+        self.note_in_step_energy();
+    }
+
+    /// Fluid particles (boundary particles not counted).
+    pub fn n_particles(&mut self) -> usize {
+        let world = self.app.world_mut();
+        world
+            .query_filtered::<&ParticleId, Without<Frozen>>()
+            .iter(world)
+            .count()
+    }
+
+    /// Frozen boundary particles.
+    pub fn n_boundary(&mut self) -> usize {
+        let world = self.app.world_mut();
+        world
+            .query_filtered::<&ParticleId, With<Frozen>>()
+            .iter(world)
+            .count()
+    }
+
+    /// The first particle (in id order) with a non-finite value or h, m ≤ 0:
+    /// (id, field), the same test every reader applies to a recorded frame.
+    fn first_unusable(&mut self) -> Option<(u64, String)> {
+        collect_snapshot(self.world_mut()).first_unusable()
+    }
+
+    /// The run loop's state now (stored with every snapshot).
+    fn run_state(&self) -> RunState {
+        let world = self.world();
+        RunState {
+            dt_next: world.resource::<TimestepLimit>().get(),
+            particle_updates: world.resource::<WorkCounters>().particle_updates,
+            values: world.resource::<RestartValues>().0.clone(),
+            ..self.state.clone()
+        }
+    }
+}
+
+/// User + system CPU time of the whole process (all threads).
+pub fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage only writes into the struct we pass.
+    unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        if libc::getrusage(libc::RUSAGE_SELF, &mut u) != 0 {
+            return 0.0;
+        }
+        let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+        tv(u.ru_utime) + tv(u.ru_stime)
+    }
+}

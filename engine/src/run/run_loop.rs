@@ -1,0 +1,248 @@
+//! [`Simulation::run`]: set up, step to `TEnd` landing on every output time,
+//! check each step, write the outputs, and summarise.
+
+use super::cadence::{Cadence, step_towards};
+use super::outputs::{record, run_info, snapshot};
+use super::summary::{RunFacts, RunSummary, summary_json};
+use super::{Output, Progress, STOP, Simulation, cpu_seconds};
+use crate::diagnostics::EnergyReport;
+use crate::params::Params;
+use crate::restart::RestoreFrom;
+use crate::run_error::{RunError, StepFailure};
+use crate::run_files::{Claim, RunFiles};
+use crate::run_guards::Guards;
+use crate::schedule::Finalize;
+use crate::time::{LandingTimes, SimClock, TimestepLimit};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+/// Why the stepping ended early: a failed write (returned as it is), or the
+/// physics, with the message and whether the state is sound enough to write.
+enum Halt {
+    Write(RunError),
+    Stop(String, bool),
+}
+
+impl From<RunError> for Halt {
+    fn from(e: RunError) -> Halt {
+        Halt::Write(e)
+    }
+}
+
+/// Why the loop ended before TEnd without an error.
+#[derive(Clone, Copy, Default)]
+struct Stopped {
+    interrupted: bool,
+    wall_limited: bool,
+}
+
+impl Simulation {
+    /// Runs to `Time.TEnd`, writing outputs if `output` is `Files`.
+    pub fn run(
+        &mut self,
+        output: Output,
+        progress: &mut dyn Progress,
+    ) -> Result<RunSummary, RunError> {
+        let wall0 = Instant::now();
+        let cpu0 = cpu_seconds();
+        let params = self.world().resource::<Params>().clone();
+        // The folder is locked and checked before the (possibly long) set-up.
+        let claim = match output {
+            Output::Files { overwrite } => Some(Claim::take(&params, overwrite)?),
+            Output::None => None,
+        };
+        let cadence = Cadence::of(&params);
+        let mut guards = Guards::new(&params);
+        self.world_mut()
+            .insert_resource(LandingTimes(cadence.landings()));
+        self.initialise()?;
+        if !self.world().resource::<EnergyReport>().is_finite() {
+            let culprit = self
+                .first_unusable()
+                .map(|(id, field)| {
+                    format!(": particle id {id} has a non-finite or non-positive {field}")
+                })
+                .unwrap_or_default();
+            return Err(RunError::Setup(format!(
+                "the initial state is not finite{culprit}"
+            )));
+        }
+        let (n_particles, n_boundary) = (self.n_particles(), self.n_boundary());
+        let resumed = self.world().contains_resource::<RestoreFrom>();
+        if resumed {
+            let t = self.world().resource::<SimClock>().t;
+            self.state.next_out = cadence.next_after(t);
+        }
+        let mut files = match claim {
+            Some(c) => {
+                let report0 = self.world().resource::<EnergyReport>().clone();
+                Some(c.open(&run_info(self, &params), &params, &report0)?)
+            }
+            None => None,
+        };
+        if let Some(f) = files.as_mut() {
+            record(f, self)?;
+            if !resumed {
+                snapshot(f, self)?;
+            }
+        }
+
+        progress.begin(cadence.t_end());
+        let stopped = match self.step_to_end(&cadence, &mut guards, &mut files, wall0, progress) {
+            Ok(stopped) => stopped,
+            Err(Halt::Write(e)) => return Err(e),
+            Err(Halt::Stop(msg, write_state)) => return Err(self.abort(files, msg, write_state)),
+        };
+        progress.end();
+
+        self.world_mut().run_schedule(Finalize);
+        let facts = RunFacts {
+            n_particles,
+            n_boundary,
+            wall_seconds: wall0.elapsed().as_secs_f64(),
+            cpu_seconds: cpu_seconds() - cpu0,
+            interrupted: stopped.interrupted,
+            wall_limited: stopped.wall_limited,
+            resumed,
+        };
+        let json = summary_json(self, &params, &facts);
+        let summary = RunSummary {
+            json,
+            out_dir: files.as_ref().map(|f| f.dir().to_path_buf()),
+            interrupted: stopped.interrupted,
+            wall_limited: stopped.wall_limited,
+        };
+        if let Some(f) = files {
+            f.finish(Some(&summary.json))?;
+        }
+        Ok(summary)
+    }
+
+    /// Steps until TEnd, an interrupt or the wall limit. An error is the
+    /// message to stop with and whether the state is sound enough to write.
+    fn step_to_end(
+        &mut self,
+        cadence: &Cadence,
+        guards: &mut Guards,
+        files: &mut Option<RunFiles>,
+        wall0: Instant,
+        progress: &mut dyn Progress,
+    ) -> Result<Stopped, Halt> {
+        loop {
+            let (t, step) = {
+                let c = self.world().resource::<SimClock>();
+                (c.t, c.step)
+            };
+            if cadence.finished(t) {
+                return Ok(Stopped::default());
+            }
+            let interrupted = STOP.swap(false, Ordering::SeqCst);
+            let wall_limited = !interrupted && guards.wall_limit_reached(wall0);
+            if interrupted || wall_limited {
+                if let Some(f) = files.as_mut() {
+                    snapshot(f, self)?;
+                }
+                return Ok(Stopped {
+                    interrupted,
+                    wall_limited,
+                });
+            }
+            let limit = *self.world().resource::<TimestepLimit>();
+            let dt = limit.get();
+            if !(dt.is_finite() && dt > 0.0) || dt < 1e-12 * self.state.dt_first {
+                return Err(Halt::Stop(
+                    format!(
+                        "time step collapsed at step {step}, t = {t:.6e}: dt = {dt:.3e} (limited by {}); \
+                         outputs so far are kept — try Hydro.FacSrcTermDivB = 1 or a smaller Hydro.CFL",
+                        limit.limited_by
+                    ),
+                    true,
+                ));
+            }
+            if let Some(why) = guards.stalled(dt, t, cadence.t_end()) {
+                return Err(Halt::Stop(
+                    format!("step {step}, t = {t:.6e}: {why}; outputs so far are kept"),
+                    true,
+                ));
+            }
+            // The smallest step the physics asked for (not the landing steps).
+            self.state.dt_min = self.state.dt_min.min(dt);
+            let target = cadence.target(self.state.next_out);
+            let (dt, landed) = step_towards(dt, t, target, limit.exact);
+            self.step(dt);
+            if landed {
+                self.world_mut().resource_mut::<SimClock>().t = target;
+            }
+            self.check_step(guards, progress)?;
+            let clock = *self.world().resource::<SimClock>();
+            if landed && cadence.counts_landings() {
+                self.state.next_out += 1;
+            }
+            progress.advance(clock.step, clock.t, dt);
+            if let Some(f) = files.as_mut() {
+                record(f, self)?;
+                if cadence.snapshot_due(clock.step, clock.t, landed) {
+                    snapshot(f, self)?;
+                }
+            }
+        }
+    }
+
+    /// What stops a run after a step: a physics failure, a non-finite state,
+    /// negative pressures (unless only warned of), an energy runaway.
+    fn check_step(&mut self, guards: &mut Guards, progress: &mut dyn Progress) -> Result<(), Halt> {
+        let clock = *self.world().resource::<SimClock>();
+        let at = format!("step {}, t = {:.6e}", clock.step, clock.t);
+        if let Some(StepFailure(why)) = self.world_mut().remove_resource::<StepFailure>() {
+            return Err(Halt::Stop(
+                format!("stopped at {at}: {why}; outputs so far are kept"),
+                false,
+            ));
+        }
+        let report = self.world().resource::<EnergyReport>().clone();
+        if !report.is_finite() {
+            let culprit = self
+                .first_unusable()
+                .map(|(id, field)| format!(" (particle id {id}, {field})"))
+                .unwrap_or_default();
+            return Err(Halt::Stop(
+                format!(
+                    "state became non-finite at {at}{culprit}; the last finite snapshot and the outputs before it are kept"
+                ),
+                false,
+            ));
+        }
+        let kept = "the state and the outputs before it are kept";
+        self.state.n_negative += report.n_negative;
+        let total = self.state.n_negative;
+        match guards.negative(self.world_mut(), report.n_negative, total) {
+            Err(why) => return Err(Halt::Stop(format!("stopped at {at}: {why}; {kept}"), true)),
+            Ok(Some(warning)) => progress.warn(&format!("{at}: {warning}")),
+            Ok(None) => {}
+        }
+        let scale = if self.state.e_scale0 > 0.0 {
+            self.state.e_scale0
+        } else {
+            self.state.e_tot0.abs()
+        };
+        if let Some(why) = guards.energy_runaway(&report, self.state.e_tot0, scale) {
+            return Err(Halt::Stop(format!("stopped at {at}: {why}; {kept}"), true));
+        }
+        Ok(())
+    }
+
+    /// Closes the outputs of a failed run and returns its error.
+    /// `write_state`: the state is sound and helps to see what broke (a
+    /// collapsed step); a non-finite or failed one is never written.
+    fn abort(&mut self, files: Option<RunFiles>, msg: String, write_state: bool) -> RunError {
+        if let Some(mut f) = files {
+            if write_state && self.world().resource::<EnergyReport>().is_finite() {
+                let _ = snapshot(&mut f, self);
+            }
+            if let Err(e) = f.finish(None) {
+                return e;
+            }
+        }
+        RunError::Unstable(msg)
+    }
+}
