@@ -5,35 +5,15 @@
 use spmhd_engine::prelude::*;
 use spmhd_tools::recording::Recording;
 
-/// Time since the start, advanced by the plugin every step.
-#[derive(Component, Clone, Copy, Debug, Default)]
-struct Age(f64);
+spmhd_engine::particle_column!(
+    /// Time since the start, advanced by the plugin every step.
+    struct Age(f64) as "test.age"
+);
 
-impl ParticleColumn for Age {
-    type Value = f64;
-    const NAME: &'static str = "test.age";
-    fn value(&self) -> f64 {
-        self.0
-    }
-    fn from_value(v: f64) -> Self {
-        Age(v)
-    }
-}
-
-/// Attached, never recorded.
-#[derive(Component, Clone, Copy, Debug, Default)]
-struct Workspace(u64);
-
-impl ParticleColumn for Workspace {
-    type Value = u64;
-    const NAME: &'static str = "test.workspace";
-    fn value(&self) -> u64 {
-        self.0
-    }
-    fn from_value(v: u64) -> Self {
-        Workspace(v)
-    }
-}
+spmhd_engine::particle_column!(
+    /// Attached, never recorded.
+    struct Workspace(u64) as "test.workspace"
+);
 
 fn grow_older(clock: Res<SimClock>, mut q: Query<(&mut Age, &mut Workspace)>) {
     for (mut age, mut w) in &mut q {

@@ -47,6 +47,29 @@ use bevy_ecs::component::Mutable;
 use bevy_ecs::prelude::*;
 use std::collections::HashMap;
 
+/// Declares a one-value component and its [`ParticleColumn`] in one line:
+/// `particle_column!(pub struct Radiated(f64) as "cooling.radiated");`
+/// (the crate using it needs `bevy_ecs`, as for any `#[derive(Component)]`).
+#[macro_export]
+macro_rules! particle_column {
+    ($(#[$meta:meta])* $vis:vis struct $Name:ident($ty:ty) as $name:literal) => {
+        $(#[$meta])*
+        #[derive(bevy_ecs::component::Component, Clone, Copy, Debug, Default)]
+        $vis struct $Name(pub $ty);
+
+        impl $crate::store::ParticleColumn for $Name {
+            type Value = $ty;
+            const NAME: &'static str = $name;
+            fn value(&self) -> $ty {
+                self.0
+            }
+            fn from_value(v: $ty) -> Self {
+                $Name(v)
+            }
+        }
+    };
+}
+
 /// A plugin's per-particle component that the store keeps.
 pub trait ParticleColumn: Component<Mutability = Mutable> + Copy + Default {
     type Value: ColumnValue;

@@ -21,38 +21,21 @@ pub trait ColumnValue: Copy + Default + Send + Sync + 'static {
     }
 }
 
-impl ColumnValue for u64 {
-    fn column(values: Vec<Self>) -> Column {
-        Column::U64(values)
-    }
-    fn values(column: &Column) -> Option<&[Self]> {
-        match column {
-            Column::U64(v) => Some(v),
-            _ => None,
+/// `ColumnValue` for a type and the [`Column`] variant that holds it.
+macro_rules! column_value {
+    ($($ty:ty => $variant:ident),* $(,)?) => {$(
+        impl ColumnValue for $ty {
+            fn column(values: Vec<Self>) -> Column {
+                Column::$variant(values)
+            }
+            fn values(column: &Column) -> Option<&[Self]> {
+                match column {
+                    Column::$variant(v) => Some(v),
+                    _ => None,
+                }
+            }
         }
-    }
+    )*};
 }
 
-impl ColumnValue for f64 {
-    fn column(values: Vec<Self>) -> Column {
-        Column::F64(values)
-    }
-    fn values(column: &Column) -> Option<&[Self]> {
-        match column {
-            Column::F64(v) => Some(v),
-            _ => None,
-        }
-    }
-}
-
-impl ColumnValue for DVec3 {
-    fn column(values: Vec<Self>) -> Column {
-        Column::Vec3(values)
-    }
-    fn values(column: &Column) -> Option<&[Self]> {
-        match column {
-            Column::Vec3(v) => Some(v),
-            _ => None,
-        }
-    }
-}
+column_value!(u64 => U64, f64 => F64, DVec3 => Vec3);

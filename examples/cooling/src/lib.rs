@@ -171,22 +171,12 @@ fn limit_particle_steps(
     }
 }
 
-/// With individual time steps: the energy of a particle's last opening half
-/// kick, which its state shows only once its step has closed (recorded and
-/// restored by the store, so a resumed run books the same E_radiated).
-#[derive(Component, Clone, Copy, Debug, Default)]
-struct OpenedCooling(f64);
-
-impl ParticleColumn for OpenedCooling {
-    type Value = f64;
-    const NAME: &'static str = "cooling.opened";
-    fn value(&self) -> f64 {
-        self.0
-    }
-    fn from_value(v: f64) -> Self {
-        OpenedCooling(v)
-    }
-}
+spmhd_engine::particle_column!(
+    /// With individual time steps: the energy of a particle's last opening half
+    /// kick, which its state shows only once its step has closed (recorded and
+    /// restored by the store, so a resumed run books the same E_radiated).
+    struct OpenedCooling(f64) as "cooling.opened"
+);
 
 /// With individual time steps: each active particle's own half-step kicks.
 fn kick(
