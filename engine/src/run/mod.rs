@@ -196,22 +196,12 @@ impl Simulation {
         self.note_in_step_energy();
     }
 
-    /// Fluid particles (boundary particles not counted).
-    pub fn n_particles(&mut self) -> usize {
+    /// Fluid particles and frozen boundary particles.
+    pub fn particle_counts(&mut self) -> (usize, usize) {
         let world = self.app.world_mut();
-        world
-            .query_filtered::<&ParticleId, Without<Frozen>>()
-            .iter(world)
-            .count()
-    }
-
-    /// Frozen boundary particles.
-    pub fn n_boundary(&mut self) -> usize {
-        let world = self.app.world_mut();
-        world
-            .query_filtered::<&ParticleId, With<Frozen>>()
-            .iter(world)
-            .count()
+        let mut q = world.query_filtered::<Has<Frozen>, With<ParticleId>>();
+        let boundary = q.iter(world).filter(|&frozen| frozen).count();
+        (q.iter(world).count() - boundary, boundary)
     }
 
     /// The first particle (in id order) with a non-finite value or h, m ≤ 0:

@@ -3,7 +3,7 @@
 
 use super::cadence::{Cadence, step_towards};
 use super::outputs::{record, run_info, snapshot};
-use super::summary::{RunFacts, RunSummary, summary_json};
+use super::summary::{RunFacts, RunSummary, Stopped, summary_json};
 use super::{Output, Progress, STOP, Simulation, cpu_seconds};
 use crate::diagnostics::EnergyReport;
 use crate::params::Params;
@@ -27,13 +27,6 @@ impl From<RunError> for Halt {
     fn from(e: RunError) -> Halt {
         Halt::Write(e)
     }
-}
-
-/// Why the loop ended before TEnd without an error.
-#[derive(Clone, Copy, Default)]
-struct Stopped {
-    interrupted: bool,
-    wall_limited: bool,
 }
 
 impl Simulation {
@@ -67,7 +60,7 @@ impl Simulation {
                 "the initial state is not finite{culprit}"
             )));
         }
-        let (n_particles, n_boundary) = (self.n_particles(), self.n_boundary());
+        let (n_particles, n_boundary) = self.particle_counts();
         let resumed = self.world().contains_resource::<RestoreFrom>();
         if resumed {
             let t = self.world().resource::<SimClock>().t;
@@ -101,8 +94,7 @@ impl Simulation {
             n_boundary,
             wall_seconds: wall0.elapsed().as_secs_f64(),
             cpu_seconds: cpu_seconds() - cpu0,
-            interrupted: stopped.interrupted,
-            wall_limited: stopped.wall_limited,
+            stopped,
             resumed,
         };
         let json = summary_json(self, &params, &facts);

@@ -27,14 +27,20 @@ impl RunSummary {
     }
 }
 
+/// Why the loop ended before TEnd without an error.
+#[derive(Clone, Copy, Default)]
+pub(super) struct Stopped {
+    pub interrupted: bool,
+    pub wall_limited: bool,
+}
+
 /// How the run went, as the run loop saw it.
 pub(super) struct RunFacts {
     pub n_particles: usize,
     pub n_boundary: usize,
     pub wall_seconds: f64,
     pub cpu_seconds: f64,
-    pub interrupted: bool,
-    pub wall_limited: bool,
+    pub stopped: Stopped,
     pub resumed: bool,
 }
 
@@ -93,8 +99,8 @@ pub(super) fn summary_json(
     put("n_negative", state.n_negative.into());
     put("final_state_hash", hash.into());
     put("threads", rayon::current_num_threads().into());
-    put("interrupted", facts.interrupted.into());
-    if facts.wall_limited {
+    put("interrupted", facts.stopped.interrupted.into());
+    if facts.stopped.wall_limited {
         put("wall_limit_reached", true.into());
     }
     if facts.resumed {
