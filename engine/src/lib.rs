@@ -46,7 +46,7 @@ pub mod prelude {
         StepSet, TimestepSet,
     };
     pub use crate::store::plugin_columns::Persistence;
-    pub use crate::store::{AddParticleColumn, ParticleColumn, PluginColumns};
+    pub use crate::store::{AddParticleColumn, ParticleColumn, PluginColumns, Sorted};
     pub use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
     pub use crate::with_kernel;
     pub use bevy_app::{App, Plugin};

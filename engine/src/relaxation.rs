@@ -16,26 +16,23 @@ use crate::schedule::Step;
 use crate::time::{SimClock, TimestepLimit};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-use std::collections::HashMap;
 
 /// Runs `steps` quenched steps on a world whose rates have been evaluated once.
 pub fn relax_positions(world: &mut World, steps: usize) {
-    let mut q = world.query::<(Entity, &mut Velocity, &mut MagneticField, &mut Psi)>();
-    let kept: HashMap<Entity, (DVec3, DVec3, f64)> = q
-        .iter(world)
-        .map(|(e, v, b, p)| (e, (v.0, b.0, p.0)))
-        .collect();
+    let mut q = world.query::<(&mut Velocity, &mut MagneticField, &mut Psi)>();
+    // The steps change no archetype, so the query's order is kept.
+    let kept: Vec<(DVec3, DVec3, f64)> = q.iter(world).map(|(v, b, p)| (v.0, b.0, p.0)).collect();
     world.resource_mut::<SimClock>().relaxing = true;
     for _ in 0..steps {
-        for (_, mut v, _, _) in q.iter_mut(world) {
+        for (mut v, _, _) in q.iter_mut(world) {
             v.0 = DVec3::ZERO;
         }
         let dt = world.resource::<TimestepLimit>().get();
         world.resource_mut::<SimClock>().dt = dt;
         world.run_schedule(Step);
     }
-    for (e, mut v, mut b, mut p) in q.iter_mut(world) {
-        (v.0, b.0, p.0) = kept[&e];
+    for ((mut v, mut b, mut p), kept) in q.iter_mut(world).zip(kept) {
+        (v.0, b.0, p.0) = kept;
     }
     let mut clock = world.resource_mut::<SimClock>();
     (clock.t, clock.step, clock.dt, clock.relaxing) = (0.0, 0, 0.0, false);

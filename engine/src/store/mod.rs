@@ -8,14 +8,18 @@
 //! * [`plugin_columns`]: per-particle state of plugins (a time bin, a cooling
 //!   flag, φ), registered with [`AddParticleColumn::add_particle_column`], which
 //!   is attached to every particle, recorded in snapshots and restored on
-//!   `--resume` without any edit of the core.
+//!   `--resume` without any edit of the core;
+//! * [`sorted`]: components by sorted index ([`Sorted`]), for plugins that keep
+//!   per-particle results in a component.
 //!
 //! The sorted working copy the neighbour loops read is
 //! [`ParticleArrays`](crate::particles::ParticleArrays).
 
 pub mod fields;
 pub mod plugin_columns;
+pub mod sorted;
 pub mod value;
 
 pub use plugin_columns::{AddParticleColumn, ParticleColumn, PluginColumns};
+pub use sorted::Sorted;
 pub use value::ColumnValue;

@@ -29,24 +29,21 @@ impl Plugin for IdealGasPlugin {
 /// On the first rate evaluation (and every relaxation step before it): u from
 /// the asked pressure and the SPH density.
 fn apply_initial_pressure(
-    mut q: Query<(Entity, &InitialPressure, &mut InternalEnergy)>,
-    mut arr: ResMut<ParticleArrays>,
+    mut sorted: Sorted<(&InitialPressure, &mut InternalEnergy)>,
     gamma: Res<AdiabaticIndex>,
     clock: Res<SimClock>,
 ) {
-    if clock.step != 0 || (clock.dt != 0.0 && !clock.relaxing) || q.is_empty() {
+    if clock.step != 0 || (clock.dt != 0.0 && !clock.relaxing) {
         return;
     }
-    let index: std::collections::HashMap<Entity, usize> = arr
-        .entity
-        .iter()
-        .enumerate()
-        .map(|(i, &e)| (e, i))
-        .collect();
-    for (e, p, mut u) in &mut q {
-        let i = index[&e];
-        u.0 = p.0 / ((gamma.0 - 1.0) * arr.rho[i]);
-        arr.u[i] = u.0;
+    let mut set = Vec::new();
+    sorted.for_each_mut(|a, s, (p, mut u)| {
+        u.0 = p.0 / ((gamma.0 - 1.0) * a.rho[s]);
+        set.push((s, u.0));
+    });
+    let a = sorted.arrays_mut();
+    for (s, u) in set {
+        a.u[s] = u;
     }
 }
 

@@ -223,16 +223,12 @@ fn kick(field: Res<GravityField>, mut set: ResMut<ActiveSet>) {
     }
 }
 
-fn store_potential(
-    arr: Res<ParticleArrays>,
-    field: Res<GravityField>,
-    mut q: Query<&mut GravitationalPotential>,
-) {
-    for s in (0..arr.len()).filter(|&s| arr.rated[s] && !arr.frozen[s]) {
-        if let Ok(mut phi) = q.get_mut(arr.entity[s]) {
+fn store_potential(field: Res<GravityField>, mut sorted: Sorted<&mut GravitationalPotential>) {
+    sorted.for_each_mut(|a, s, mut phi| {
+        if a.rated[s] && !a.frozen[s] {
             phi.0 = field.potential[s];
         }
-    }
+    });
 }
 
 /// E_grav = ½ Σ m φ, in row order (independent of the thread count).

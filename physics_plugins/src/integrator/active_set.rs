@@ -26,6 +26,22 @@ pub struct StateDelta {
 }
 
 impl StateDelta {
+    /// A change of v alone.
+    pub fn dv(v: DVec3) -> Self {
+        StateDelta {
+            v,
+            ..Default::default()
+        }
+    }
+
+    /// A change of u alone.
+    pub fn du(u: f64) -> Self {
+        StateDelta {
+            u,
+            ..Default::default()
+        }
+    }
+
     /// This change scaled by `w` (a rate times a half step).
     pub fn scaled(&self, w: f64) -> StateDelta {
         StateDelta {

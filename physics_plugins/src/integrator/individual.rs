@@ -276,13 +276,12 @@ fn drift_and_predict(
 
 /// Which sorted particles are active, and the time since their last evaluation.
 fn mark_active(
-    mut arr: ResMut<ParticleArrays>,
-    q: Query<&TimeBin>,
+    mut sorted: Sorted<&TimeBin>,
     block: Res<Block>,
     mut set: ResMut<ActiveSet>,
     mut bins: ResMut<SortedBins>,
 ) {
-    let n = arr.len();
+    let n = sorted.arrays().len();
     let tau = block.tau();
     let set = &mut *set;
     set.active.clear();
@@ -291,7 +290,8 @@ fn mark_active(
     bins.last.clear();
     bins.next.clear();
     for s in 0..n {
-        let tb = q.get(arr.entity[s]).copied().unwrap_or_default();
+        let tb = sorted.row_mut(s).copied().unwrap_or_default();
+        let arr = sorted.arrays_mut();
         let frozen = arr.frozen[s];
         let active = !frozen && (!block.started || tb.next == block.tick);
         set.active.push(active);
@@ -459,28 +459,25 @@ fn assign_steps(
 /// state at the end of the step (closing half) and every touched particle its
 /// kicked state for the next drift (both halves).
 fn apply_kicks(
-    arr: Res<ParticleArrays>,
     set: Res<ActiveSet>,
     bins: Res<SortedBins>,
-    mut q: Query<Evolved, Without<Frozen>>,
+    mut sorted: Sorted<Evolved, Without<Frozen>>,
 ) {
-    for s in 0..arr.len() {
-        let Ok((mut hs, mut tb, mut v, mut u, mut b, mut psi, ..)) = q.get_mut(arr.entity[s])
-        else {
-            continue;
-        };
-        if arr.near[s] {
-            let before = *hs;
-            let mut both = set.close[s];
-            both += set.open[s];
-            *hs = plus(&before, both, 1.0);
-            if set.active[s] {
-                tb.base = plus(&before, set.close[s], 1.0);
-                tb.base.store(&mut v, &mut u, &mut b, &mut psi);
+    sorted.for_each_mut(
+        |arr, s, (mut hs, mut tb, mut v, mut u, mut b, mut psi, ..)| {
+            if arr.near[s] {
+                let before = *hs;
+                let mut both = set.close[s];
+                both += set.open[s];
+                *hs = plus(&before, both, 1.0);
+                if set.active[s] {
+                    tb.base = plus(&before, set.close[s], 1.0);
+                    tb.base.store(&mut v, &mut u, &mut b, &mut psi);
+                }
             }
-        }
-        tb.bin = bins.bin[s];
-        tb.last = bins.last[s];
-        tb.next = bins.next[s];
-    }
+            tb.bin = bins.bin[s];
+            tb.last = bins.last[s];
+            tb.next = bins.next[s];
+        },
+    );
 }

@@ -4,9 +4,13 @@
 pub mod active_set;
 pub mod individual;
 pub mod leapfrog;
+pub mod rate_terms;
 pub mod step_limits;
 pub mod timestep;
 
 pub use active_set::{ActiveSet, StateDelta};
 pub use leapfrog::{HalfStepState, LeapfrogPlugin};
+pub use rate_terms::{
+    AddRateTerm, Booking, HalfSteps, RateTerm, Rates, TermKind, TermSet, Weights,
+};
 pub use step_limits::ParticleStepLimits;

@@ -284,21 +284,18 @@ fn limit_super_step(
 /// step's evaluation), heating each particle by exactly the magnetic energy
 /// its sub-step removes (see [`diffusion`]).
 fn diffuse_split(
-    arr: Res<ParticleArrays>,
     ohmic: Res<Resistivity>,
     clock: Res<SimClock>,
-    mut q: Query<(&mut MagneticField, &mut InternalEnergy)>,
+    mut sorted: Sorted<(&mut MagneticField, &mut InternalEnergy)>,
 ) {
     if clock.dt == 0.0 || clock.relaxing || ohmic.eta == 0.0 {
         return;
     }
-    let a = &*arr;
     let sts = ohmic.super_steps.expect("added with super-steps only");
-    let mut b: Vec<DVec3> = a
-        .entity
-        .iter()
-        .map(|&e| q.get(e).expect("gathered particle").0.0)
-        .collect();
+    // B after this step's kicks (the arrays hold that of its evaluation).
+    let mut b = vec![DVec3::ZERO; sorted.arrays().len()];
+    sorted.for_each_mut(|_, s, (field, _)| b[s] = field.0);
+    let a = sorted.arrays();
     let mut du = vec![0.0; a.len()];
     let base = explicit_step(a, ohmic.eta, ohmic.courant);
     for tau in sts.substeps(clock.dt, base) {
@@ -321,9 +318,8 @@ fn diffuse_split(
             .for_each(|(i, du)| *du += tau * ohmic_rates(a, &b, &mid, ohmic.eta, i).1);
         b = new;
     }
-    for (s, &e) in a.entity.iter().enumerate() {
-        let (mut field, mut u) = q.get_mut(e).expect("gathered particle");
+    sorted.for_each_mut(|_, s, (mut field, mut u)| {
         field.0 = b[s];
         u.0 += du[s];
-    }
+    });
 }

@@ -1,0 +1,66 @@
+//! [`Sorted`]: a plugin's components reached by the sorted index of the
+//! [`ParticleArrays`], so that no plugin maps sorted particles to entities
+//! itself. A rate plugin that keeps per-particle state in a component (φ of
+//! self-gravity, B after a split diffusion) writes it through this.
+//!
+//! ```
+//! use spmhd_engine::prelude::*;
+//!
+//! #[derive(Component, Clone, Copy, Default)]
+//! struct Potential(f64);
+//!
+//! /// Keeps each evaluated particle's φ (here: a made-up −m/h).
+//! fn store_potential(mut sorted: Sorted<&mut Potential>) {
+//!     for s in 0..sorted.arrays().len() {
+//!         let a = sorted.arrays();
+//!         if a.rated[s] {
+//!             let phi = -a.mass[s] / a.h[s];
+//!             if let Some(mut p) = sorted.row_mut(s) {
+//!                 p.0 = phi;
+//!             }
+//!         }
+//!     }
+//! }
+//! # let mut world = World::new();
+//! # world.init_resource::<ParticleArrays>();
+//! # world.run_system_cached(store_potential).unwrap();
+//! ```
+
+use crate::particles::ParticleArrays;
+use bevy_ecs::prelude::*;
+use bevy_ecs::query::{QueryData, QueryFilter};
+use bevy_ecs::system::SystemParam;
+
+/// The query `D` (filtered by `F`) by sorted particle index, with the arrays.
+#[derive(SystemParam)]
+pub struct Sorted<'w, 's, D: QueryData + 'static, F: QueryFilter + 'static = ()> {
+    arrays: ResMut<'w, ParticleArrays>,
+    rows: Query<'w, 's, D, F>,
+}
+
+impl<'w, 's, D: QueryData + 'static, F: QueryFilter + 'static> Sorted<'w, 's, D, F> {
+    pub fn arrays(&self) -> &ParticleArrays {
+        &self.arrays
+    }
+
+    pub fn arrays_mut(&mut self) -> &mut ParticleArrays {
+        &mut self.arrays
+    }
+
+    /// The row of sorted particle `s` (None if the query does not match it,
+    /// e.g. a boundary particle under `Without<Frozen>`).
+    pub fn row_mut(&mut self, s: usize) -> Option<D::Item<'_, 's>> {
+        let e = *self.arrays.entity.get(s)?;
+        self.rows.get_mut(e).ok()
+    }
+
+    /// Every sorted particle's row, with the arrays (read-only) beside it.
+    pub fn for_each_mut(&mut self, mut f: impl FnMut(&ParticleArrays, usize, D::Item<'_, 's>)) {
+        let a = &*self.arrays;
+        for (s, &e) in a.entity.iter().enumerate() {
+            if let Ok(row) = self.rows.get_mut(e) {
+                f(a, s, row);
+            }
+        }
+    }
+}

@@ -1,0 +1,436 @@
+//! The rate contract: a physics plugin says what its term adds to a particle's
+//! evolved variables, and the integrator applies it, so no plugin knows which
+//! integrator runs.
+//!
+//! A [`RateTerm`] gives, for particle i, the sum over its pairs of each pair's
+//! term times a pair weight plus its own term times an own weight, once for
+//! each of `W` weightings ([`Weights`]). The integrator asks for:
+//!
+//! * the rates (W = 1, every weight 1), for every particle this evaluation
+//!   rates, added to the arrays' dv/dt, du/dt, dB/dt, dψ/dt: a global step
+//!   kicks with them, individual steps predict with them;
+//! * with individual time steps, the two kick halves (W = 2) of every particle
+//!   the evaluation touches, with the pair weights ½(Δ⁻ + Δ⁺) of
+//!   [`ActiveSet`] (and a particle's own ½ steps for its own term).
+//!
+//! It also books the energy the term removes from the gas ([`Booking`]: an
+//! `Energy.dat` column that counts in E_tot, integrated as the kicks integrate
+//! the rates, kept across `--resume`) and takes the term's time-step limit.
+//!
+//! ```
+//! use spmhd_engine::prelude::*;
+//! use spmhd_physics::integrator::{AddRateTerm, RateTerm, StateDelta, TermKind, Weights};
+//!
+//! /// A uniform heating rate.
+//! #[derive(Resource)]
+//! struct Heating(f64);
+//!
+//! impl RateTerm for Heating {
+//!     type Param = Res<'static, Heating>;
+//!     type Aside = ();
+//!     fn rates<const W: usize>(
+//!         heating: &Res<Heating>,
+//!         _a: &ParticleArrays,
+//!         _i: usize,
+//!         w: &impl Weights<W>,
+//!     ) -> ([StateDelta; W], ()) {
+//!         (w.own().map(|w| StateDelta::du(w * heating.0)), ())
+//!     }
+//! }
+//!
+//! struct HeatingPlugin;
+//!
+//! impl Plugin for HeatingPlugin {
+//!     fn build(&self, app: &mut App) {
+//!         app.insert_resource(Heating(0.1))
+//!             .add_rate_term::<Heating>(TermKind::Sources);
+//!     }
+//! }
+//! # let mut schema = ParamSchema::new();
+//! # spmhd_engine::params::declare_core_params(&mut schema);
+//! # let mut sim = Simulation::new("example", schema.defaults());
+//! # sim.add_plugins((spmhd_physics::integrator::LeapfrogPlugin, HeatingPlugin));
+//! ```
+
+use super::active_set::{ActiveSet, StateDelta};
+use super::step_limits::ParticleStepLimits;
+use bevy_ecs::system::{ReadOnlySystemParam, StaticSystemParam, SystemParamItem};
+use rayon::prelude::*;
+use spmhd_engine::prelude::*;
+use std::marker::PhantomData;
+
+/// The weights of one evaluation: [`Rates`] (all 1) or an individual-step
+/// particle's kick halves ([`HalfSteps`]).
+pub trait Weights<const W: usize>: Sync {
+    /// The weights of pair (i, j), i the particle evaluated.
+    fn pair(&self, j: usize) -> [f64; W];
+    /// The weights of particle i's own term.
+    fn own(&self) -> [f64; W];
+}
+
+/// Rates: every weight 1.
+pub struct Rates;
+
+impl Weights<1> for Rates {
+    #[inline(always)]
+    fn pair(&self, _j: usize) -> [f64; 1] {
+        [1.0]
+    }
+    #[inline(always)]
+    fn own(&self) -> [f64; 1] {
+        [1.0]
+    }
+}
+
+/// Particle i's closing and opening kick halves with individual time steps.
+pub struct HalfSteps<'a> {
+    pub set: &'a ActiveSet,
+    pub i: usize,
+}
+
+impl Weights<2> for HalfSteps<'_> {
+    #[inline(always)]
+    fn pair(&self, j: usize) -> [f64; 2] {
+        self.set.pair_weights(self.i, j)
+    }
+    #[inline(always)]
+    fn own(&self) -> [f64; 2] {
+        self.set.own_weights(self.i)
+    }
+}
+
+/// Where a term's rates join the sums, in this order (it fixes every
+/// summation order): the hydrodynamic force, divergence cleaning, sources.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TermKind {
+    Hydro,
+    Cleaning,
+    Sources,
+}
+
+impl TermKind {
+    const ALL: [TermKind; 3] = [TermKind::Hydro, TermKind::Cleaning, TermKind::Sources];
+
+    fn step_set(self) -> StepSet {
+        match self {
+            TermKind::Hydro => StepSet::Force,
+            TermKind::Cleaning => StepSet::Cleaning,
+            TermKind::Sources => StepSet::Sources,
+        }
+    }
+
+    fn kick_set(self) -> KickSet {
+        match self {
+            TermKind::Hydro => KickSet::Hydro,
+            TermKind::Cleaning => KickSet::Cleaning,
+            TermKind::Sources => KickSet::Sources,
+        }
+    }
+
+    fn measure_set(self) -> MeasureSet {
+        match self {
+            TermKind::Cleaning => MeasureSet::Cleaning,
+            _ => MeasureSet::Extra,
+        }
+    }
+}
+
+/// Sets within a term kind's step set: a plugin puts what its rates need
+/// (pair fluxes, a speed) in `Prepare`; the integrator evaluates in `Evaluate`.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TermSet {
+    Prepare(TermKind),
+    Evaluate(TermKind),
+}
+
+/// The energy a term removes from the gas, as an `Energy.dat` column that
+/// counts in E_tot; `key` prefixes its restart values and its particle column.
+#[derive(Clone, Copy, Debug)]
+pub struct Booking {
+    pub column: &'static str,
+    pub key: &'static str,
+}
+
+impl Booking {
+    pub const fn new(column: &'static str, key: &'static str) -> Self {
+        Booking { column, key }
+    }
+}
+
+/// A physics term (see the [module documentation](self)).
+pub trait RateTerm: Send + Sync + 'static {
+    /// What the rates read besides the arrays (resources; never the arrays).
+    type Param: ReadOnlySystemParam;
+    /// A by-product of the rate evaluation kept in the arrays (∇·B, v_sig), or `()`.
+    type Aside: Copy + Send + Default;
+    /// Its energy booking, if it removes energy from the gas.
+    const BOOKED: Option<Booking> = None;
+    /// Whether boundary particles are evaluated too (for their by-products;
+    /// they are never kicked).
+    const EVALUATES_BOUNDARY: bool = false;
+    /// Why a step is limited by [`step_limit`](Self::step_limit).
+    const LIMIT_REASON: &'static str = "a rate term's step condition";
+
+    /// Particle i's change for each of the `W` weightings, and its by-product.
+    fn rates<const W: usize>(
+        p: &SystemParamItem<Self::Param>,
+        a: &ParticleArrays,
+        i: usize,
+        w: &impl Weights<W>,
+    ) -> ([StateDelta; W], Self::Aside);
+
+    /// Keeps a by-product of the rates in the arrays.
+    fn keep_aside(_a: &mut ParticleArrays, _i: usize, _aside: Self::Aside) {}
+
+    /// The energy the change `d` of particle i removes from the gas (with a
+    /// [`Booking`]): by default −m (v·dv + du + B·dB/ρ), minus the change of its
+    /// kinetic, thermal and magnetic energy.
+    fn booked(
+        _p: &SystemParamItem<Self::Param>,
+        a: &ParticleArrays,
+        i: usize,
+        d: &StateDelta,
+    ) -> f64 {
+        -a.mass[i] * (a.vel[i].dot(d.v) + d.u + a.b[i].dot(d.b) / a.rho[i])
+    }
+
+    /// The longest step particle i may take for this term (∞: no limit).
+    fn step_limit(_p: &SystemParamItem<Self::Param>, _a: &ParticleArrays, _i: usize) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// `App::add_rate_term`.
+pub trait AddRateTerm {
+    /// Has the integrator apply term `T` (after [`LeapfrogPlugin`](super::LeapfrogPlugin)).
+    fn add_rate_term<T: RateTerm>(&mut self, kind: TermKind) -> &mut Self
+    where
+        for<'w, 's> SystemParamItem<'w, 's, T::Param>: Sync;
+}
+
+impl AddRateTerm for App {
+    fn add_rate_term<T: RateTerm>(&mut self, kind: TermKind) -> &mut Self
+    where
+        for<'w, 's> SystemParamItem<'w, 's, T::Param>: Sync,
+    {
+        let individual = self
+            .world()
+            .resource::<Params>()
+            .bool("Time", "IndividualTimeSteps");
+        configure_term_sets(self);
+        self.add_systems(Step, evaluate::<T>.in_set(TermSet::Evaluate(kind)));
+        if individual {
+            self.add_systems(Step, kick::<T>.in_set(kind.kick_set()))
+                .add_systems(Step, limit_particles::<T>.in_set(TimestepSet::Propose));
+        } else {
+            self.add_systems(Step, limit_global::<T>.in_set(StepSet::Timestep));
+        }
+        if let Some(b) = T::BOOKED {
+            self.init_resource::<Ledger<T>>()
+                .add_systems(Measure, report::<T>.in_set(kind.measure_set()))
+                .add_systems(
+                    Setup,
+                    restore_ledger::<T>
+                        .in_set(SetupSet::Prepare)
+                        .run_if(resource_exists::<RestoreFrom>),
+                );
+            if individual {
+                let name: &'static str = Box::leak(format!("{}.opened", b.key).into_boxed_str());
+                self.add_particle_field::<Opened<T>, f64>(
+                    name,
+                    Persistence::Restored,
+                    |o| o.0,
+                    |o, v| o.0 = v,
+                );
+            }
+        }
+        self
+    }
+}
+
+/// Orders each kind's `Prepare` before its `Evaluate`, once.
+fn configure_term_sets(app: &mut App) {
+    #[derive(Resource)]
+    struct Configured;
+    if app.world().contains_resource::<Configured>() {
+        return;
+    }
+    app.insert_resource(Configured);
+    for k in TermKind::ALL {
+        app.configure_sets(
+            Step,
+            (TermSet::Prepare(k), TermSet::Evaluate(k))
+                .chain()
+                .in_set(k.step_set()),
+        );
+    }
+}
+
+/// The energy a term has removed so far, and its removal rate at the last
+/// evaluation (a global step integrates it with the trapezoidal rule, as the
+/// kicks integrate the rates).
+#[derive(Resource)]
+struct Ledger<T> {
+    removed: f64,
+    rate: f64,
+    term: PhantomData<fn() -> T>,
+}
+
+impl<T> Default for Ledger<T> {
+    fn default() -> Self {
+        Ledger {
+            removed: 0.0,
+            rate: 0.0,
+            term: PhantomData,
+        }
+    }
+}
+
+/// With individual time steps: the energy of a particle's kicks already
+/// booked but not yet in its state (its opening halves, and all halves of
+/// pairs kicked while it was inactive), recorded and restored by the store.
+#[derive(Component)]
+struct Opened<T: Send + Sync + 'static>(f64, PhantomData<fn() -> T>);
+
+impl<T: Send + Sync + 'static> Default for Opened<T> {
+    fn default() -> Self {
+        Opened(0.0, PhantomData)
+    }
+}
+
+fn evaluated<T: RateTerm>(a: &ParticleArrays, i: usize) -> bool {
+    a.rated[i] && (T::EVALUATES_BOUNDARY || !a.frozen[i])
+}
+
+/// The term's rates of every rated particle, added to the arrays.
+fn evaluate<T: RateTerm>(
+    mut arr: ResMut<ParticleArrays>,
+    p: StaticSystemParam<T::Param>,
+    individual: Option<Res<ActiveSet>>,
+    clock: Res<SimClock>,
+    ledger: Option<ResMut<Ledger<T>>>,
+) where
+    for<'w, 's> SystemParamItem<'w, 's, T::Param>: Sync,
+{
+    let p = &*p;
+    let a = &*arr;
+    let out: Vec<Option<(StateDelta, T::Aside)>> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| {
+            evaluated::<T>(a, i).then(|| {
+                let ([d], aside) = T::rates(p, a, i, &Rates);
+                (d, aside)
+            })
+        })
+        .collect();
+    let mut rate = 0.0;
+    for (i, r) in out.into_iter().enumerate() {
+        let Some((d, aside)) = r else { continue };
+        if T::BOOKED.is_some() {
+            rate += T::booked(p, &arr, i, &d);
+        }
+        let a = &mut *arr;
+        a.acc[i] += d.v;
+        a.dudt[i] += d.u;
+        a.dbdt[i] += d.b;
+        a.dpsidt[i] += d.psi;
+        T::keep_aside(a, i, aside);
+    }
+    // With individual steps the kicks book it instead.
+    if let (Some(mut ledger), None) = (ledger, individual) {
+        ledger.removed += 0.5 * (ledger.rate + rate) * clock.dt;
+        ledger.rate = rate;
+    }
+}
+
+/// With individual time steps: the kick halves of every touched particle.
+fn kick<T: RateTerm>(
+    mut sorted: Sorted<&mut Opened<T>>,
+    p: StaticSystemParam<T::Param>,
+    mut set: ResMut<ActiveSet>,
+    ledger: Option<ResMut<Ledger<T>>>,
+) where
+    for<'w, 's> SystemParamItem<'w, 's, T::Param>: Sync,
+{
+    let p = &*p;
+    let a = sorted.arrays();
+    let s = &*set;
+    let kicks: Vec<Option<[StateDelta; 2]>> = (0..a.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| (a.near[i] && !a.frozen[i]).then(|| T::rates(p, a, i, &HalfSteps { set: s, i }).0))
+        .collect();
+    let mut booked = vec![[0.0; 2]; if ledger.is_some() { a.len() } else { 0 }];
+    for (i, k) in kicks.into_iter().enumerate() {
+        let Some(halves) = k else { continue };
+        if let Some(b) = booked.get_mut(i) {
+            *b = halves.map(|d| T::booked(p, a, i, &d));
+        }
+        set.add_kick(i, halves);
+    }
+    let Some(mut ledger) = ledger else { return };
+    for b in &booked {
+        ledger.removed += b[0] + b[1];
+    }
+    sorted.for_each_mut(|a, i, mut opened| {
+        if !a.near[i] || a.frozen[i] {
+            return;
+        }
+        let [close, open] = booked[i];
+        // An active particle's state now holds all but this opening half.
+        opened.0 = if set.active[i] {
+            open
+        } else {
+            opened.0 + close + open
+        };
+    });
+}
+
+fn limit_global<T: RateTerm>(
+    arr: Res<ParticleArrays>,
+    p: StaticSystemParam<T::Param>,
+    mut limit: ResMut<TimestepLimit>,
+) {
+    let dt = (0..arr.len())
+        .filter(|&i| !arr.frozen[i])
+        .map(|i| T::step_limit(&p, &arr, i))
+        .fold(f64::INFINITY, f64::min);
+    if dt.is_finite() {
+        limit.propose(dt, T::LIMIT_REASON);
+    }
+}
+
+fn limit_particles<T: RateTerm>(
+    arr: Res<ParticleArrays>,
+    p: StaticSystemParam<T::Param>,
+    set: Res<ActiveSet>,
+    mut limits: ResMut<ParticleStepLimits>,
+) {
+    for i in (0..arr.len()).filter(|&i| set.active[i] && !arr.frozen[i]) {
+        let dt = T::step_limit(&p, &arr, i);
+        if dt.is_finite() {
+            limits.propose(i, dt);
+        }
+    }
+}
+
+fn report<T: RateTerm>(
+    ledger: Res<Ledger<T>>,
+    opened: Query<&Opened<T>>,
+    mut report: ResMut<EnergyReport>,
+    mut keep: ResMut<RestartValues>,
+) {
+    let b = T::BOOKED.expect("reported with a booking only");
+    // Booked but not yet in the particles' state.
+    let pending: f64 = opened.iter().map(|o| o.0).sum();
+    report.extra.push((b.column, ledger.removed - pending));
+    keep.0.insert(format!("{}.removed", b.key), ledger.removed);
+    keep.0.insert(format!("{}.rate", b.key), ledger.rate);
+}
+
+fn restore_ledger<T: RateTerm>(from: Res<RestoreFrom>, mut ledger: ResMut<Ledger<T>>) {
+    let b = T::BOOKED.expect("restored with a booking only");
+    ledger.removed = from.value(&format!("{}.removed", b.key)).unwrap_or(0.0);
+    ledger.rate = from.value(&format!("{}.rate", b.key)).unwrap_or(0.0);
+}
