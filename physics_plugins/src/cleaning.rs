@@ -8,7 +8,7 @@
 //!
 //! with (∇·B)_i and (∇·v)_i in the difference form and c_h the largest fast
 //! magnetosonic speed (with individual time steps: the largest the particle's
-//! own step resolves, see `cleaning_speeds`, the larger of the two in a pair's
+//! own step resolves, see `Speeds`, the larger of the two in a pair's
 //! jump term). Why ψ̃: the exchange between B and ψ̃ then conserves
 //! E_mag + E_ψ, E_ψ = Σ m ψ̃²/(2ρ), for any c_h that varies between particles and
 //! in time, and the ½ψ̃∇·v term (in place of the seed's v·∇ψ) keeps E_ψ unchanged
@@ -33,12 +33,14 @@
 //! `E_psi` column is the part of it still held in ψ̃ (E_cleaned − E_psi is what the
 //! damping and the jump term dissipated, and never falls).
 
-use crate::eos::{Gamma, Gammas};
+use crate::eos::Gamma;
 use crate::gspmhd::force::PairFluxes;
 use crate::gspmhd::pair::fast_speeds;
 use crate::integrator::timestep::Cfl;
-use crate::integrator::{ActiveSet, StateDelta};
-use rayon::prelude::*;
+use crate::integrator::{
+    AddRateTerm, Booking, ParticleSteps, RateTerm, StateDelta, TermKind, TermSet, Weights,
+};
+use bevy_ecs::system::SystemParamItem;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
@@ -48,13 +50,10 @@ pub struct GlmCleaning {
     pub sigma: f64,
 }
 
-/// Magnetic energy removed by cleaning so far, and the removal rate of the
-/// last rate evaluation (integrated with the trapezoidal rule, as the kicks do).
+/// The largest fast magnetosonic speed of this evaluation (c_h with a global
+/// step, its cap with individual steps).
 #[derive(Resource, Clone, Copy, Debug, Default)]
-pub struct CleanedEnergy {
-    pub removed: f64,
-    pub rate: f64,
-}
+pub struct FastestSpeed(pub f64);
 
 pub struct GlmCleaningPlugin;
 
@@ -65,163 +64,110 @@ impl Plugin for GlmCleaningPlugin {
             .resource::<Params>()
             .f64("Hydro", "DivergenceCleaningDampingParameter");
         app.insert_resource(GlmCleaning { sigma })
-            .init_resource::<CleanedEnergy>()
-            .add_systems(Step, clean_divergence.in_set(StepSet::Cleaning))
+            .init_resource::<FastestSpeed>()
             .add_systems(
                 Step,
-                kick_cleaning
-                    .in_set(KickSet::Cleaning)
-                    .run_if(resource_exists::<ActiveSet>),
+                fastest_speed.in_set(TermSet::Prepare(TermKind::Cleaning)),
             )
-            .add_systems(Measure, report_cleaned_energy.in_set(MeasureSet::Cleaning))
-            .add_systems(
-                Setup,
-                restore_cleaned_energy
-                    .in_set(SetupSet::Prepare)
-                    .run_if(resource_exists::<RestoreFrom>),
-            );
+            .add_rate_term::<GlmCleaning>(TermKind::Cleaning)
+            .add_systems(Measure, report_psi_energy.in_set(MeasureSet::Cleaning));
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-pub fn clean_divergence(
-    mut arr: ResMut<ParticleArrays>,
-    gamma: Gamma,
-    glm: Res<GlmCleaning>,
-    fluxes: Res<PairFluxes>,
-    clock: Res<SimClock>,
-    cfl: Res<Cfl>,
-    individual: Option<Res<ActiveSet>>,
-    mut cleaned: ResMut<CleanedEnergy>,
-) {
-    let c_h = cleaning_speeds(&arr, gamma.get(), individual.as_deref().map(|s| (s, cfl.0)));
-    let a = &*arr;
-    let out: Vec<Option<CleaningRates>> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|i| {
-            a.rated[i].then(|| cleaning_rates(a, &fluxes, &c_h, glm.sigma, i, |_| [1.0], [1.0])[0])
-        })
-        .collect();
-    let mut rate = 0.0;
-    for (i, r) in out.into_iter().enumerate() {
-        let Some(r) = r else { continue };
-        arr.divb[i] = r.divb;
-        arr.dbdt[i] += r.db;
-        arr.dpsidt[i] = r.dpsi;
-        rate -= arr.mass[i] * arr.b[i].dot(r.db) / arr.rho[i];
+fn fastest_speed(arr: Res<ParticleArrays>, gamma: Gamma, mut c: ResMut<FastestSpeed>) {
+    c.0 = fast_speeds(&arr, gamma.get())
+        .into_iter()
+        .fold(0.0, f64::max);
+}
+
+type CleaningParam = (
+    Res<'static, GlmCleaning>,
+    Res<'static, PairFluxes>,
+    Res<'static, FastestSpeed>,
+    Res<'static, Cfl>,
+    ParticleSteps<'static>,
+);
+
+/// The pair terms of the B–ψ̃ exchange and the damping of ψ̃; ∇·B is kept for
+/// every particle, boundary ones included.
+impl RateTerm for GlmCleaning {
+    type Param = CleaningParam;
+    type Aside = f64;
+    const BOOKED: Option<Booking> = Some(Booking::new("E_cleaned", "cleaning"));
+    const EVALUATES_BOUNDARY: bool = true;
+
+    fn rates<const W: usize>(
+        (glm, fluxes, c, cfl, steps): &SystemParamItem<CleaningParam>,
+        a: &ParticleArrays,
+        i: usize,
+        w: &impl Weights<W>,
+    ) -> ([StateDelta; W], f64) {
+        let c_h = match steps.step_of(0) {
+            None => Speeds::Global(c.0),
+            Some(_) => Speeds::Steps(c.0, steps, cfl.0),
+        };
+        let r = cleaning_rates(a, fluxes, &c_h, glm.sigma, i, |j| w.pair(j), w.own());
+        let divb = r[0].divb;
+        (
+            r.map(|r| StateDelta {
+                b: r.db,
+                psi: r.dpsi,
+                ..Default::default()
+            }),
+            divb,
+        )
     }
-    // With individual steps the removed energy is booked from the kicks instead.
-    if individual.is_none() {
-        cleaned.removed += 0.5 * (cleaned.rate + rate) * clock.dt;
-        cleaned.rate = rate;
+
+    fn keep_aside(a: &mut ParticleArrays, i: usize, divb: f64) {
+        a.divb[i] = divb;
+    }
+
+    /// Magnetic energy into ψ̃: −m B·dB/ρ.
+    fn booked(
+        _: &SystemParamItem<CleaningParam>,
+        a: &ParticleArrays,
+        i: usize,
+        d: &StateDelta,
+    ) -> f64 {
+        -(a.mass[i] * a.b[i].dot(d.b) / a.rho[i])
     }
 }
 
-/// With individual time steps: the cleaning's kicks of every touched particle
-/// (pair terms with the pair's half steps, the damping with the particle's own),
-/// and the magnetic energy they remove.
-pub fn kick_cleaning(
-    arr: Res<ParticleArrays>,
-    gamma: Gamma,
-    glm: Res<GlmCleaning>,
-    fluxes: Res<PairFluxes>,
-    cfl: Res<Cfl>,
-    mut set: ResMut<ActiveSet>,
-    mut cleaned: ResMut<CleanedEnergy>,
-) {
-    let a = &*arr;
-    let c_h = cleaning_speeds(a, gamma.get(), Some((&*set, cfl.0)));
-    let s = &*set;
-    let kicks: Vec<Option<[CleaningRates; 2]>> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|i| {
-            (a.near[i] && !a.frozen[i]).then(|| {
-                cleaning_rates(
-                    a,
-                    &fluxes,
-                    &c_h,
-                    glm.sigma,
-                    i,
-                    |j| s.pair_weights(i, j),
-                    s.own_weights(i),
-                )
-            })
-        })
-        .collect();
-    for (i, k) in kicks.into_iter().enumerate() {
-        let Some(halves) = k else { continue };
-        let kick = halves.map(|r| StateDelta {
-            b: r.db,
-            psi: r.dpsi,
-            ..Default::default()
-        });
-        cleaned.removed -= a.mass[i] * a.b[i].dot(kick[0].b + kick[1].b) / a.rho[i];
-        set.add_kick(i, kick);
-    }
-}
-
-fn report_cleaned_energy(
-    cleaned: Res<CleanedEnergy>,
-    psi: Query<(&Mass, &Density, &Psi)>,
-    mut report: ResMut<EnergyReport>,
-    mut keep: ResMut<RestartValues>,
-) {
-    report.extra.push(("E_cleaned", cleaned.removed));
+fn report_psi_energy(psi: Query<(&Mass, &Density, &Psi)>, mut report: ResMut<EnergyReport>) {
     // In query order, which is fixed for a given setup (thread-count independent).
     let e_psi = psi
         .iter()
         .map(|(m, rho, p)| 0.5 * m.0 * p.0 * p.0 / rho.0)
         .sum::<f64>();
     report.diagnostics.push(("E_psi", e_psi));
-    keep.0.insert("cleaning.removed".into(), cleaned.removed);
-    keep.0.insert("cleaning.rate".into(), cleaned.rate);
 }
 
-fn restore_cleaned_energy(from: Res<RestoreFrom>, mut cleaned: ResMut<CleanedEnergy>) {
-    cleaned.removed = from.value("cleaning.removed").unwrap_or(0.0);
-    cleaned.rate = from.value("cleaning.rate").unwrap_or(0.0);
-}
-
-/// The cleaning speed c_h of every particle: the largest fast speed anywhere,
-/// or with individual time steps CFL · h_i/Δt_i, the speed of a signal that
-/// crosses CFL smoothing lengths in the particle's step (as v_sig does in the
-/// CFL step), capped at the global value: a global c_h would need every
-/// particle to take the global step. It is never below the fastest speed in
-/// the particle's neighbourhood (Δt_i ≤ CFL h_i/v_sig,i, v_sig,i ≥ c_f,i + c_f,j).
+/// c_h of a particle: the largest fast speed anywhere, or with individual time
+/// steps CFL · h_i/Δt_i, the speed of a signal that crosses CFL smoothing
+/// lengths in the particle's step (as v_sig does in the CFL step), capped at the
+/// global value: a global c_h would need every particle to take the global
+/// step. It is never below the fastest speed in the particle's neighbourhood
+/// (Δt_i ≤ CFL h_i/v_sig,i, v_sig,i ≥ c_f,i + c_f,j).
 /// Measured on the Sedov-like blast at 128²: mean h|∇·B|/|B| 3.9e-3, against
 /// 4.5e-3 with half this speed.
-fn cleaning_speeds(a: &ParticleArrays, gamma: Gammas, steps: Option<(&ActiveSet, f64)>) -> Speeds {
-    let c = fast_speeds(a, gamma).into_iter().fold(0.0, f64::max);
-    let Some((set, cfl)) = steps else {
-        return Speeds::Global(c);
-    };
-    Speeds::Local(
-        (0..a.len())
-            .map(|i| {
-                let dt = set.step_of(i);
-                if dt > 0.0 {
-                    c.min(cfl * a.h[i] / dt)
-                } else {
-                    c
-                }
-            })
-            .collect(),
-    )
-}
-
-/// c_h: one for all particles, or one per particle.
-enum Speeds {
+enum Speeds<'a> {
     Global(f64),
+    /// The global value, the particles' steps and the CFL number.
+    Steps(f64, &'a ParticleSteps<'a>, f64),
+    #[cfg(test)]
     Local(Vec<f64>),
 }
 
-impl Speeds {
+impl Speeds<'_> {
     #[inline(always)]
-    fn at(&self, i: usize) -> f64 {
+    fn at(&self, i: usize, h: f64) -> f64 {
         match self {
             Speeds::Global(c) => *c,
+            Speeds::Steps(c, set, cfl) => {
+                let dt = set.step_of(i).unwrap_or(0.0);
+                if dt > 0.0 { c.min(cfl * h / dt) } else { *c }
+            }
+            #[cfg(test)]
             Speeds::Local(c) => c[i],
         }
     }
@@ -249,7 +195,7 @@ fn cleaning_rates<const W: usize>(
 ) -> [CleaningRates; W] {
     let (xi, bi, vi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.vel[i], a.psi[i], a.rho[i], a.h[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
-    let ch_i = c_h.at(i);
+    let ch_i = c_h.at(i, hi);
     let mut divb = [0.0; W];
     let mut divv = [0.0; W];
     let mut grad_psi_sym = [DVec3::ZERO; W];
@@ -269,7 +215,7 @@ fn cleaning_rates<const W: usize>(
         let ci = mi * wi * fac_i;
         let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         // Interface (c_h ψ̃)*: the symmetric part and the jump term −(c_h/2)[B·e].
-        let ch_j = c_h.at(j);
+        let ch_j = c_h.at(j, a.h[j]);
         let jump = 0.5 * ch_i.max(ch_j) * fluxes.of_entry(&a.pairs, kk).bn_jump * (ci + cj);
         let d_sym = (ch_i * psii * ci + ch_j * a.psi[j] * cj - jump) * e;
         for k in 0..W {

@@ -17,10 +17,11 @@
 //! [`extension::PhysicsExtension`]: its keys are declared for every run and it
 //! adds its plugin when they switch it on ([`extension::builtin`]).
 //!
-//! The sets in brackets are used only with individual time steps
-//! ([`integrator::individual`]): the integrator marks the active particles after
-//! the gather, and every plugin whose terms change the evolved variables adds
-//! their pair-weighted kicks in `Kick` ([`integrator::ActiveSet`]).
+//! The terms that change the evolved variables (the force, cleaning, gravity,
+//! resistivity, a user's cooling) are [`integrator::RateTerm`]s: each says what
+//! it adds to a particle, and the integrator applies it with a global step or
+//! with individual steps (the sets in brackets), books its energy and takes its
+//! step limit ([`integrator::rate_terms`]).
 
 pub mod cleaning;
 pub mod eos;

@@ -3,7 +3,7 @@
 //! kicks already make (u is untouched); the potential energy −Σ m g·x is
 //! reported as `E_grav` and counts in E_tot.
 
-use crate::integrator::{ActiveSet, StateDelta};
+use crate::integrator::{AddRateTerm, RateTerm, StateDelta, TermKind, Weights};
 use spmhd_engine::prelude::*;
 
 #[derive(Resource, Clone, Copy, Debug)]
@@ -17,12 +17,7 @@ pub struct ConstantGravityPlugin {
 impl Plugin for ConstantGravityPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(ConstantGravity(self.g))
-            .add_systems(Step, accelerate.in_set(StepSet::Sources))
-            .add_systems(
-                Step,
-                kick.in_set(KickSet::Sources)
-                    .run_if(resource_exists::<ActiveSet>),
-            )
+            .add_rate_term::<ConstantGravity>(TermKind::Sources)
             .add_systems(Measure, report_potential_energy.in_set(MeasureSet::Gravity));
         app.world_mut().resource_mut::<RunMetadata>().0.insert(
             "gravity".into(),
@@ -31,25 +26,18 @@ impl Plugin for ConstantGravityPlugin {
     }
 }
 
-fn accelerate(mut arr: ResMut<ParticleArrays>, g: Res<ConstantGravity>) {
-    let a = &mut *arr;
-    for (acc, &frozen) in a.acc.iter_mut().zip(&a.frozen) {
-        if !frozen {
-            *acc += g.0;
-        }
-    }
-}
+/// g is every fluid particle's own term.
+impl RateTerm for ConstantGravity {
+    type Param = Res<'static, ConstantGravity>;
+    type Aside = ();
 
-/// With individual time steps: g kicks each active particle with its own half steps.
-fn kick(arr: Res<ParticleArrays>, g: Res<ConstantGravity>, mut set: ResMut<ActiveSet>) {
-    for i in (0..arr.len()).filter(|&i| !arr.frozen[i]) {
-        set.kick_own(
-            i,
-            StateDelta {
-                v: g.0,
-                ..Default::default()
-            },
-        );
+    fn rates<const W: usize>(
+        g: &Res<ConstantGravity>,
+        _a: &ParticleArrays,
+        _i: usize,
+        w: &impl Weights<W>,
+    ) -> ([StateDelta; W], ()) {
+        (w.own().map(|w| StateDelta::dv(w * g.0)), ())
     }
 }
 

@@ -24,7 +24,7 @@
 use super::octree::{Field, Octree};
 use super::softening::Softening;
 use crate::integrator::leapfrog::attach;
-use crate::integrator::{ActiveSet, StateDelta};
+use crate::integrator::{AddRateTerm, RateTerm, StateDelta, TermKind, TermSet, Weights};
 use rayon::prelude::*;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
@@ -73,12 +73,11 @@ impl Plugin for SelfGravityPlugin {
                 .after(attach::<GravitationalPotential>)
                 .run_if(resource_exists::<RestoreFrom>),
         )
-        .add_systems(Step, accelerate.in_set(StepSet::Sources))
         .add_systems(
             Step,
-            kick.in_set(KickSet::Sources)
-                .run_if(resource_exists::<ActiveSet>),
+            evaluate_field.in_set(TermSet::Prepare(TermKind::Sources)),
         )
+        .add_rate_term::<GravityField>(TermKind::Sources)
         .add_systems(Step, store_potential.in_set(StepSet::Scatter))
         .add_systems(Measure, report_potential_energy.in_set(MeasureSet::Gravity));
         app.world_mut().resource_mut::<RunMetadata>().0.insert(
@@ -143,13 +142,13 @@ fn tree_fields(
     tree.fields_where(wanted, soft)
 }
 
-/// Builds the tree and adds the gravity of every rated fluid particle to its rates.
-fn accelerate(
-    mut arr: ResMut<ParticleArrays>,
+/// Builds the tree and evaluates the gravity of every rated fluid particle.
+fn evaluate_field(
+    arr: Res<ParticleArrays>,
     gravity: Res<SelfGravity>,
     mut field: ResMut<GravityField>,
 ) {
-    let a = &mut *arr;
+    let a = &*arr;
     let sources: Vec<usize> = (0..a.len()).filter(|&i| !a.frozen[i]).collect();
     let pick = |v: &Vec<f64>| sources.iter().map(|&i| v[i]).collect::<Vec<_>>();
     let pos: Vec<DVec3> = sources.iter().map(|&i| a.pos[i]).collect();
@@ -168,7 +167,21 @@ fn accelerate(
         let g = f.acc + softening_gradient(a, &zeta, i);
         field.acc[i] = g;
         field.potential[i] = f.potential;
-        a.acc[i] += g;
+    }
+}
+
+/// Gravity is a particle's own term: its acceleration.
+impl RateTerm for GravityField {
+    type Param = Res<'static, GravityField>;
+    type Aside = ();
+
+    fn rates<const W: usize>(
+        field: &Res<GravityField>,
+        _a: &ParticleArrays,
+        i: usize,
+        w: &impl Weights<W>,
+    ) -> ([StateDelta; W], ()) {
+        (w.own().map(|w| StateDelta::dv(w * field.acc[i])), ())
     }
 }
 
@@ -208,19 +221,6 @@ fn softening_gradient(a: &ParticleArrays, zeta: &[f64], i: usize) -> DVec3 {
         acc += (0.5 * (ci * a.pairs.grad_i[k] + cj * a.pairs.grad_j[k])) * e;
     }
     acc
-}
-
-/// With individual time steps: gravity kicks each active particle with its own half steps.
-fn kick(field: Res<GravityField>, mut set: ResMut<ActiveSet>) {
-    for (i, &g) in field.acc.iter().enumerate() {
-        set.kick_own(
-            i,
-            StateDelta {
-                v: g,
-                ..Default::default()
-            },
-        );
-    }
 }
 
 fn store_potential(field: Res<GravityField>, mut sorted: Sorted<&mut GravitationalPotential>) {

@@ -39,7 +39,8 @@ use super::pair::{BalsaraFloors, JumpScale, PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::{LimiterRule, SeedRule, SlopeLimiter, VanLeerRule, reconstruct};
 use super::shear_switch::balsara_factors;
 use crate::eos::{Gamma, Gammas};
-use crate::integrator::{ActiveSet, StateDelta};
+use crate::integrator::{RateTerm, StateDelta, Weights};
+use bevy_ecs::system::SystemParamItem;
 use rayon::prelude::*;
 use spmhd_engine::neighbours::{PairList, image_dx};
 use spmhd_engine::prelude::*;
@@ -154,21 +155,24 @@ impl PairFluxes {
 /// Particles per parallel work item of the pair solve.
 const CHUNK: usize = 256;
 
+/// The fast magnetosonic speed of every particle, for this evaluation's v_sig.
+#[derive(Resource, Default)]
+pub struct FastSpeeds(pub Vec<f64>);
+
+/// Solves the Riemann problem of every pair with a rated particle (all with a
+/// global step, those with an active one with individual steps): what the
+/// rates ([`RateTerms`]) of both kinds of step are summed from.
 #[allow(clippy::too_many_arguments)]
-pub fn compute_forces(
-    mut arr: ResMut<ParticleArrays>,
+pub fn solve_riemann_problems(
+    arr: Res<ParticleArrays>,
     field: Res<PrimitiveField>,
     gamma: Gamma,
-    terms: Res<RateTerms>,
     scheme: Res<PairScheme>,
-    active: Option<Res<ActiveSet>>,
     mut fluxes: ResMut<PairFluxes>,
+    mut speeds: ResMut<FastSpeeds>,
     mut work: ResMut<WorkCounters>,
 ) {
     let g = gamma.get();
-    let active = active.as_deref();
-    let terms = *terms;
-    let cf = fast_speeds(&arr, g);
     let shear = scheme
         .balsara
         .map(|floors| (balsara_factors(&arr, &field), floors));
@@ -180,53 +184,34 @@ pub fn compute_forces(
         SlopeLimiter::Seed => solve_pairs::<SeedRule>,
         SlopeLimiter::VanLeer => solve_pairs::<VanLeerRule>,
     };
-    solve(&arr, &field, g, jumps, active, &mut fluxes);
-    let a = &*arr;
-    let rates: Vec<Rates> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(32)
-        .map(|i| {
-            if a.rated[i] {
-                particle_rates(a, &fluxes, &cf, terms, i, |_| [1.0])[0]
-            } else {
-                Rates::default()
-            }
-        })
-        .collect();
-    for (i, r) in rates.into_iter().enumerate() {
-        arr.acc[i] = r.acc;
-        arr.dudt[i] = r.dudt;
-        arr.dbdt[i] = r.dbdt;
-        arr.vsig[i] = r.vsig;
-    }
-    work.particle_updates += active.map_or(arr.len(), |s| s.n_active) as u64;
+    solve(&arr, &field, g, jumps, &mut fluxes);
+    speeds.0 = fast_speeds(&arr, g);
+    work.particle_updates += arr.rated.iter().filter(|&&r| r).count() as u64;
 }
 
-/// With individual time steps: the kicks of every particle the evaluation
-/// touched, each pair's terms weighted by the pair's half steps.
-pub fn kick_forces(
-    arr: Res<ParticleArrays>,
-    gamma: Gamma,
-    terms: Res<RateTerms>,
-    fluxes: Res<PairFluxes>,
-    mut set: ResMut<ActiveSet>,
-) {
-    let a = &*arr;
-    let terms = *terms;
-    let cf = fast_speeds(a, gamma.get());
-    let s = &*set;
-    let kicks: Vec<Option<[Rates; 2]>> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(32)
-        .map(|i| {
-            (a.near[i] && !a.frozen[i])
-                .then(|| particle_rates(a, &fluxes, &cf, terms, i, |j| s.pair_weights(i, j)))
-        })
-        .collect();
-    for (i, k) in kicks.into_iter().enumerate() {
-        if let Some(k) = k {
-            set.add_kick(i, k.map(|r| r.as_kick()));
-        }
+/// The GSPMHD force, induction and heating: pair terms from the pairs'
+/// Riemann problems; v_sig is kept for the time step (boundary particles' too).
+impl RateTerm for RateTerms {
+    type Param = (
+        Res<'static, RateTerms>,
+        Res<'static, PairFluxes>,
+        Res<'static, FastSpeeds>,
+    );
+    type Aside = f64;
+    const EVALUATES_BOUNDARY: bool = true;
+
+    fn rates<const W: usize>(
+        (terms, fluxes, cf): &SystemParamItem<Self::Param>,
+        a: &ParticleArrays,
+        i: usize,
+        w: &impl Weights<W>,
+    ) -> ([StateDelta; W], f64) {
+        let r = particle_rates(a, fluxes, &cf.0, **terms, i, |j| w.pair(j));
+        (r.map(|r| r.as_kick()), r[0].vsig)
+    }
+
+    fn keep_aside(a: &mut ParticleArrays, i: usize, vsig: f64) {
+        a.vsig[i] = vsig;
     }
 }
 
@@ -247,7 +232,6 @@ fn solve_pairs<L: LimiterRule>(
     field: &PrimitiveField,
     gamma: Gammas,
     jumps: PairJumps,
-    active: Option<&ActiveSet>,
     out: &mut PairFluxes,
 ) {
     let n = a.len();
@@ -277,7 +261,7 @@ fn solve_pairs<L: LimiterRule>(
                 }
                 let slot = fluxes.next().expect("one slot per owned pair");
                 // With individual steps only the pairs of active particles.
-                if active.is_some_and(|s| !s.pair_active(i, j)) {
+                if !(a.rated[i] || a.rated[j]) {
                     continue;
                 }
                 let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));

@@ -11,6 +11,7 @@ pub mod reconstruction;
 pub mod riemann;
 pub mod shear_switch;
 
+use crate::integrator::{AddRateTerm, TermKind, TermSet};
 use spmhd_engine::prelude::*;
 
 pub struct GodunovSpmhdPlugin;
@@ -49,12 +50,11 @@ impl Plugin for GodunovSpmhdPlugin {
             Step,
             gradients::compute_gradients.in_set(StepSet::Gradients),
         )
-        .add_systems(Step, force::compute_forces.in_set(StepSet::Force))
+        .init_resource::<force::FastSpeeds>()
         .add_systems(
             Step,
-            force::kick_forces
-                .in_set(KickSet::Hydro)
-                .run_if(resource_exists::<crate::integrator::ActiveSet>),
-        );
+            force::solve_riemann_problems.in_set(TermSet::Prepare(TermKind::Hydro)),
+        )
+        .add_rate_term::<force::RateTerms>(TermKind::Hydro);
     }
 }

@@ -14,6 +14,7 @@
 //! (The pairwise form is that of the conservative individual steps of
 //! moving-mesh and meshless finite-volume codes, Springel 2010, Hopkins 2015.)
 
+use bevy_ecs::system::SystemParam;
 use spmhd_engine::prelude::*;
 
 /// A change of the evolved variables: a kick.
@@ -72,11 +73,38 @@ pub struct ActiveSet {
     /// Time to its next evaluation (∞ for boundary particles); set by the
     /// time-step assignment, before the kicks.
     pub(super) until: Vec<f64>,
-    /// The closing half (½Δ⁻ terms) and the opening half (½Δ⁺ terms) of this
-    /// evaluation's kicks, summed by the rate plugins in `StepSet::Kick`.
+    pub n_active: usize,
+}
+
+/// The closing half (½Δ⁻ terms) and the opening half (½Δ⁺ terms) of this
+/// evaluation's kicks, summed from the rate terms in `StepSet::Kick`.
+#[derive(Resource, Default)]
+pub(crate) struct KickSums {
     pub close: Vec<StateDelta>,
     pub open: Vec<StateDelta>,
-    pub n_active: usize,
+}
+
+impl KickSums {
+    #[inline]
+    pub fn add(&mut self, i: usize, [close, open]: [StateDelta; 2]) {
+        self.close[i] += close;
+        self.open[i] += open;
+    }
+}
+
+/// The particles' own steps with individual time steps (none with a global
+/// step), for a term that scales with them (the cleaning speed).
+#[derive(SystemParam)]
+pub struct ParticleSteps<'w> {
+    set: Option<Res<'w, ActiveSet>>,
+}
+
+impl ParticleSteps<'_> {
+    /// The longest of particle i's last and next step known so far (0 at the
+    /// first evaluation); None with a global step.
+    pub fn step_of(&self, i: usize) -> Option<f64> {
+        self.set.as_ref().map(|s| s.step_of(i))
+    }
 }
 
 impl ActiveSet {
@@ -111,22 +139,5 @@ impl ActiveSet {
     pub fn step_of(&self, i: usize) -> f64 {
         let finite = |t: f64| if t.is_finite() { t } else { 0.0 };
         finite(self.since[i]).max(finite(self.until[i]))
-    }
-
-    /// Kicks particle i with a term of its own (`rate`: the rates of that term
-    /// alone, e.g. an acceleration in `v`) over its own half steps, if it is
-    /// active; returns the two halves applied (zero otherwise).
-    pub fn kick_own(&mut self, i: usize, rate: StateDelta) -> [StateDelta; 2] {
-        let halves = self.own_weights(i).map(|w| rate.scaled(w));
-        self.add_kick(i, halves);
-        halves
-    }
-
-    /// Adds particle i's kick halves, summed with the weights of
-    /// [`pair_weights`](Self::pair_weights) and [`own_weights`](Self::own_weights).
-    #[inline]
-    pub fn add_kick(&mut self, i: usize, [close, open]: [StateDelta; 2]) {
-        self.close[i] += close;
-        self.open[i] += open;
     }
 }

@@ -22,7 +22,7 @@
 //! A woken particle's pairs were opened for a longer step than they get: the
 //! mismatch is a first-order error of those pairs, not a loss of conservation.
 
-use super::active_set::{ActiveSet, StateDelta};
+use super::active_set::{ActiveSet, KickSums, StateDelta};
 use super::leapfrog::HalfStepState;
 use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
@@ -85,6 +85,7 @@ pub(super) fn add_systems(app: &mut App) {
     record_particle_state(app);
     app.init_resource::<Block>()
         .init_resource::<ActiveSet>()
+        .init_resource::<KickSums>()
         .init_resource::<SortedBins>()
         .init_resource::<ParticleStepLimits>()
         .add_systems(Measure, keep_block.in_set(MeasureSet::Extra))
@@ -279,6 +280,7 @@ fn mark_active(
     mut sorted: Sorted<&TimeBin>,
     block: Res<Block>,
     mut set: ResMut<ActiveSet>,
+    mut sums: ResMut<KickSums>,
     mut bins: ResMut<SortedBins>,
 ) {
     let n = sorted.arrays().len();
@@ -310,7 +312,8 @@ fn mark_active(
     set.n_active = set.active.iter().filter(|&&a| a).count();
     set.until.clear();
     set.until.resize(n, f64::INFINITY);
-    for v in [&mut set.close, &mut set.open] {
+    let sums = &mut *sums;
+    for v in [&mut sums.close, &mut sums.open] {
         v.clear();
         v.resize(n, StateDelta::default());
     }
@@ -460,6 +463,7 @@ fn assign_steps(
 /// kicked state for the next drift (both halves).
 fn apply_kicks(
     set: Res<ActiveSet>,
+    sums: Res<KickSums>,
     bins: Res<SortedBins>,
     mut sorted: Sorted<Evolved, Without<Frozen>>,
 ) {
@@ -467,11 +471,11 @@ fn apply_kicks(
         |arr, s, (mut hs, mut tb, mut v, mut u, mut b, mut psi, ..)| {
             if arr.near[s] {
                 let before = *hs;
-                let mut both = set.close[s];
-                both += set.open[s];
+                let mut both = sums.close[s];
+                both += sums.open[s];
                 *hs = plus(&before, both, 1.0);
                 if set.active[s] {
-                    tb.base = plus(&before, set.close[s], 1.0);
+                    tb.base = plus(&before, sums.close[s], 1.0);
                     tb.base.store(&mut v, &mut u, &mut b, &mut psi);
                 }
             }

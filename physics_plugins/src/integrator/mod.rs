@@ -8,7 +8,7 @@ pub mod rate_terms;
 pub mod step_limits;
 pub mod timestep;
 
-pub use active_set::{ActiveSet, StateDelta};
+pub use active_set::{ActiveSet, ParticleSteps, StateDelta};
 pub use leapfrog::{HalfStepState, LeapfrogPlugin};
 pub use rate_terms::{
     AddRateTerm, Booking, HalfSteps, RateTerm, Rates, TermKind, TermSet, Weights,

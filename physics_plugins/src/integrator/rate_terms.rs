@@ -48,11 +48,12 @@
 //! }
 //! # let mut schema = ParamSchema::new();
 //! # spmhd_engine::params::declare_core_params(&mut schema);
+//! # spmhd_physics::declare_params(&mut schema);
 //! # let mut sim = Simulation::new("example", schema.defaults());
 //! # sim.add_plugins((spmhd_physics::integrator::LeapfrogPlugin, HeatingPlugin));
 //! ```
 
-use super::active_set::{ActiveSet, StateDelta};
+use super::active_set::{ActiveSet, KickSums, StateDelta};
 use super::step_limits::ParticleStepLimits;
 use bevy_ecs::system::{ReadOnlySystemParam, StaticSystemParam, SystemParamItem};
 use rayon::prelude::*;
@@ -348,7 +349,8 @@ fn evaluate<T: RateTerm>(
 fn kick<T: RateTerm>(
     mut sorted: Sorted<&mut Opened<T>>,
     p: StaticSystemParam<T::Param>,
-    mut set: ResMut<ActiveSet>,
+    set: Res<ActiveSet>,
+    mut sums: ResMut<KickSums>,
     ledger: Option<ResMut<Ledger<T>>>,
 ) where
     for<'w, 's> SystemParamItem<'w, 's, T::Param>: Sync,
@@ -367,7 +369,7 @@ fn kick<T: RateTerm>(
         if let Some(b) = booked.get_mut(i) {
             *b = halves.map(|d| T::booked(p, a, i, &d));
         }
-        set.add_kick(i, halves);
+        sums.add(i, halves);
     }
     let Some(mut ledger) = ledger else { return };
     for b in &booked {

@@ -22,7 +22,7 @@ pub mod diffusion;
 pub mod super_steps;
 
 use crate::extension::PhysicsExtension;
-use crate::integrator::{ActiveSet, ParticleStepLimits, StateDelta};
+use crate::integrator::{AddRateTerm, RateTerm, StateDelta, TermKind, Weights};
 use diffusion::{explicit_step, ohmic_rates, ohmic_terms};
 use rayon::prelude::*;
 use spmhd_engine::params::{
@@ -144,24 +144,8 @@ impl Plugin for OhmicResistivityPlugin {
                         ),
                     );
             }
-            (None, false) => {
-                app.add_systems(
-                    Step,
-                    (
-                        add_rates.in_set(StepSet::Sources),
-                        limit_explicit_step.in_set(StepSet::Timestep),
-                    ),
-                );
-            }
-            (None, true) => {
-                app.add_systems(
-                    Step,
-                    (
-                        add_rates.in_set(StepSet::Sources),
-                        limit_particle_steps.in_set(TimestepSet::Propose),
-                        kick_ohmic.in_set(KickSet::Sources),
-                    ),
-                );
+            (None, _) => {
+                app.add_rate_term::<Resistivity>(TermKind::Sources);
             }
         }
         let sts = r
@@ -186,84 +170,44 @@ fn refuse_individual_steps(
     }
 }
 
-/// Explicit: η∇²B and its heating join the rates of every evaluated fluid
-/// particle (with individual steps these only predict; the kicks integrate).
-fn add_rates(mut arr: ResMut<ParticleArrays>, ohmic: Res<Resistivity>, clock: Res<SimClock>) {
-    if clock.relaxing || ohmic.eta == 0.0 {
-        return;
-    }
-    let a = &*arr;
-    let rates: Vec<Option<(DVec3, f64)>> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|i| (a.rated[i] && !a.frozen[i]).then(|| ohmic_rates(a, &a.b, &a.b, ohmic.eta, i)))
-        .collect();
-    for (i, r) in rates.into_iter().enumerate() {
-        if let Some((db, du)) = r {
-            arr.dbdt[i] += db;
-            arr.dudt[i] += du;
+/// Explicit: η∇²B and its heating, a pair term (with individual steps each
+/// pair's field change and heating balance, kicked with the pair's half steps).
+impl RateTerm for Resistivity {
+    type Param = (Res<'static, Resistivity>, Res<'static, SimClock>);
+    type Aside = ();
+    const LIMIT_REASON: &'static str = "the Ohmic diffusion condition";
+
+    fn rates<const W: usize>(
+        (ohmic, clock): &(Res<Resistivity>, Res<SimClock>),
+        a: &ParticleArrays,
+        i: usize,
+        w: &impl Weights<W>,
+    ) -> ([StateDelta; W], ()) {
+        if clock.relaxing || ohmic.eta == 0.0 {
+            return ([StateDelta::default(); W], ());
         }
+        let terms = ohmic_terms(a, &a.b, &a.b, ohmic.eta, i, |j| w.pair(j));
+        (
+            terms.map(|(b, u)| StateDelta {
+                b,
+                u,
+                ..Default::default()
+            }),
+            (),
+        )
     }
-}
 
-/// With individual time steps: every touched particle's pair kicks, with the
-/// pair's half steps, so each pair's field change and heating balance.
-fn kick_ohmic(
-    arr: Res<ParticleArrays>,
-    ohmic: Res<Resistivity>,
-    clock: Res<SimClock>,
-    mut set: ResMut<ActiveSet>,
-) {
-    if clock.relaxing || ohmic.eta == 0.0 {
-        return;
-    }
-    let (a, s) = (&*arr, &*set);
-    let kicks: Vec<Option<[(DVec3, f64); 2]>> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|i| {
-            (a.near[i] && !a.frozen[i])
-                .then(|| ohmic_terms(a, &a.b, &a.b, ohmic.eta, i, |j| s.pair_weights(i, j)))
-        })
-        .collect();
-    for (i, k) in kicks.into_iter().enumerate() {
-        if let Some(halves) = k {
-            set.add_kick(
-                i,
-                halves.map(|(b, u)| StateDelta {
-                    b,
-                    u,
-                    ..Default::default()
-                }),
-            );
+    /// dt ≤ C h_i²/η.
+    fn step_limit(
+        (ohmic, _): &(Res<Resistivity>, Res<SimClock>),
+        a: &ParticleArrays,
+        i: usize,
+    ) -> f64 {
+        if ohmic.eta <= 0.0 {
+            return f64::INFINITY;
         }
+        ohmic.courant * a.h[i] * a.h[i] / ohmic.eta
     }
-}
-
-/// With individual time steps: each active particle's own C h_i²/η.
-fn limit_particle_steps(
-    arr: Res<ParticleArrays>,
-    ohmic: Res<Resistivity>,
-    set: Res<ActiveSet>,
-    mut limits: ResMut<ParticleStepLimits>,
-) {
-    if ohmic.eta == 0.0 {
-        return;
-    }
-    for i in (0..arr.len()).filter(|&i| set.active[i] && !arr.frozen[i]) {
-        limits.propose(i, ohmic.courant * arr.h[i] * arr.h[i] / ohmic.eta);
-    }
-}
-
-fn limit_explicit_step(
-    arr: Res<ParticleArrays>,
-    ohmic: Res<Resistivity>,
-    mut limit: ResMut<TimestepLimit>,
-) {
-    limit.propose(
-        explicit_step(&arr, ohmic.eta, ohmic.courant),
-        "the Ohmic diffusion condition",
-    );
 }
 
 fn limit_super_step(
