@@ -23,15 +23,15 @@
 
 use super::octree::{Field, Octree};
 use super::softening::Softening;
-use crate::integrator::leapfrog::attach;
 use crate::integrator::{AddRateTerm, RateTerm, StateDelta, TermKind, TermSet, Weights};
 use rayon::prelude::*;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
-/// Gravitational potential φ at the particle from its last evaluation (G = 1).
-#[derive(Component, Clone, Copy, Debug, Default)]
-pub struct GravitationalPotential(pub f64);
+spmhd_engine::particle_column!(
+    /// Gravitational potential φ at the particle from its last evaluation (G = 1).
+    pub struct GravitationalPotential(f64) as "gravity.potential"
+);
 
 /// The run's softening table and opening angle.
 #[derive(Resource, Clone, Debug)]
@@ -62,15 +62,12 @@ impl Plugin for SelfGravityPlugin {
             opening_angle: theta,
         })
         .init_resource::<GravityField>()
-        .add_systems(
-            Setup,
-            (attach::<GravitationalPotential>, require_isolated_3d).in_set(SetupSet::Prepare),
-        )
+        .add_particle_column::<GravitationalPotential>(Persistence::Scratch)
+        .add_systems(Setup, require_isolated_3d.in_set(SetupSet::Prepare))
         .add_systems(
             Setup,
             potential_on_resume
                 .in_set(SetupSet::Prepare)
-                .after(attach::<GravitationalPotential>)
                 .run_if(resource_exists::<RestoreFrom>),
         )
         .add_systems(
