@@ -23,7 +23,7 @@
 //! mismatch is a first-order error of those pairs, not a loss of conservation.
 
 use super::active_set::{ActiveSet, KickSums, StateDelta};
-use super::leapfrog::HalfStepState;
+use super::leapfrog::{Evolved, HalfStepState};
 use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
 use spmhd_engine::prelude::*;
@@ -180,19 +180,6 @@ fn restore_block(from: Res<RestoreFrom>, mut block: ResMut<Block>) {
     }
 }
 
-type Evolved = (
-    &'static mut HalfStepState,
-    &'static mut TimeBin,
-    &'static mut Velocity,
-    &'static mut InternalEnergy,
-    &'static mut MagneticField,
-    &'static mut Psi,
-    &'static Acceleration,
-    &'static EnergyRate,
-    &'static InductionRate,
-    &'static PsiRate,
-);
-
 fn plus(s: &HalfStepState, d: StateDelta, f: f64) -> HalfStepState {
     HalfStepState {
         v: s.v + f * d.v,
@@ -206,14 +193,14 @@ fn plus(s: &HalfStepState, d: StateDelta, f: f64) -> HalfStepState {
 /// evaluation, relaxation) restarts the blocks; the first step after a resume
 /// is one global kick–drift–kick step of the recorded length.
 fn begin_step(
-    mut q: Query<Evolved, Without<Frozen>>,
+    mut q: Query<(&mut HalfStepState, &mut TimeBin, Evolved), Without<Frozen>>,
     clock: Res<SimClock>,
     mut block: ResMut<Block>,
 ) {
     if clock.dt == 0.0 {
         block.started = false;
-        for (mut s, _, v, u, b, psi, ..) in &mut q {
-            *s = HalfStepState::of(&v, &u, &b, &psi);
+        for (mut s, _, e) in &mut q {
+            *s = e.now();
         }
         return;
     }
@@ -232,9 +219,9 @@ fn begin_step(
             resumed: false,
         };
         let h = 0.5 * clock.dt;
-        for (mut s, mut tb, v, u, b, psi, a, du, db, dpsi) in &mut q {
-            let now = HalfStepState::of(&v, &u, &b, &psi);
-            *s = now.kicked(h, a, du, db, dpsi);
+        for (mut s, mut tb, e) in &mut q {
+            let now = e.now();
+            *s = e.kicked(&now, h);
             *tb = TimeBin {
                 bin: 0,
                 last: 0,
@@ -257,7 +244,7 @@ fn begin_step(
 /// kicks of its faster pairs since are not in the prediction: its rates hold
 /// those pairs' terms already).
 fn drift_and_predict(
-    mut q: Query<(&mut Position, Evolved), Without<Frozen>>,
+    mut q: Query<(&HalfStepState, &TimeBin, &mut Position, Evolved), Without<Frozen>>,
     clock: Res<SimClock>,
     block: Res<Block>,
     domain: Res<Domain>,
@@ -266,12 +253,11 @@ fn drift_and_predict(
         return;
     }
     let tau = block.tau();
-    for (mut x, (s, tb, mut v, mut u, mut b, mut psi, a, du, db, dpsi)) in &mut q {
+    for (s, tb, mut x, mut e) in &mut q {
         x.0 = domain.displace(x.0, clock.dt * s.v);
         let elapsed = (block.tick - tb.last) as f64 * tau;
-        tb.base
-            .kicked(elapsed, a, du, db, dpsi)
-            .store(&mut v, &mut u, &mut b, &mut psi);
+        let predicted = e.kicked(&tb.base, elapsed);
+        e.set(&predicted);
     }
 }
 
@@ -465,23 +451,21 @@ fn apply_kicks(
     set: Res<ActiveSet>,
     sums: Res<KickSums>,
     bins: Res<SortedBins>,
-    mut sorted: Sorted<Evolved, Without<Frozen>>,
+    mut sorted: Sorted<(&mut HalfStepState, &mut TimeBin, Evolved), Without<Frozen>>,
 ) {
-    sorted.for_each_mut(
-        |arr, s, (mut hs, mut tb, mut v, mut u, mut b, mut psi, ..)| {
-            if arr.near[s] {
-                let before = *hs;
-                let mut both = sums.close[s];
-                both += sums.open[s];
-                *hs = plus(&before, both, 1.0);
-                if set.active[s] {
-                    tb.base = plus(&before, sums.close[s], 1.0);
-                    tb.base.store(&mut v, &mut u, &mut b, &mut psi);
-                }
+    sorted.for_each_mut(|arr, s, (mut hs, mut tb, mut e)| {
+        if arr.near[s] {
+            let before = *hs;
+            let mut both = sums.close[s];
+            both += sums.open[s];
+            *hs = plus(&before, both, 1.0);
+            if set.active[s] {
+                tb.base = plus(&before, sums.close[s], 1.0);
+                e.set(&tb.base);
             }
-            tb.bin = bins.bin[s];
-            tb.last = bins.last[s];
-            tb.next = bins.next[s];
-        },
-    );
+        }
+        tb.bin = bins.bin[s];
+        tb.last = bins.last[s];
+        tb.next = bins.next[s];
+    });
 }

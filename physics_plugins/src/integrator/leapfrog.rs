@@ -5,6 +5,7 @@
 //! rates are evaluated (predicted during a step, corrected after).
 
 use super::timestep::{Cfl, propose_timestep};
+use bevy_ecs::query::QueryData;
 use spmhd_engine::prelude::*;
 
 /// v, u, B, ψ after the opening half kick.
@@ -46,114 +47,86 @@ pub(crate) fn attach<C: Component + Default>(
     }
 }
 
-type Evolved = (
-    &'static mut HalfStepState,
-    &'static Velocity,
-    &'static InternalEnergy,
-    &'static MagneticField,
-    &'static Psi,
-    &'static Acceleration,
-    &'static EnergyRate,
-    &'static InductionRate,
-    &'static PsiRate,
-);
+/// A particle's evolved variables and their rates, as the kicks read and write them.
+#[derive(QueryData)]
+#[query_data(mutable)]
+pub(super) struct Evolved {
+    v: &'static mut Velocity,
+    u: &'static mut InternalEnergy,
+    b: &'static mut MagneticField,
+    psi: &'static mut Psi,
+    a: &'static Acceleration,
+    du: &'static EnergyRate,
+    db: &'static InductionRate,
+    dpsi: &'static PsiRate,
+}
 
-impl HalfStepState {
-    /// The evolved variables of a particle's components.
-    pub(super) fn of(v: &Velocity, u: &InternalEnergy, b: &MagneticField, psi: &Psi) -> Self {
+impl EvolvedItem<'_, '_> {
+    /// The evolved variables now.
+    pub(super) fn now(&self) -> HalfStepState {
         HalfStepState {
-            v: v.0,
-            u: u.0,
-            b: b.0,
-            psi: psi.0,
+            v: self.v.0,
+            u: self.u.0,
+            b: self.b.0,
+            psi: self.psi.0,
         }
     }
 
-    /// This state advanced by `h` with the given rates.
+    /// `from` advanced by `h` with the particle's rates.
     #[inline]
-    pub(super) fn kicked(
-        &self,
-        h: f64,
-        a: &Acceleration,
-        du: &EnergyRate,
-        db: &InductionRate,
-        dpsi: &PsiRate,
-    ) -> HalfStepState {
+    pub(super) fn kicked(&self, from: &HalfStepState, h: f64) -> HalfStepState {
         HalfStepState {
-            v: self.v + h * a.0,
-            u: self.u + h * du.0,
-            b: self.b + h * db.0,
-            psi: self.psi + h * dpsi.0,
+            v: from.v + h * self.a.0,
+            u: from.u + h * self.du.0,
+            b: from.b + h * self.db.0,
+            psi: from.psi + h * self.dpsi.0,
         }
     }
 
-    pub(super) fn store(
-        &self,
-        v: &mut Velocity,
-        u: &mut InternalEnergy,
-        b: &mut MagneticField,
-        psi: &mut Psi,
-    ) {
-        v.0 = self.v;
-        u.0 = self.u;
-        b.0 = self.b;
-        psi.0 = self.psi;
+    /// Sets the evolved variables.
+    pub(super) fn set(&mut self, s: &HalfStepState) {
+        self.v.0 = s.v;
+        self.u.0 = s.u;
+        self.b.0 = s.b;
+        self.psi.0 = s.psi;
     }
 }
 
-fn opening_kick(mut q: Query<Evolved, Without<Frozen>>, clock: Res<SimClock>) {
+fn opening_kick(
+    mut q: Query<(&mut HalfStepState, Evolved), Without<Frozen>>,
+    clock: Res<SimClock>,
+) {
     let h = 0.5 * clock.dt;
-    for (mut s, v, u, b, psi, a, du, db, dpsi) in &mut q {
-        *s = HalfStepState::of(v, u, b, psi).kicked(h, a, du, db, dpsi);
+    for (mut s, e) in &mut q {
+        *s = e.kicked(&e.now(), h);
     }
 }
-
-type Drifted = (
-    &'static HalfStepState,
-    &'static mut Position,
-    &'static mut Velocity,
-    &'static mut InternalEnergy,
-    &'static mut MagneticField,
-    &'static mut Psi,
-    &'static Acceleration,
-    &'static EnergyRate,
-    &'static InductionRate,
-    &'static PsiRate,
-);
 
 /// Moves particles with the half-step velocity and predicts the state at t + dt
 /// with the old rates, for the rate evaluation.
-fn drift(mut q: Query<Drifted, Without<Frozen>>, clock: Res<SimClock>, domain: Res<Domain>) {
+fn drift(
+    mut q: Query<(&HalfStepState, &mut Position, Evolved), Without<Frozen>>,
+    clock: Res<SimClock>,
+    domain: Res<Domain>,
+) {
     let dt = clock.dt;
     let h = 0.5 * dt;
-    for (s, mut x, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
+    for (s, mut x, mut e) in &mut q {
         x.0 = domain.displace(x.0, dt * s.v);
-        s.kicked(h, a, du, db, dpsi)
-            .store(&mut v, &mut u, &mut b, &mut psi);
+        let predicted = e.kicked(s, h);
+        e.set(&predicted);
     }
 }
 
-type Kicked = (
-    &'static HalfStepState,
-    &'static mut Velocity,
-    &'static mut InternalEnergy,
-    &'static mut MagneticField,
-    &'static mut Psi,
-    &'static Acceleration,
-    &'static EnergyRate,
-    &'static InductionRate,
-    &'static PsiRate,
-);
-
-pub(crate) fn closing_kick(mut q: Query<Kicked, Without<Frozen>>, clock: Res<SimClock>) {
+fn closing_kick(mut q: Query<(&HalfStepState, Evolved), Without<Frozen>>, clock: Res<SimClock>) {
     // The first rate evaluation (dt = 0) must keep what it set up (e.g. u from
     // an initial pressure) instead of restoring the half-step copy.
     if clock.dt == 0.0 {
         return;
     }
     let h = 0.5 * clock.dt;
-    for (s, mut v, mut u, mut b, mut psi, a, du, db, dpsi) in &mut q {
-        s.kicked(h, a, du, db, dpsi)
-            .store(&mut v, &mut u, &mut b, &mut psi);
+    for (s, mut e) in &mut q {
+        let closed = e.kicked(s, h);
+        e.set(&closed);
     }
 }
