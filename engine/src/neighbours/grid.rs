@@ -91,7 +91,7 @@ impl CellGrid {
         (grid, perm)
     }
 
-    /// The largest search radius whose images [`Self::encode`] can code:
+    /// The largest search radius whose images `encode` can code:
     /// half the coded range of box lengths on the shortest periodic axis.
     pub fn max_radius(&self) -> f64 {
         (0..self.dim)

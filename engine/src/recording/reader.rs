@@ -1,5 +1,5 @@
 //! Reading a run's MCAP recording: its `/run/info` and its snapshots, with
-//! every checksum verified ([`scan`](super::scan)), and the state a run
+//! every checksum verified (`recording::scan`), and the state a run
 //! resumes from ([`Recording::restore_point`]).
 
 use super::scan::{self, Damage, Ending};

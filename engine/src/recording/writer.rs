@@ -2,7 +2,7 @@
 //!
 //! * `/run/info` (json, once): problem, dimension, box, boundaries, kernel,
 //!   engine version and the complete effective `param.toml` text;
-//! * `/snapshot` ([`SNAPSHOT_ENCODING`](super::SNAPSHOT_ENCODING)): every particle field;
+//! * `/snapshot` (`SNAPSHOT_ENCODING`): every particle field;
 //! * `/diagnostics` (json, every step): the `Energy.dat` columns, dt and step;
 //! * `/particles` (protobuf `foxglove.PointCloud`, with every snapshot): x, y, z,
 //!   rho, bmag, P per particle, for the Foxglove app.

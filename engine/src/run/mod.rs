@@ -1,8 +1,8 @@
 //! A run: [`Simulation`] sets up, evaluates the initial rates and steps
 //! ([`initialise`](Simulation::initialise), [`step`](Simulation::step)); the
-//! run loop ([`run_loop`]) steps it to `TEnd` landing on the outputs
-//! ([`cadence`]), writing the recording, `Energy.dat` ([`outputs`]) and
-//! `summary.json` ([`summary`]).
+//! run loop (`run_loop.rs`) steps it to `TEnd` landing on the outputs
+//! (`cadence.rs`), writing the recording, `Energy.dat` (`outputs.rs`) and
+//! `summary.json` (`summary.rs`).
 
 mod cadence;
 mod outputs;

@@ -1,4 +1,4 @@
-//! [`particle_fields!`]: one line per core particle field generates its
+//! `particle_fields!`: one line per core particle field generates its
 //! component, its place in the [`ParticleBundle`](crate::components::ParticleBundle),
 //! its snapshot column and its restore. The table itself is in
 //! [`components`](crate::components).

@@ -235,7 +235,7 @@ impl Octree {
 
     /// The field at every particle (by input index) for which `wanted` holds,
     /// zero elsewhere, each leaving itself out. The wanted particles of each
-    /// group of the tree (a subtree of at most [`GROUP_SIZE`]) share one walk,
+    /// group of the tree (a subtree of at most `GROUP_SIZE`) share one walk,
     /// which opens a node unless it would be left closed for every point of
     /// the group's bounding box: at least as accurate as a walk per particle,
     /// with the node tests done once per group. Each particle's sum runs in

@@ -59,7 +59,7 @@ pub struct PairScheme {
     pub balsara: Option<BalsaraFloors>,
 }
 
-/// The optional terms of the rates ([`particle_rates`]), from `[Hydro]`.
+/// The optional terms of the rates (`particle_rates`), from `[Hydro]`.
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct RateTerms {
     /// ξ of the Børve et al. (2001) tensile-instability term (`FacSrcTermDivB`).
