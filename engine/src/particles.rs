@@ -6,7 +6,7 @@
 use crate::components::*;
 use crate::domain::Domain;
 use crate::kernels::KernelChoice;
-use crate::neighbours::{CellGrid, NeighbourTree, PairList, Search};
+use crate::neighbours::{CellGrid, NeighbourTree, PairList, Search, morton_order};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -176,7 +176,17 @@ pub fn gather_particles(
     let n = rows.len();
     let pos_rows: Vec<DVec3> = rows.iter().map(|r| r.pos).collect();
     let h_max = rows.iter().map(|r| r.h).fold(0.0, f64::max);
-    let (grid, perm) = CellGrid::build(&domain, &pos_rows, kernel.0.radius() * h_max * CELL_MARGIN);
+    // Boxes without periodic axes get the octree (h may span decades there),
+    // and the particles its spatial (Morton) order; the grid is then one cell.
+    let use_tree = !domain.periodic.iter().any(|&p| p);
+    let (grid, perm) = if use_tree {
+        (
+            CellGrid::build(&domain, &pos_rows, f64::INFINITY).0,
+            morton_order(&pos_rows),
+        )
+    } else {
+        CellGrid::build(&domain, &pos_rows, kernel.0.radius() * h_max * CELL_MARGIN)
+    };
     let a = &mut *arr;
     a.grid = grid;
     fn fill<T>(dst: &mut Vec<T>, perm: &[u32], rows: &[Row], f: impl Fn(&Row) -> T) {
@@ -220,8 +230,7 @@ pub fn gather_particles(
         v.resize(n, DVec3::ZERO);
     }
     a.pairs.clear();
-    // Boxes without periodic axes get the octree (h may span decades there).
-    a.tree = (!domain.periodic.iter().any(|&p| p)).then(|| NeighbourTree::build(&a.pos, &a.h));
+    a.tree = use_tree.then(|| NeighbourTree::build(&a.pos, &a.h));
 }
 
 /// Builds the pair list (and its kernel gradients) from the solved smoothing

@@ -4,10 +4,12 @@
 //! per-step pair list built from it ([`PairList`]).
 
 mod grid;
+mod morton;
 mod pairs;
 mod tree;
 
 pub use grid::{CellGrid, image_dx};
+pub use morton::morton_order;
 pub use pairs::PairList;
 pub use tree::NeighbourTree;
 
