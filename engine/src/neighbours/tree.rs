@@ -174,6 +174,33 @@ impl NeighbourTree {
         }
     }
 
+    /// Calls `f` with the particles of every leaf that `reach(leaf's h_max)` of
+    /// some point of the box [lo, hi] reaches: for each point of the box, a
+    /// superset of what [`for_each_pair_candidate`](Self::for_each_pair_candidate)
+    /// gives with the same reach (one walk for a group of nearby particles).
+    pub fn for_each_leaf_near_box(
+        &self,
+        lo: DVec3,
+        hi: DVec3,
+        reach: impl Fn(f64) -> f64,
+        mut f: impl FnMut(&[u32]),
+    ) {
+        let mut k = 0;
+        while k < self.nodes.len() {
+            let n = &self.nodes[k];
+            let r = reach(n.h_max);
+            let d = (n.lo - hi).max(lo - n.hi).max(DVec3::ZERO);
+            if d.length_squared() >= r * r {
+                k = n.skip as usize;
+            } else if n.leaf {
+                f(&self.order[n.start as usize..n.end as usize]);
+                k = n.skip as usize;
+            } else {
+                k += 1;
+            }
+        }
+    }
+
     /// Every particle with |x − x_j| < radius.
     pub fn for_each_within<F: FnMut(u32, u16, DVec3, f64)>(
         &self,
