@@ -33,9 +33,7 @@
 //! `E_psi` column is the part of it still held in ψ̃ (E_cleaned − E_psi is what the
 //! damping and the jump term dissipated, and never falls).
 
-use crate::eos::Gamma;
-use crate::gspmhd::force::PairFluxes;
-use crate::gspmhd::pair::fast_speeds;
+use crate::gspmhd::force::{FastSpeeds, PairFluxes};
 use crate::integrator::timestep::Cfl;
 use crate::integrator::{
     AddRateTerm, Booking, ParticleSteps, RateTerm, StateDelta, TermKind, TermSet, Weights,
@@ -50,11 +48,6 @@ pub struct GlmCleaning {
     pub sigma: f64,
 }
 
-/// The largest fast magnetosonic speed of this evaluation (c_h with a global
-/// step, its cap with individual steps).
-#[derive(Resource, Clone, Copy, Debug, Default)]
-pub struct FastestSpeed(pub f64);
-
 pub struct GlmCleaningPlugin;
 
 impl Plugin for GlmCleaningPlugin {
@@ -64,28 +57,49 @@ impl Plugin for GlmCleaningPlugin {
             .resource::<Params>()
             .f64("Hydro", "DivergenceCleaningDampingParameter");
         app.insert_resource(GlmCleaning { sigma })
-            .init_resource::<FastestSpeed>()
+            .init_resource::<CleaningSpeeds>()
             .add_systems(
                 Step,
-                fastest_speed.in_set(TermSet::Prepare(TermKind::Cleaning)),
+                (
+                    cleaning_speeds.in_set(TermSet::Prepare(TermKind::Cleaning)),
+                    cleaning_speeds
+                        .in_set(TermSet::PrepareKicks(TermKind::Cleaning))
+                        .run_if(|steps: ParticleSteps| steps.individual()),
+                ),
             )
             .add_rate_term::<GlmCleaning>(TermKind::Cleaning)
             .add_systems(Measure, report_psi_energy.in_set(MeasureSet::Cleaning));
     }
 }
 
-fn fastest_speed(arr: Res<ParticleArrays>, gamma: Gamma, mut c: ResMut<FastestSpeed>) {
-    c.0 = fast_speeds(&arr, gamma.get())
-        .into_iter()
-        .fold(0.0, f64::max);
+/// c_h of every particle for this evaluation's rates, and again for its kicks
+/// (with individual steps the new steps change it in between).
+fn cleaning_speeds(
+    arr: Res<ParticleArrays>,
+    fast: Res<FastSpeeds>,
+    cfl: Res<Cfl>,
+    steps: ParticleSteps,
+    mut speeds: ResMut<CleaningSpeeds>,
+) {
+    let c = fast.0.iter().copied().fold(0.0, f64::max);
+    speeds.0 = if steps.individual() {
+        Speeds::Local(
+            (0..arr.len())
+                .map(|i| match steps.step_of(i) {
+                    Some(dt) if dt > 0.0 => c.min(cfl.0 * arr.h[i] / dt),
+                    _ => c,
+                })
+                .collect(),
+        )
+    } else {
+        Speeds::Global(c)
+    };
 }
 
 type CleaningParam = (
     Res<'static, GlmCleaning>,
     Res<'static, PairFluxes>,
-    Res<'static, FastestSpeed>,
-    Res<'static, Cfl>,
-    ParticleSteps<'static>,
+    Res<'static, CleaningSpeeds>,
 );
 
 /// The pair terms of the B–ψ̃ exchange and the damping of ψ̃; ∇·B is kept for
@@ -97,16 +111,12 @@ impl RateTerm for GlmCleaning {
     const EVALUATES_BOUNDARY: bool = true;
 
     fn rates<const W: usize>(
-        (glm, fluxes, c, cfl, steps): &SystemParamItem<CleaningParam>,
+        (glm, fluxes, c_h): &SystemParamItem<CleaningParam>,
         a: &ParticleArrays,
         i: usize,
         w: &impl Weights<W>,
     ) -> ([StateDelta; W], f64) {
-        let c_h = match steps.step_of(0) {
-            None => Speeds::Global(c.0),
-            Some(_) => Speeds::Steps(c.0, steps, cfl.0),
-        };
-        let r = cleaning_rates(a, fluxes, &c_h, glm.sigma, i, |j| w.pair(j), w.own());
+        let r = cleaning_rates(a, fluxes, &c_h.0, glm.sigma, i, |j| w.pair(j), w.own());
         let divb = r[0].divb;
         (
             r.map(|r| StateDelta {
@@ -150,24 +160,26 @@ fn report_psi_energy(psi: Query<(&Mass, &Density, &Psi)>, mut report: ResMut<Ene
 /// (Δt_i ≤ CFL h_i/v_sig,i, v_sig,i ≥ c_f,i + c_f,j).
 /// Measured on the Sedov-like blast at 128²: mean h|∇·B|/|B| 3.9e-3, against
 /// 4.5e-3 with half this speed.
-enum Speeds<'a> {
+#[derive(Resource, Default)]
+pub struct CleaningSpeeds(Speeds);
+
+/// c_h: one for all particles, or one per particle.
+enum Speeds {
     Global(f64),
-    /// The global value, the particles' steps and the CFL number.
-    Steps(f64, &'a ParticleSteps<'a>, f64),
-    #[cfg(test)]
     Local(Vec<f64>),
 }
 
-impl Speeds<'_> {
+impl Default for Speeds {
+    fn default() -> Self {
+        Speeds::Global(0.0)
+    }
+}
+
+impl Speeds {
     #[inline(always)]
-    fn at(&self, i: usize, h: f64) -> f64 {
+    fn at(&self, i: usize) -> f64 {
         match self {
             Speeds::Global(c) => *c,
-            Speeds::Steps(c, set, cfl) => {
-                let dt = set.step_of(i).unwrap_or(0.0);
-                if dt > 0.0 { c.min(cfl * h / dt) } else { *c }
-            }
-            #[cfg(test)]
             Speeds::Local(c) => c[i],
         }
     }
@@ -195,7 +207,7 @@ fn cleaning_rates<const W: usize>(
 ) -> [CleaningRates; W] {
     let (xi, bi, vi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.vel[i], a.psi[i], a.rho[i], a.h[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
-    let ch_i = c_h.at(i, hi);
+    let ch_i = c_h.at(i);
     let mut divb = [0.0; W];
     let mut divv = [0.0; W];
     let mut grad_psi_sym = [DVec3::ZERO; W];
@@ -215,7 +227,7 @@ fn cleaning_rates<const W: usize>(
         let ci = mi * wi * fac_i;
         let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         // Interface (c_h ψ̃)*: the symmetric part and the jump term −(c_h/2)[B·e].
-        let ch_j = c_h.at(j, a.h[j]);
+        let ch_j = c_h.at(j);
         let jump = 0.5 * ch_i.max(ch_j) * fluxes.of_entry(&a.pairs, kk).bn_jump * (ci + cj);
         let d_sym = (ch_i * psii * ci + ch_j * a.psi[j] * cj - jump) * e;
         for k in 0..W {

@@ -278,7 +278,7 @@ impl PairList {
                                 lo,
                                 hi,
                                 |h_node| radius * h_group.max(h_node),
-                                |leaf| candidates.extend_from_slice(leaf),
+                                |leaf, _| candidates.extend_from_slice(leaf),
                             );
                         }
                         for i in members {

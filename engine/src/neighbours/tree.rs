@@ -150,40 +150,28 @@ impl NeighbourTree {
         reach: impl Fn(f64) -> f64,
         mut f: F,
     ) {
-        let mut k = 0;
-        while k < self.nodes.len() {
-            let n = &self.nodes[k];
-            let r = reach(n.h_max);
-            let d = (n.lo - x).max(x - n.hi).max(DVec3::ZERO);
-            if d.length_squared() >= r * r {
-                k = n.skip as usize;
-                continue;
-            }
-            if n.leaf {
-                for &j in &self.order[n.start as usize..n.end as usize] {
-                    let dx = image_dx(x, pos[j as usize], DVec3::ZERO);
-                    let r2 = dx.length_squared();
-                    if r2 < r * r {
-                        f(j, CellGrid::NO_SHIFT, dx, r2);
-                    }
+        self.for_each_leaf_near_box(x, x, reach, |leaf, r| {
+            for &j in leaf {
+                let dx = image_dx(x, pos[j as usize], DVec3::ZERO);
+                let r2 = dx.length_squared();
+                if r2 < r * r {
+                    f(j, CellGrid::NO_SHIFT, dx, r2);
                 }
-                k = n.skip as usize;
-            } else {
-                k += 1;
             }
-        }
+        });
     }
 
-    /// Calls `f` with the particles of every leaf that `reach(leaf's h_max)` of
-    /// some point of the box [lo, hi] reaches: for each point of the box, a
-    /// superset of what [`for_each_pair_candidate`](Self::for_each_pair_candidate)
-    /// gives with the same reach (one walk for a group of nearby particles).
+    /// Calls `f(leaf's particles, its reach)` for every leaf that
+    /// `reach(leaf's h_max)` of some point of the box [lo, hi] reaches: for
+    /// each point of the box, a superset of the leaves a walk from that point
+    /// reaches (one walk for a group of nearby particles).
+    #[inline]
     pub fn for_each_leaf_near_box(
         &self,
         lo: DVec3,
         hi: DVec3,
         reach: impl Fn(f64) -> f64,
-        mut f: impl FnMut(&[u32]),
+        mut f: impl FnMut(&[u32], f64),
     ) {
         let mut k = 0;
         while k < self.nodes.len() {
@@ -193,7 +181,7 @@ impl NeighbourTree {
             if d.length_squared() >= r * r {
                 k = n.skip as usize;
             } else if n.leaf {
-                f(&self.order[n.start as usize..n.end as usize]);
+                f(&self.order[n.start as usize..n.end as usize], r);
                 k = n.skip as usize;
             } else {
                 k += 1;

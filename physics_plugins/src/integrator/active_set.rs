@@ -42,16 +42,6 @@ impl StateDelta {
             ..Default::default()
         }
     }
-
-    /// This change scaled by `w` (a rate times a half step).
-    pub fn scaled(&self, w: f64) -> StateDelta {
-        StateDelta {
-            v: w * self.v,
-            u: w * self.u,
-            b: w * self.b,
-            psi: w * self.psi,
-        }
-    }
 }
 
 impl std::ops::AddAssign for StateDelta {
@@ -73,7 +63,6 @@ pub struct ActiveSet {
     /// Time to its next evaluation (∞ for boundary particles); set by the
     /// time-step assignment, before the kicks.
     pub(super) until: Vec<f64>,
-    pub n_active: usize,
 }
 
 /// The closing half (½Δ⁻ terms) and the opening half (½Δ⁺ terms) of this
@@ -100,6 +89,11 @@ pub struct ParticleSteps<'w> {
 }
 
 impl ParticleSteps<'_> {
+    /// Whether the run takes individual time steps.
+    pub fn individual(&self) -> bool {
+        self.set.is_some()
+    }
+
     /// The longest of particle i's last and next step known so far (0 at the
     /// first evaluation); None with a global step.
     pub fn step_of(&self, i: usize) -> Option<f64> {

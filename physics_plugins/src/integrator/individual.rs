@@ -295,7 +295,6 @@ fn mark_active(
         bins.next.push(tb.next);
         arr.rated[s] = active;
     }
-    set.n_active = set.active.iter().filter(|&&a| a).count();
     set.until.clear();
     set.until.resize(n, f64::INFINITY);
     let sums = &mut *sums;

@@ -138,10 +138,14 @@ impl TermKind {
 
 /// Sets within a term kind's step set: a plugin puts what its rates need
 /// (pair fluxes, a speed) in `Prepare`; the integrator evaluates in `Evaluate`.
+/// With individual time steps, likewise `PrepareKicks` before the integrator's
+/// `Kick` in the kind's [`KickSet`] (after the steps are assigned).
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TermSet {
     Prepare(TermKind),
     Evaluate(TermKind),
+    PrepareKicks(TermKind),
+    Kick(TermKind),
 }
 
 /// The energy a term removes from the gas, as an `Energy.dat` column that
@@ -221,7 +225,7 @@ impl AddRateTerm for App {
         configure_term_sets(self);
         self.add_systems(Step, evaluate::<T>.in_set(TermSet::Evaluate(kind)));
         if individual {
-            self.add_systems(Step, kick::<T>.in_set(kind.kick_set()))
+            self.add_systems(Step, kick::<T>.in_set(TermSet::Kick(kind)))
                 .add_systems(Step, limit_particles::<T>.in_set(TimestepSet::Propose));
         } else {
             self.add_systems(Step, limit_global::<T>.in_set(StepSet::Timestep));
@@ -249,7 +253,8 @@ impl AddRateTerm for App {
     }
 }
 
-/// Orders each kind's `Prepare` before its `Evaluate`, once.
+/// Orders each kind's `Prepare` before its `Evaluate` (and `PrepareKicks`
+/// before `Kick`), once.
 fn configure_term_sets(app: &mut App) {
     #[derive(Resource)]
     struct Configured;
@@ -263,6 +268,12 @@ fn configure_term_sets(app: &mut App) {
             (TermSet::Prepare(k), TermSet::Evaluate(k))
                 .chain()
                 .in_set(k.step_set()),
+        )
+        .configure_sets(
+            Step,
+            (TermSet::PrepareKicks(k), TermSet::Kick(k))
+                .chain()
+                .in_set(k.kick_set()),
         );
     }
 }
