@@ -218,8 +218,8 @@ fn polytrope_run(individual: bool) -> (f64, Vec<(f64, bool)>) {
 
 /// Gas and gravity together conserve energy: the polytrope over one dynamical
 /// time √(R³/GM) = 1, to 5e-5 (the issue asks 1e-3) — which needs the
-/// adaptive-softening term of the force (measured 4.5e-6 with it, 7.0e-4
-/// without).
+/// adaptive-softening term of the force (measured 7.9e-6 with it, 7.0e-4
+/// without; 1.2e-6 with the tree's earlier groups of 128 targets).
 #[test]
 fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
     let (grav0, rows) = polytrope_run(false);
@@ -231,14 +231,14 @@ fn a_polytrope_in_equilibrium_conserves_energy_with_gravity() {
     assert!(rows.iter().all(|r| r.1), "a global step is always in step");
     // The SPH density and the kernel softening smooth the centre and the edge.
     assert!((grav0 / -0.75 - 1.0).abs() < 0.02, "E_grav {grav0}");
-    // With the adaptive-softening (ζ) term 4.5e-6; without it 7.0e-4.
+    // With the adaptive-softening (ζ) term 7.9e-6; without it 7.0e-4.
     assert!(err.abs() < 5e-5, "energy error {err:.3e}");
 }
 
 /// With individual steps E_tot checks conservation at the block ends (every
 /// particle evaluated, E_grav current); between them a particle's φ is that
 /// of its last evaluation and the rows are flagged as not in step (measured:
-/// 106 steps, 20 in step, worst error 4.3e-5 in step and 1.4e-3 between).
+/// 106 steps, 20 in step, worst error 4.5e-5 in step and 1.4e-3 between).
 #[test]
 fn individual_steps_conserve_energy_with_gravity_at_the_block_ends() {
     let (_, rows) = polytrope_run(true);

@@ -13,5 +13,6 @@ pub use constant::ConstantGravityPlugin;
 pub use self_gravity::SelfGravityPlugin;
 
 /// Default Barnes–Hut opening angle θ (`Gravity.OpeningAngle`): rms relative
-/// force error 4.0e-4 on a clumpy sphere of 10⁴ particles (octree tests).
+/// force error 4.0e-4 with a walk per particle, 2.2e-4 with the engine's
+/// grouped walk, on a clumpy sphere of 10⁴ particles (octree tests).
 pub const DEFAULT_OPENING_ANGLE: f64 = 0.5;

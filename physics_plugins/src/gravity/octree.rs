@@ -11,6 +11,11 @@
 //! closer than R·max(h_i, h_max of the node), so that softened pairs are never
 //! approximated.
 //!
+//! Targets walk the tree in groups (a subtree each); the group's far nodes
+//! are summed once into a local Taylor expansion about its centre (as
+//! Phantom's and Gadget-4's trees do for their node–node terms) and that
+//! expansion is evaluated at each target.
+//!
 //! Nodes are stored depth first with a skip index (the next node after the
 //! subtree), so a walk is a loop without a stack. Each target's sum runs in a
 //! fixed order, so results do not depend on the thread count.
@@ -22,9 +27,20 @@ use rayon::prelude::*;
 /// Particles per leaf.
 const LEAF_SIZE: usize = 8;
 /// Particles per group of targets that share a walk ([`Octree::fields_where`]).
-/// Measured on 553 steps of the 2e4 collapse's core phase (1 thread, CPU s):
-/// a walk per particle 36.1, groups of 8 31.8, 32 28.6–31.5, 128 26.3.
-const GROUP_SIZE: usize = 128;
+/// Measured on 553 steps of the 2e4 collapse's core phase (1 thread, CPU s),
+/// before the local expansion: a walk per particle 36.1, groups of 8 31.8,
+/// 32 28.6–31.5, 128 26.3. With it (2e4 collapse to 0.986 t_ff, wall s of
+/// the Sources set): 128 14.5 (at 6 radii), 64 12.8, 32 13.1 (at 7 radii).
+const GROUP_SIZE: usize = 64;
+/// A group with at least this many targets sums its far nodes into a
+/// [`LocalExpansion`] (cheaper than a multipole per target from about here).
+const EXPANSION_MIN_TARGETS: usize = 4;
+/// A closed node goes into the group's local expansion when its centre of
+/// mass is at least this many group radii from the group's centre. The
+/// expansion's truncation error is ~(radius/distance)³ of the node's field;
+/// on the clumpy sphere of the tests (groups of 64) the rms force error is
+/// 2.2e-4 at 7 radii, 7.9e-4 at 5, and 1.8e-4 with no expansion.
+const EXPANSION_DISTANCE: f64 = 7.0;
 /// Deeper than this, coincident particles share a leaf.
 const MAX_DEPTH: usize = 48;
 
@@ -300,9 +316,25 @@ impl Octree {
     }
 
     /// Adds to `out[k]` the field at `targets[k]`, for one group's targets in one walk.
+    ///
+    /// A closed node far enough from the group (its distance from the centre
+    /// of the group's box at least [`EXPANSION_DISTANCE`] times the group's
+    /// radius) adds to one [`LocalExpansion`] about that centre instead of to
+    /// each target, when the group has enough targets for that to pay.
     fn walk_group(&self, targets: &[Target], soft: &Softening, out: &mut [Field]) {
         let (glo, ghi) = bounds(targets.iter().map(|t| t.x));
         let s_own = targets.iter().map(|t| t.h).fold(0.0, f64::max) * self.softening_radius;
+        let centre = 0.5 * (glo + ghi);
+        let radius2 = targets
+            .iter()
+            .map(|t| (t.x - centre).length_squared())
+            .fold(0.0, f64::max);
+        let far2 = if targets.len() >= EXPANSION_MIN_TARGETS {
+            EXPANSION_DISTANCE * EXPANSION_DISTANCE * radius2
+        } else {
+            f64::INFINITY
+        };
+        let mut local = LocalExpansion::default();
         let mut k = 0;
         while k < self.nodes.len() {
             let n = &self.nodes[k];
@@ -312,9 +344,15 @@ impl Octree {
             let reach = s_own.max(n.soft);
             let open = to_com.length_squared() < n.open2 || gap.length_squared() < reach * reach;
             if !open {
-                for (f, t) in out.iter_mut().zip(targets) {
-                    let d = t.x - n.com;
-                    add_multipole(f, d, d.length_squared(), n.mass, &n.quad);
+                let d = centre - n.com;
+                let d2 = d.length_squared();
+                if d2 >= far2 {
+                    local.add_node(d, d2, n.mass, &n.quad);
+                } else {
+                    for (f, t) in out.iter_mut().zip(targets) {
+                        let d = t.x - n.com;
+                        add_multipole(f, d, d.length_squared(), n.mass, &n.quad);
+                    }
                 }
                 k = n.skip as usize;
             } else if n.end > n.start {
@@ -324,6 +362,11 @@ impl Octree {
                 k = n.skip as usize;
             } else {
                 k += 1;
+            }
+        }
+        if far2.is_finite() {
+            for (f, t) in out.iter_mut().zip(targets) {
+                local.add_to(f, t.x - centre);
             }
         }
     }
@@ -391,6 +434,92 @@ fn add_multipole(f: &mut Field, d: DVec3, r2: f64, m: f64, q: &[f64; 6]) {
     let dqd = d.dot(qd);
     f.acc += -m * inv_r3 * d + inv_r5 * qd - 2.5 * dqd * inv_r5 * inv_r2 * d;
     f.potential += -m * inv_r - 0.5 * dqd * inv_r5;
+}
+
+/// The far field of a group's closed nodes about the group's centre, to
+/// second order in the offset y from it (Taylor series of the nodes'
+/// monopole and quadrupole potential, the quadrupole's third derivatives
+/// left out: they are smaller by (l/d)² than the monopole's):
+/// φ(y) = φ₀ + g·y + ½ yᵀHy + ⅙ T[y,y,y], a(y) = −(g + Hy + ½ T[y,y]).
+#[derive(Default)]
+struct LocalExpansion {
+    phi: f64,
+    /// ∇φ.
+    g: DVec3,
+    /// ∂²φ as (xx, xy, xz, yy, yz, zz).
+    h: [f64; 6],
+    /// ∂³φ as (xxx, xxy, xxz, xyy, xyz, xzz, yyy, yyz, yzz, zzz).
+    t: [f64; 10],
+}
+
+impl LocalExpansion {
+    /// Adds a node of mass m and quadrupole q whose centre of mass is at −d
+    /// from the expansion centre (d = centre − com, d2 = |d|²).
+    #[inline(always)]
+    fn add_node(&mut self, d: DVec3, d2: f64, m: f64, q: &[f64; 6]) {
+        let u2 = 1.0 / d2;
+        let u = u2.sqrt();
+        let u3 = u * u2;
+        let u5 = u3 * u2;
+        let u7 = u5 * u2;
+        let qd = DVec3::new(
+            q[0] * d.x + q[1] * d.y + q[2] * d.z,
+            q[1] * d.x + q[3] * d.y + q[4] * d.z,
+            q[2] * d.x + q[4] * d.y + q[5] * d.z,
+        );
+        let dqd = d.dot(qd);
+        // φ = −m/r − ½ dᵀQd/r⁵ and its derivatives.
+        self.phi += -m * u - 0.5 * dqd * u5;
+        self.g += (m * u3 + 2.5 * dqd * u7) * d - u5 * qd;
+        let diag = m * u3 + 2.5 * dqd * u7;
+        let dd = -3.0 * m * u5 - 17.5 * dqd * u7 * u2;
+        let c = 5.0 * u7;
+        let pairs = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+        for (k, &(a, b)) in pairs.iter().enumerate() {
+            let delta = if a == b { diag } else { 0.0 };
+            self.h[k] += delta + dd * d[a] * d[b] - u5 * q[k] + c * (qd[a] * d[b] + qd[b] * d[a]);
+        }
+        // Monopole only: ∂³(−m/r) = m[15 dᵢdⱼdₖ/r⁷ − 3(dᵢδⱼₖ + dⱼδᵢₖ + dₖδᵢⱼ)/r⁵].
+        let a7 = 15.0 * m * u7;
+        let a5 = -3.0 * m * u5;
+        let (x, y, z) = (d.x, d.y, d.z);
+        self.t[0] += a7 * x * x * x + 3.0 * a5 * x;
+        self.t[1] += a7 * x * x * y + a5 * y;
+        self.t[2] += a7 * x * x * z + a5 * z;
+        self.t[3] += a7 * x * y * y + a5 * x;
+        self.t[4] += a7 * x * y * z;
+        self.t[5] += a7 * x * z * z + a5 * x;
+        self.t[6] += a7 * y * y * y + 3.0 * a5 * y;
+        self.t[7] += a7 * y * y * z + a5 * z;
+        self.t[8] += a7 * y * z * z + a5 * y;
+        self.t[9] += a7 * z * z * z + 3.0 * a5 * z;
+    }
+
+    /// Adds the expansion's field at offset y from its centre to `f`.
+    #[inline(always)]
+    fn add_to(&self, f: &mut Field, y: DVec3) {
+        let (h, t) = (&self.h, &self.t);
+        let hy = DVec3::new(
+            h[0] * y.x + h[1] * y.y + h[2] * y.z,
+            h[1] * y.x + h[3] * y.y + h[4] * y.z,
+            h[2] * y.x + h[4] * y.y + h[5] * y.z,
+        );
+        let (xx, xy, xz, yy, yz, zz) = (
+            y.x * y.x,
+            y.x * y.y,
+            y.x * y.z,
+            y.y * y.y,
+            y.y * y.z,
+            y.z * y.z,
+        );
+        let tyy = DVec3::new(
+            t[0] * xx + 2.0 * (t[1] * xy + t[2] * xz + t[4] * yz) + t[3] * yy + t[5] * zz,
+            t[1] * xx + 2.0 * (t[3] * xy + t[4] * xz + t[7] * yz) + t[6] * yy + t[8] * zz,
+            t[2] * xx + 2.0 * (t[4] * xy + t[5] * xz + t[8] * yz) + t[7] * yy + t[9] * zz,
+        );
+        f.acc -= self.g + hy + 0.5 * tyy;
+        f.potential += self.phi + y.dot(self.g) + 0.5 * y.dot(hy) + y.dot(tyy) / 6.0;
+    }
 }
 
 #[cfg(test)]
@@ -463,11 +592,57 @@ mod tests {
             "rms relative force error {rms:.3e} (a walk per particle: {rms_single:.3e}), potential {rms_pot:.3e}"
         );
         assert!(rms <= 1e-3, "rms relative force error {rms:.3e}");
-        // A group's walk opens at least the nodes a lone target's does.
+        // A group's walk opens at least the nodes a lone target's does, and
+        // its local expansion does not give that accuracy back.
         assert!(rms <= rms_single, "{rms:.3e} against {rms_single:.3e}");
         assert!(
             rms_pot <= 1e-4,
             "rms relative potential error {rms_pot:.3e}"
+        );
+    }
+
+    /// The local expansion of a node's multipole field: exact at its
+    /// centre, and its error shrinks as |y|³ (a point mass) or at least as
+    /// |y|² (l/d)² (the quadrupole's third derivatives left out).
+    #[test]
+    fn the_local_expansion_converges_to_the_multipole_field() {
+        let field = |d: DVec3, m: f64, q: &[f64; 6]| {
+            let mut f = Field::default();
+            add_multipole(&mut f, d, d.length_squared(), m, q);
+            f
+        };
+        let error = |m: f64, q: &[f64; 6], y: DVec3| {
+            let d = DVec3::new(1.0, 0.4, -0.3);
+            let mut local = LocalExpansion::default();
+            local.add_node(d, d.length_squared(), m, q);
+            let mut f = Field::default();
+            local.add_to(&mut f, y);
+            let exact = field(d + y, m, q);
+            (
+                (f.acc - exact.acc).length() / exact.acc.length(),
+                ((f.potential - exact.potential) / exact.potential).abs(),
+            )
+        };
+        let y = DVec3::new(0.1, -0.07, 0.05);
+        let none = [0.0; 6];
+        assert!(error(2.0, &none, DVec3::ZERO).0 < 1e-15);
+        let (coarse, fine) = (error(2.0, &none, y), error(2.0, &none, 0.5 * y));
+        assert!(coarse.0 < 5e-3 && coarse.1 < 1e-4, "{coarse:?}");
+        assert!(coarse.0 / fine.0 > 7.0, "acc: {coarse:?} then {fine:?}");
+        assert!(
+            coarse.1 / fine.1 > 14.0,
+            "potential: {coarse:?} then {fine:?}"
+        );
+        // A node of side l = 0.2 has |Q| ~ m l²: its left-out terms are small.
+        let mut q = [0.0; 6];
+        for x in [DVec3::new(0.1, 0.0, 0.05), DVec3::new(-0.1, 0.02, -0.05)] {
+            add_quadrupole(&mut q, 1.0, x, &[0.0; 6]);
+        }
+        let (with_q, with_q_fine) = (error(2.0, &q, y), error(2.0, &q, 0.5 * y));
+        assert!(with_q.0 < 1.5 * coarse.0, "{with_q:?} against {coarse:?}");
+        assert!(
+            with_q.0 / with_q_fine.0 > 3.5,
+            "{with_q:?} then {with_q_fine:?}"
         );
     }
 
