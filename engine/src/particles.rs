@@ -6,7 +6,7 @@
 use crate::components::*;
 use crate::domain::Domain;
 use crate::kernels::KernelChoice;
-use crate::neighbours::{CellGrid, NeighbourTree, PairList, Search, morton_order};
+use crate::neighbours::{CellGrid, NearLeaves, NeighbourTree, PairList, Search, morton_order};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -80,22 +80,48 @@ impl ParticleArrays {
     /// Marks as `near` the rated particles and every particle within
     /// `radius`·max(h_i, h_j) of one (the pair-list criterion), with the current h.
     pub fn mark_near(&mut self, radius: f64) {
-        let h_max = self.h.iter().copied().fold(0.0, f64::max);
-        let (pos, h, search) = (&self.pos, &self.h, self.search());
-        let found: Vec<u32> = (0..self.len())
-            .into_par_iter()
-            .filter(|&i| self.rated[i])
-            .flat_map_iter(|i| {
-                let mut js = Vec::new();
-                search.for_each_pair_candidate(pos, pos[i], h[i], h_max, radius, |j, _, _, r2| {
-                    let r = radius * h[i].max(h[j as usize]);
-                    if r2 < r * r {
-                        js.push(j);
+        let (pos, h, rated) = (&self.pos, &self.h, &self.rated);
+        let found: Vec<u32> = if let Some(tree) = &self.tree {
+            // Morton order: groups of sorted particles share a tree walk.
+            let group = NearLeaves::GROUP;
+            (0..self.len().div_ceil(group))
+                .into_par_iter()
+                .flat_map_iter(|g| {
+                    let members = g * group..((g + 1) * group).min(pos.len());
+                    let mut near = NearLeaves::default();
+                    near.fill(tree, pos, h, members.clone(), rated, radius);
+                    let mut js = Vec::new();
+                    for i in members.filter(|&i| rated[i]) {
+                        near.for_each_neighbour(tree, pos, h, i, radius, |j, _| js.push(j));
                     }
-                });
-                js
-            })
-            .collect();
+                    js
+                })
+                .collect()
+        } else {
+            let h_max = h.iter().copied().fold(0.0, f64::max);
+            let search = self.search();
+            (0..self.len())
+                .into_par_iter()
+                .filter(|&i| rated[i])
+                .flat_map_iter(|i| {
+                    let mut js = Vec::new();
+                    search.for_each_pair_candidate(
+                        pos,
+                        pos[i],
+                        h[i],
+                        h_max,
+                        radius,
+                        |j, _, _, r2| {
+                            let r = radius * h[i].max(h[j as usize]);
+                            if r2 < r * r {
+                                js.push(j);
+                            }
+                        },
+                    );
+                    js
+                })
+                .collect()
+        };
         self.near.clone_from(&self.rated);
         for j in found {
             self.near[j as usize] = true;

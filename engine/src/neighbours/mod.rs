@@ -11,7 +11,7 @@ mod tree;
 pub use grid::{CellGrid, image_dx};
 pub use morton::morton_order;
 pub use pairs::PairList;
-pub use tree::NeighbourTree;
+pub use tree::{NearLeaves, NeighbourTree};
 
 use glam::DVec3;
 

@@ -1,5 +1,6 @@
 use super::Search;
-use super::grid::{CellGrid, image_dx};
+use super::grid::CellGrid;
+use super::tree::NearLeaves;
 use crate::kernels::{Kernel, KernelEval};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -51,8 +52,6 @@ struct ChunkScratch {
 /// Particles per parallel work item: big enough to amortise the per-chunk
 /// buffers, small enough to balance two threads.
 const CHUNK: usize = 256;
-/// Particles per tree walk of the pair search in an isolated box.
-const GROUP: usize = 16;
 
 impl PairList {
     /// `reverse` and `pair_of` of an entry whose other side has no list.
@@ -261,38 +260,16 @@ impl PairList {
                 if let Search::Tree(tree) = search {
                     // Sorted neighbours are close in space (Morton order): one
                     // tree walk per group, then each particle's exact test.
-                    let mut candidates = Vec::new();
-                    for group in rows_of.clone().step_by(GROUP) {
-                        let members = group..(group + GROUP).min(rows_of.end);
-                        let (mut lo, mut hi, mut h_group) = (
-                            DVec3::splat(f64::INFINITY),
-                            DVec3::splat(f64::NEG_INFINITY),
-                            0.0f64,
-                        );
-                        for i in members.clone().filter(|&i| rows[i]) {
-                            (lo, hi, h_group) = (lo.min(pos[i]), hi.max(pos[i]), h_group.max(h[i]));
-                        }
-                        candidates.clear();
-                        if h_group > 0.0 {
-                            tree.for_each_leaf_near_box(
-                                lo,
-                                hi,
-                                |h_node| radius * h_group.max(h_node),
-                                |leaf, _| candidates.extend_from_slice(leaf),
-                            );
-                        }
+                    let mut near = NearLeaves::default();
+                    for group in rows_of.clone().step_by(NearLeaves::GROUP) {
+                        let members = group..(group + NearLeaves::GROUP).min(rows_of.end);
+                        near.fill(tree, pos, h, members.clone(), rows, radius);
                         for i in members {
                             let before = s.entries.len();
                             if rows[i] {
-                                let hi = h[i];
-                                for &j in &candidates {
-                                    let dx = image_dx(pos[i], pos[j as usize], DVec3::ZERO);
-                                    let r2 = dx.length_squared();
-                                    let r = radius * hi.max(h[j as usize]);
-                                    if j as usize != i && r2 < r * r {
-                                        s.entries.push((j, CellGrid::NO_SHIFT, r2.sqrt()));
-                                    }
-                                }
+                                near.for_each_neighbour(tree, pos, h, i, radius, |j, r2| {
+                                    s.entries.push((j, CellGrid::NO_SHIFT, r2.sqrt()))
+                                });
                                 s.entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
                             }
                             s.counts.push((s.entries.len() - before) as u32);

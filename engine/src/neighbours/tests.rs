@@ -349,3 +349,24 @@ fn the_octree_finds_the_same_pairs_and_neighbours_as_the_grid() {
         }
     }
 }
+
+#[test]
+fn marking_the_neighbours_of_some_particles_agrees_between_tree_and_grid() {
+    let (domain, pos, h) = clumpy_isolated(3000);
+    let h_max = h.iter().cloned().fold(0.0, f64::max);
+    let (grid, perm) = CellGrid::build(&domain, &pos, 2.0 * h_max * 0.55);
+    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
+    let sh: Vec<f64> = perm.iter().map(|&p| h[p as usize]).collect();
+    let rated: Vec<bool> = (0..sp.len()).map(|i| i % 7 == 3).collect();
+    let marked = |grid: CellGrid, tree: Option<NeighbourTree>| {
+        let mut a = crate::particles::ParticleArrays::default();
+        (a.pos, a.h, a.rated, a.grid, a.tree) = (sp.clone(), sh.clone(), rated.clone(), grid, tree);
+        a.mark_near(2.0);
+        a.near
+    };
+    let by_grid = marked(grid, None);
+    let by_tree = marked(CellGrid::default(), Some(NeighbourTree::build(&sp, &sh)));
+    let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
+    assert!(count(&by_grid) > 2 * count(&rated), "the neighbours are marked too");
+    assert_eq!(by_grid, by_tree);
+}

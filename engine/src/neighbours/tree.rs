@@ -30,6 +30,83 @@ struct Node {
     leaf: bool,
 }
 
+/// The leaves near a group of sorted particles (a run of them, close in
+/// space in Morton order), found by one walk; each member then skips the
+/// leaves whose box it cannot reach before its distance tests. Kept between
+/// groups for its buffer.
+#[derive(Default)]
+pub struct NearLeaves {
+    /// (start, end) in the tree's order, bounding box and largest h.
+    leaves: Vec<(u32, u32, DVec3, DVec3, f64)>,
+}
+
+impl NearLeaves {
+    /// Sorted particles per group (measured on the 2e4 collapse's pair list).
+    pub const GROUP: usize = 16;
+
+    /// The leaves within `radius`·max(h_i, leaf's h_max) of the box of the
+    /// members i of `group` with `rows[i]` (none if there are none).
+    pub fn fill(
+        &mut self,
+        tree: &NeighbourTree,
+        pos: &[DVec3],
+        h: &[f64],
+        group: std::ops::Range<usize>,
+        rows: &[bool],
+        radius: f64,
+    ) {
+        self.leaves.clear();
+        let (mut lo, mut hi, mut h_group) = (
+            DVec3::splat(f64::INFINITY),
+            DVec3::splat(f64::NEG_INFINITY),
+            0.0f64,
+        );
+        for i in group.filter(|&i| rows[i]) {
+            (lo, hi, h_group) = (lo.min(pos[i]), hi.max(pos[i]), h_group.max(h[i]));
+        }
+        if h_group <= 0.0 {
+            return;
+        }
+        tree.for_each_leaf_node(
+            lo,
+            hi,
+            |h_node| radius * h_group.max(h_node),
+            |n| {
+                self.leaves.push((n.start, n.end, n.lo, n.hi, n.h_max));
+            },
+        );
+    }
+
+    /// Calls `f(j, r²)` for every j ≠ i of these leaves with
+    /// r_ij < `radius`·max(h_i, h_j), in tree order.
+    #[inline]
+    pub fn for_each_neighbour(
+        &self,
+        tree: &NeighbourTree,
+        pos: &[DVec3],
+        h: &[f64],
+        i: usize,
+        radius: f64,
+        mut f: impl FnMut(u32, f64),
+    ) {
+        let (x, h_i) = (pos[i], h[i]);
+        for &(start, end, lo, hi, h_leaf) in &self.leaves {
+            let r = radius * h_i.max(h_leaf);
+            let gap = (lo - x).max(x - hi).max(DVec3::ZERO);
+            if gap.length_squared() >= r * r {
+                continue;
+            }
+            for &j in &tree.order[start as usize..end as usize] {
+                let r2 = image_dx(x, pos[j as usize], DVec3::ZERO).length_squared();
+                let r = radius * h_i.max(h[j as usize]);
+                if j as usize != i && r2 < r * r {
+                    f(j, r2);
+                }
+            }
+        }
+    }
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourTree {
     nodes: Vec<Node>,
@@ -150,8 +227,9 @@ impl NeighbourTree {
         reach: impl Fn(f64) -> f64,
         mut f: F,
     ) {
-        self.for_each_leaf_near_box(x, x, reach, |leaf, r| {
-            for &j in leaf {
+        self.for_each_leaf_node(x, x, &reach, |leaf| {
+            let r = reach(leaf.h_max);
+            for &j in &self.order[leaf.start as usize..leaf.end as usize] {
                 let dx = image_dx(x, pos[j as usize], DVec3::ZERO);
                 let r2 = dx.length_squared();
                 if r2 < r * r {
@@ -161,17 +239,17 @@ impl NeighbourTree {
         });
     }
 
-    /// Calls `f(leaf's particles, its reach)` for every leaf that
-    /// `reach(leaf's h_max)` of some point of the box [lo, hi] reaches: for
-    /// each point of the box, a superset of the leaves a walk from that point
-    /// reaches (one walk for a group of nearby particles).
+    /// Calls `f(leaf node)` for every leaf that `reach(leaf's h_max)` of some
+    /// point of the box [lo, hi] reaches: for each point of the box, a
+    /// superset of the leaves a walk from that point reaches (one walk for a
+    /// group of nearby particles).
     #[inline]
-    pub fn for_each_leaf_near_box(
+    fn for_each_leaf_node(
         &self,
         lo: DVec3,
         hi: DVec3,
         reach: impl Fn(f64) -> f64,
-        mut f: impl FnMut(&[u32], f64),
+        mut f: impl FnMut(&Node),
     ) {
         let mut k = 0;
         while k < self.nodes.len() {
@@ -181,7 +259,7 @@ impl NeighbourTree {
             if d.length_squared() >= r * r {
                 k = n.skip as usize;
             } else if n.leaf {
-                f(&self.order[n.start as usize..n.end as usize], r);
+                f(n);
                 k = n.skip as usize;
             } else {
                 k += 1;
