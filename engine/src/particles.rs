@@ -215,9 +215,13 @@ pub fn gather_particles(
     };
     let a = &mut *arr;
     a.grid = grid;
-    fn fill<T>(dst: &mut Vec<T>, perm: &[u32], rows: &[Row], f: impl Fn(&Row) -> T) {
+    fn fill<T: Send>(dst: &mut Vec<T>, perm: &[u32], rows: &[Row], f: impl Fn(&Row) -> T + Sync) {
         dst.clear();
-        dst.extend(perm.iter().map(|&r| f(&rows[r as usize])));
+        dst.par_extend(
+            perm.par_iter()
+                .with_min_len(1024)
+                .map(|&r| f(&rows[r as usize])),
+        );
     }
     fill(&mut a.entity, &perm, &rows, |r| r.entity);
     fill(&mut a.id, &perm, &rows, |r| r.id);

@@ -5,6 +5,7 @@
 //! one cell, in id order).
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Bits per axis of a key (3 × 21 = 63).
 const BITS: u32 = 21;
@@ -29,7 +30,7 @@ pub fn morton_order(positions: &[DVec3]) -> Vec<u32> {
     let scale = ((1u64 << BITS) - 1) as f64 / (hi - lo).max_element().max(f64::MIN_POSITIVE);
     let q = |v: f64| ((v * scale) as u64).min((1 << BITS) - 1);
     let mut keyed: Vec<(u64, u32)> = positions
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, &x)| {
             let d = x - lo;
@@ -39,8 +40,9 @@ pub fn morton_order(positions: &[DVec3]) -> Vec<u32> {
             )
         })
         .collect();
-    keyed.sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    // The (key, index) pairs are distinct: any sort gives the same order.
+    keyed.par_sort_unstable();
+    keyed.into_par_iter().map(|(_, i)| i).collect()
 }
 
 #[cfg(test)]

@@ -367,6 +367,9 @@ fn marking_the_neighbours_of_some_particles_agrees_between_tree_and_grid() {
     let by_grid = marked(grid, None);
     let by_tree = marked(CellGrid::default(), Some(NeighbourTree::build(&sp, &sh)));
     let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
-    assert!(count(&by_grid) > 2 * count(&rated), "the neighbours are marked too");
+    assert!(
+        count(&by_grid) > 2 * count(&rated),
+        "the neighbours are marked too"
+    );
     assert_eq!(by_grid, by_tree);
 }
