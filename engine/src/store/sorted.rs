@@ -55,9 +55,23 @@ impl<'w, 's, D: QueryData + 'static, F: QueryFilter + 'static> Sorted<'w, 's, D,
     }
 
     /// Every sorted particle's row, with the arrays (read-only) beside it.
-    pub fn for_each_mut(&mut self, mut f: impl FnMut(&ParticleArrays, usize, D::Item<'_, 's>)) {
+    pub fn for_each_mut(&mut self, f: impl FnMut(&ParticleArrays, usize, D::Item<'_, 's>)) {
+        self.for_each_mut_where(|_, _| true, f);
+    }
+
+    /// The rows of the sorted particles `s` with `wanted(arrays, s)`: with
+    /// individual time steps, e.g. only the `near` ones, so that a sub-step's
+    /// entity lookups scale with its active particles rather than with N.
+    pub fn for_each_mut_where(
+        &mut self,
+        wanted: impl Fn(&ParticleArrays, usize) -> bool,
+        mut f: impl FnMut(&ParticleArrays, usize, D::Item<'_, 's>),
+    ) {
         let a = &*self.arrays;
         for (s, &e) in a.entity.iter().enumerate() {
+            if !wanted(a, s) {
+                continue;
+            }
             if let Ok(row) = self.rows.get_mut(e) {
                 f(a, s, row);
             }

@@ -221,11 +221,12 @@ fn softening_gradient(a: &ParticleArrays, zeta: &[f64], i: usize) -> DVec3 {
 }
 
 fn store_potential(field: Res<GravityField>, mut sorted: Sorted<&mut GravitationalPotential>) {
-    sorted.for_each_mut(|a, s, mut phi| {
-        if a.rated[s] && !a.frozen[s] {
+    sorted.for_each_mut_where(
+        |a, s| a.rated[s] && !a.frozen[s],
+        |_, s, mut phi| {
             phi.0 = field.potential[s];
-        }
-    });
+        },
+    );
 }
 
 /// E_grav = ½ Σ m φ, in row order (independent of the thread count).

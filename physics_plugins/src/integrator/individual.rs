@@ -452,8 +452,11 @@ fn apply_kicks(
     bins: Res<SortedBins>,
     mut sorted: Sorted<(&mut HalfStepState, &mut TimeBin, Evolved), Without<Frozen>>,
 ) {
-    sorted.for_each_mut(|arr, s, (mut hs, mut tb, mut e)| {
-        if arr.near[s] {
+    // Only the near particles' bins can have changed (the active ones and
+    // the neighbours they woke).
+    sorted.for_each_mut_where(
+        |arr, s| arr.near[s],
+        |_, s, (mut hs, mut tb, mut e)| {
             let before = *hs;
             let mut both = sums.close[s];
             both += sums.open[s];
@@ -462,9 +465,9 @@ fn apply_kicks(
                 tb.base = plus(&before, sums.close[s], 1.0);
                 e.set(&tb.base);
             }
-        }
-        tb.bin = bins.bin[s];
-        tb.last = bins.last[s];
-        tb.next = bins.next[s];
-    });
+            tb.bin = bins.bin[s];
+            tb.last = bins.last[s];
+            tb.next = bins.next[s];
+        },
+    );
 }

@@ -386,18 +386,18 @@ fn kick<T: RateTerm>(
     for b in &booked {
         ledger.removed += b[0] + b[1];
     }
-    sorted.for_each_mut(|a, i, mut opened| {
-        if !a.near[i] || a.frozen[i] {
-            return;
-        }
-        let [close, open] = booked[i];
-        // An active particle's state now holds all but this opening half.
-        opened.0 = if set.active[i] {
-            open
-        } else {
-            opened.0 + close + open
-        };
-    });
+    sorted.for_each_mut_where(
+        |a, i| a.near[i] && !a.frozen[i],
+        |_, i, mut opened| {
+            let [close, open] = booked[i];
+            // An active particle's state now holds all but this opening half.
+            opened.0 = if set.active[i] {
+                open
+            } else {
+                opened.0 + close + open
+            };
+        },
+    );
 }
 
 fn limit_global<T: RateTerm>(
