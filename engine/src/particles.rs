@@ -86,9 +86,8 @@ impl ParticleArrays {
             let group = NearLeaves::GROUP;
             (0..self.len().div_ceil(group))
                 .into_par_iter()
-                .flat_map_iter(|g| {
+                .map_init(NearLeaves::default, |near, g| {
                     let members = g * group..((g + 1) * group).min(pos.len());
-                    let mut near = NearLeaves::default();
                     near.fill(tree, pos, h, members.clone(), rated, radius);
                     let mut js = Vec::new();
                     for i in members.filter(|&i| rated[i]) {
@@ -96,6 +95,7 @@ impl ParticleArrays {
                     }
                     js
                 })
+                .flatten_iter()
                 .collect()
         } else {
             let h_max = h.iter().copied().fold(0.0, f64::max);

@@ -321,13 +321,19 @@ fn clumpy_isolated(n: usize) -> (Domain, Vec<DVec3>, Vec<f64>) {
     (domain, pos, h)
 }
 
-#[test]
-fn the_octree_finds_the_same_pairs_and_neighbours_as_the_grid() {
-    let (domain, pos, h) = clumpy_isolated(3000);
+/// [`clumpy_isolated`] in the grid's sorted order, with its grid.
+fn clumpy_isolated_sorted(n: usize) -> (CellGrid, Vec<DVec3>, Vec<f64>) {
+    let (domain, pos, h) = clumpy_isolated(n);
     let h_max = h.iter().cloned().fold(0.0, f64::max);
     let (grid, perm) = CellGrid::build(&domain, &pos, 2.0 * h_max * 0.55);
-    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
-    let sh: Vec<f64> = perm.iter().map(|&p| h[p as usize]).collect();
+    let sp = perm.iter().map(|&p| pos[p as usize]).collect();
+    let sh = perm.iter().map(|&p| h[p as usize]).collect();
+    (grid, sp, sh)
+}
+
+#[test]
+fn the_octree_finds_the_same_pairs_and_neighbours_as_the_grid() {
+    let (grid, sp, sh) = clumpy_isolated_sorted(3000);
     let tree = NeighbourTree::build(&sp, &sh);
     let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(3);
     let from_grid = PairList::build(Search::Grid(&grid), &sp, &sh, &kern);
@@ -352,11 +358,7 @@ fn the_octree_finds_the_same_pairs_and_neighbours_as_the_grid() {
 
 #[test]
 fn marking_the_neighbours_of_some_particles_agrees_between_tree_and_grid() {
-    let (domain, pos, h) = clumpy_isolated(3000);
-    let h_max = h.iter().cloned().fold(0.0, f64::max);
-    let (grid, perm) = CellGrid::build(&domain, &pos, 2.0 * h_max * 0.55);
-    let sp: Vec<DVec3> = perm.iter().map(|&p| pos[p as usize]).collect();
-    let sh: Vec<f64> = perm.iter().map(|&p| h[p as usize]).collect();
+    let (grid, sp, sh) = clumpy_isolated_sorted(3000);
     let rated: Vec<bool> = (0..sp.len()).map(|i| i % 7 == 3).collect();
     let marked = |grid: CellGrid, tree: Option<NeighbourTree>| {
         let mut a = crate::particles::ParticleArrays::default();

@@ -71,7 +71,7 @@ impl NearLeaves {
             lo,
             hi,
             |h_node| radius * h_group.max(h_node),
-            |n| {
+            |n, _| {
                 self.leaves.push((n.start, n.end, n.lo, n.hi, n.h_max));
             },
         );
@@ -227,8 +227,7 @@ impl NeighbourTree {
         reach: impl Fn(f64) -> f64,
         mut f: F,
     ) {
-        self.for_each_leaf_node(x, x, &reach, |leaf| {
-            let r = reach(leaf.h_max);
+        self.for_each_leaf_node(x, x, reach, |leaf, r| {
             for &j in &self.order[leaf.start as usize..leaf.end as usize] {
                 let dx = image_dx(x, pos[j as usize], DVec3::ZERO);
                 let r2 = dx.length_squared();
@@ -239,7 +238,7 @@ impl NeighbourTree {
         });
     }
 
-    /// Calls `f(leaf node)` for every leaf that `reach(leaf's h_max)` of some
+    /// Calls `f(leaf node, its reach)` for every leaf that `reach(leaf's h_max)` of some
     /// point of the box [lo, hi] reaches: for each point of the box, a
     /// superset of the leaves a walk from that point reaches (one walk for a
     /// group of nearby particles).
@@ -249,7 +248,7 @@ impl NeighbourTree {
         lo: DVec3,
         hi: DVec3,
         reach: impl Fn(f64) -> f64,
-        mut f: impl FnMut(&Node),
+        mut f: impl FnMut(&Node, f64),
     ) {
         let mut k = 0;
         while k < self.nodes.len() {
@@ -259,7 +258,7 @@ impl NeighbourTree {
             if d.length_squared() >= r * r {
                 k = n.skip as usize;
             } else if n.leaf {
-                f(n);
+                f(n, r);
                 k = n.skip as usize;
             } else {
                 k += 1;

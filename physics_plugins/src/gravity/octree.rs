@@ -418,6 +418,16 @@ fn add_quadrupole(quad: &mut [f64; 6], m: f64, y: DVec3, q: &[f64; 6]) {
     quad[5] += q[5] + m * (3.0 * y.z * y.z - y2);
 }
 
+/// A symmetric 3×3 matrix stored as (xx, xy, xz, yy, yz, zz) times v.
+#[inline(always)]
+fn symmetric_times(m: &[f64; 6], v: DVec3) -> DVec3 {
+    DVec3::new(
+        m[0] * v.x + m[1] * v.y + m[2] * v.z,
+        m[1] * v.x + m[3] * v.y + m[4] * v.z,
+        m[2] * v.x + m[4] * v.y + m[5] * v.z,
+    )
+}
+
 /// Monopole and quadrupole terms of a node at separation d = x − com:
 /// φ = −M/r − dᵀQd/(2r⁵), a = −∇φ = −M d/r³ + Qd/r⁵ − (5/2)(dᵀQd) d/r⁷.
 #[inline(always)]
@@ -426,11 +436,7 @@ fn add_multipole(f: &mut Field, d: DVec3, r2: f64, m: f64, q: &[f64; 6]) {
     let inv_r = inv_r2.sqrt();
     let inv_r3 = inv_r * inv_r2;
     let inv_r5 = inv_r3 * inv_r2;
-    let qd = DVec3::new(
-        q[0] * d.x + q[1] * d.y + q[2] * d.z,
-        q[1] * d.x + q[3] * d.y + q[4] * d.z,
-        q[2] * d.x + q[4] * d.y + q[5] * d.z,
-    );
+    let qd = symmetric_times(q, d);
     let dqd = d.dot(qd);
     f.acc += -m * inv_r3 * d + inv_r5 * qd - 2.5 * dqd * inv_r5 * inv_r2 * d;
     f.potential += -m * inv_r - 0.5 * dqd * inv_r5;
@@ -462,11 +468,7 @@ impl LocalExpansion {
         let u3 = u * u2;
         let u5 = u3 * u2;
         let u7 = u5 * u2;
-        let qd = DVec3::new(
-            q[0] * d.x + q[1] * d.y + q[2] * d.z,
-            q[1] * d.x + q[3] * d.y + q[4] * d.z,
-            q[2] * d.x + q[4] * d.y + q[5] * d.z,
-        );
+        let qd = symmetric_times(q, d);
         let dqd = d.dot(qd);
         // φ = −m/r − ½ dᵀQd/r⁵ and its derivatives.
         self.phi += -m * u - 0.5 * dqd * u5;
@@ -499,11 +501,7 @@ impl LocalExpansion {
     #[inline(always)]
     fn add_to(&self, f: &mut Field, y: DVec3) {
         let (h, t) = (&self.h, &self.t);
-        let hy = DVec3::new(
-            h[0] * y.x + h[1] * y.y + h[2] * y.z,
-            h[1] * y.x + h[3] * y.y + h[4] * y.z,
-            h[2] * y.x + h[4] * y.y + h[5] * y.z,
-        );
+        let hy = symmetric_times(h, y);
         let (xx, xy, xz, yy, yz, zz) = (
             y.x * y.x,
             y.x * y.y,
