@@ -180,6 +180,60 @@ fn an_individual_step_run_resumes_bitwise() {
 }
 
 #[test]
+fn an_individual_step_run_resumed_with_an_earlier_end_lands_on_it() {
+    // A snapshot's block was planned to end on the recorded next output: with
+    // a TEnd inside it, the resumed run once panicked when the run loop cut a
+    // sub-step short to land on TEnd. A small collapse (a rough glass of
+    // ~1000) has its steps spread over several bins by t = 0.3.
+    let dir = scratch();
+    let glass = dir.join("sphere.npz").display().to_string();
+    engine_ok(&[
+        "glass",
+        "--n",
+        "1000",
+        "--max-steps",
+        "50",
+        "--tolerance",
+        "0.5",
+        "--out",
+        &glass,
+    ]);
+    let ic = format!("Mode.ICFFile={glass}");
+    let full = dir.join("full");
+    let set = format!("IO.OutDir={}", full.display());
+    engine_ok(&[
+        "--problem",
+        "mhd_collapse",
+        "--set",
+        &ic,
+        "--set",
+        "Time.TEnd=0.5",
+        "--set",
+        "IO.OutputFileNumber=10",
+        "--set",
+        &set,
+        "--quiet",
+    ]);
+    let rec = full.join("mhd_collapse.mcap").display().to_string();
+    let resumed = dir.join("resumed");
+    let set = format!("IO.OutDir={}", resumed.display());
+    engine_ok(&[
+        "--resume",
+        &rec,
+        "--frame",
+        "6",
+        "--set",
+        "Time.TEnd=0.33",
+        "--set",
+        &set,
+        "--quiet",
+    ]);
+    let t_end = summary(&resumed)["t_end"].as_f64().unwrap();
+    assert!((t_end - 0.33).abs() < 1e-12, "ended at t = {t_end}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn resume_with_another_end_time_lands_on_its_outputs() {
     // The recorded output index belongs to the recorded TEnd: resuming from
     // t = 0.15 with TEnd = 0.2 (outputs every 0.0333) once took a negative step

@@ -195,6 +195,7 @@ fn plus(s: &HalfStepState, d: StateDelta, f: f64) -> HalfStepState {
 fn begin_step(
     mut q: Query<(&mut HalfStepState, &mut TimeBin, Evolved), Without<Frozen>>,
     clock: Res<SimClock>,
+    landings: Option<Res<LandingTimes>>,
     mut block: ResMut<Block>,
 ) {
     if clock.dt == 0.0 {
@@ -206,7 +207,14 @@ fn begin_step(
     }
     if std::mem::take(&mut block.resumed) {
         let planned_dt = (block.planned - block.tick) as f64 * block.tau();
-        if (clock.dt - planned_dt).abs() > 1e-9 * planned_dt {
+        // The resumed run may land elsewhere (another TEnd or output
+        // cadence): a block that ends past its next landing starts afresh.
+        let block_end = clock.t + (END - block.tick) as f64 * block.tau();
+        let lands_inside = landings
+            .as_ref()
+            .and_then(|l| l.after(clock.t))
+            .is_some_and(|l| l < block_end - 1e-9 * block.dt);
+        if (clock.dt - planned_dt).abs() > 1e-9 * planned_dt || lands_inside {
             block.started = false;
         }
     }
