@@ -295,53 +295,105 @@ type ScatterData = (
     &'static mut DivergenceB,
 );
 
-type ScatterRow<'a> = (
-    Entity,
-    Mut<'a, SmoothingLength>,
-    Mut<'a, Density>,
-    Mut<'a, GradH>,
-    Mut<'a, Pressure>,
-    Mut<'a, SoundSpeed>,
-    Mut<'a, Acceleration>,
-    Mut<'a, EnergyRate>,
-    Mut<'a, InductionRate>,
-    Mut<'a, PsiRate>,
-    Mut<'a, DivergenceB>,
-);
-
 /// Writes the rate evaluation's results back into the components (the rates
-/// only of the particles it [`rated`](ParticleArrays::rated)).
+/// only of the particles it [`rated`](ParticleArrays::rated)), one field at a
+/// time over each table's contiguous columns, in parallel.
 pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
-    let write = |s: usize, mut row: ScatterRow| {
-        row.1.0 = arr.h[s];
-        row.2.0 = arr.rho[s];
-        row.3.0 = arr.omega[s];
-        row.4.0 = arr.pressure[s];
-        row.5.0 = arr.sound_speed[s];
-        if !arr.rated[s] {
-            return;
-        }
-        row.6.0 = arr.acc[s];
-        row.7.0 = arr.dudt[s];
-        row.8.0 = arr.dbdt[s];
-        row.9.0 = arr.dpsidt[s];
-        row.10.0 = arr.divb[s];
-    };
-    // Fast path: the rows come in the order of the gather query (one table).
-    let in_order = q.iter().enumerate().all(|(r, row)| {
-        arr.sorted_of_row
-            .get(r)
-            .is_some_and(|&s| arr.entity[s as usize] == row.0)
-    });
-    if in_order {
-        for (r, row) in q.iter_mut().enumerate() {
-            write(arr.sorted_of_row[r] as usize, row);
-        }
-    } else {
-        for s in 0..arr.len() {
-            if let Ok(row) = q.get_mut(arr.entity[s]) {
-                write(s, row);
+    let a = &*arr;
+    let mut offset = 0;
+    // The rows come in the order of the gather query (unless tables changed
+    // in between, which the step does not do: then the slow path).
+    let in_order = q.contiguous_iter_mut().ok().is_some_and(|chunks| {
+        let mut offset = 0;
+        chunks.into_iter().all(|chunk| {
+            let rows = chunk.0;
+            let ok = rows.par_iter().enumerate().all(|(k, &e)| {
+                a.sorted_of_row
+                    .get(offset + k)
+                    .is_some_and(|&s| a.entity[s as usize] == e)
+            });
+            offset += rows.len();
+            ok
+        })
+    }) && a.sorted_of_row.len() == q.iter().len();
+    if !in_order {
+        for s in 0..a.len() {
+            if let Ok((
+                _,
+                mut h,
+                mut rho,
+                mut omega,
+                mut p,
+                mut cs,
+                mut acc,
+                mut du,
+                mut db,
+                mut dpsi,
+                mut divb,
+            )) = q.get_mut(a.entity[s])
+            {
+                (h.0, rho.0, omega.0, p.0, cs.0) = (
+                    a.h[s],
+                    a.rho[s],
+                    a.omega[s],
+                    a.pressure[s],
+                    a.sound_speed[s],
+                );
+                if a.rated[s] {
+                    (acc.0, du.0, db.0, dpsi.0, divb.0) =
+                        (a.acc[s], a.dudt[s], a.dbdt[s], a.dpsidt[s], a.divb[s]);
+                }
             }
         }
+        return;
     }
+    let chunks = q.contiguous_iter_mut().expect("checked above");
+    for (
+        rows,
+        mut h,
+        mut rho,
+        mut omega,
+        mut p,
+        mut cs,
+        mut acc,
+        mut du,
+        mut db,
+        mut dpsi,
+        mut divb,
+    ) in chunks
+    {
+        let sorted = &a.sorted_of_row[offset..offset + rows.len()];
+        offset += rows.len();
+        put(&mut h, sorted, |s| Some(SmoothingLength(a.h[s])));
+        put(&mut rho, sorted, |s| Some(Density(a.rho[s])));
+        put(&mut omega, sorted, |s| Some(GradH(a.omega[s])));
+        put(&mut p, sorted, |s| Some(Pressure(a.pressure[s])));
+        put(&mut cs, sorted, |s| Some(SoundSpeed(a.sound_speed[s])));
+        let rated = |s: usize| a.rated[s];
+        put(&mut acc, sorted, |s| {
+            rated(s).then(|| Acceleration(a.acc[s]))
+        });
+        put(&mut du, sorted, |s| rated(s).then(|| EnergyRate(a.dudt[s])));
+        put(&mut db, sorted, |s| {
+            rated(s).then(|| InductionRate(a.dbdt[s]))
+        });
+        put(&mut dpsi, sorted, |s| {
+            rated(s).then(|| PsiRate(a.dpsidt[s]))
+        });
+        put(&mut divb, sorted, |s| {
+            rated(s).then(|| DivergenceB(a.divb[s]))
+        });
+    }
+}
+
+/// `dst[k] = value(sorted[k])` where that is Some, in parallel.
+fn put<T: Send>(dst: &mut [T], sorted: &[u32], value: impl Fn(usize) -> Option<T> + Sync) {
+    dst.par_iter_mut()
+        .with_min_len(4096)
+        .zip(sorted.par_iter())
+        .for_each(|(d, &s)| {
+            if let Some(v) = value(s as usize) {
+                *d = v;
+            }
+        });
 }
