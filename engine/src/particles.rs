@@ -150,22 +150,6 @@ type GatherData = (
 /// is slower, the per-row overhead wins).
 const CELL_MARGIN: f64 = 0.55;
 
-/// One particle's state as the gather query reads it.
-struct Row {
-    entity: Entity,
-    id: u64,
-    mass: f64,
-    pos: DVec3,
-    vel: DVec3,
-    u: f64,
-    b: DVec3,
-    psi: f64,
-    h: f64,
-    rho: f64,
-    omega: f64,
-    frozen: bool,
-}
-
 /// Copies the state components into spatially sorted arrays and builds the grid.
 pub fn gather_particles(
     q: Query<GatherData>,
@@ -173,35 +157,42 @@ pub fn gather_particles(
     kernel: Res<KernelChoice>,
     mut arr: ResMut<ParticleArrays>,
 ) {
-    let mut rows: Vec<Row> = q
-        .iter()
-        .map(
-            |(entity, id, m, x, v, u, b, psi, h, rho, omega, frozen)| Row {
-                entity,
-                id: id.0,
-                mass: m.0,
-                pos: x.0,
-                vel: v.0,
-                u: u.0,
-                b: b.0,
-                psi: psi.0,
-                h: h.0,
-                rho: rho.0,
-                omega: omega.0,
-                frozen,
-            },
-        )
+    // Each table's columns as slices (one table, unless e.g. boundary
+    // particles form another); a row is (table, index in it).
+    let tables: Vec<_> = q
+        .contiguous_iter()
+        .expect("the particle components are stored in tables")
         .collect();
+    let first_row: Vec<usize> = tables
+        .iter()
+        .scan(0, |n, t| {
+            let first = *n;
+            *n += t.0.len();
+            Some(first)
+        })
+        .collect();
+    let mut rows: Vec<(u32, u32)> = tables
+        .iter()
+        .enumerate()
+        .flat_map(|(c, t)| (0..t.0.len() as u32).map(move |k| (c as u32, k)))
+        .collect();
+    let id = |&(c, k): &(u32, u32)| tables[c as usize].1[k as usize].0;
     // In particle-id order, whatever order the ECS iterates its tables in (it
     // changes with the archetypes, e.g. of boundary particles, and with
     // unrelated code): the grid's sort breaks ties by this order, and so fixes
     // every summation order. Already sorted with one table: a check only.
-    if !rows.is_sorted_by_key(|r| r.id) {
-        rows.sort_by_key(|r| r.id);
+    if !rows.par_windows(2).all(|w| id(&w[0]) < id(&w[1])) {
+        rows.par_sort_unstable_by_key(id);
     }
     let n = rows.len();
-    let pos_rows: Vec<DVec3> = rows.iter().map(|r| r.pos).collect();
-    let h_max = rows.iter().map(|r| r.h).fold(0.0, f64::max);
+    let pos_rows: Vec<DVec3> = rows
+        .par_iter()
+        .map(|&(c, k)| tables[c as usize].3[k as usize].0)
+        .collect();
+    let h_max = rows
+        .par_iter()
+        .map(|&(c, k)| tables[c as usize].8[k as usize].0)
+        .reduce(|| 0.0, f64::max);
     // Boxes without periodic axes get the octree (h may span decades there),
     // and the particles its spatial (Morton) order; the grid is then one cell.
     let use_tree = !domain.periodic.iter().any(|&p| p);
@@ -213,36 +204,43 @@ pub fn gather_particles(
     } else {
         CellGrid::build(&domain, &pos_rows, kernel.0.radius() * h_max * CELL_MARGIN)
     };
+    // The (table, index) of each sorted particle.
+    let source: Vec<(u32, u32)> = perm.par_iter().map(|&r| rows[r as usize]).collect();
     let a = &mut *arr;
     a.grid = grid;
-    fn fill<T: Send>(dst: &mut Vec<T>, perm: &[u32], rows: &[Row], f: impl Fn(&Row) -> T + Sync) {
+    fn fill<T: Send>(
+        dst: &mut Vec<T>,
+        source: &[(u32, u32)],
+        f: impl Fn(usize, usize) -> T + Sync,
+    ) {
         dst.clear();
         dst.par_extend(
-            perm.par_iter()
+            source
+                .par_iter()
                 .with_min_len(1024)
-                .map(|&r| f(&rows[r as usize])),
+                .map(|&(c, k)| f(c as usize, k as usize)),
         );
     }
-    fill(&mut a.entity, &perm, &rows, |r| r.entity);
-    fill(&mut a.id, &perm, &rows, |r| r.id);
-    fill(&mut a.mass, &perm, &rows, |r| r.mass);
-    fill(&mut a.pos, &perm, &rows, |r| r.pos);
-    fill(&mut a.vel, &perm, &rows, |r| r.vel);
-    fill(&mut a.u, &perm, &rows, |r| r.u);
-    fill(&mut a.b, &perm, &rows, |r| r.b);
-    fill(&mut a.psi, &perm, &rows, |r| r.psi);
-    fill(&mut a.h, &perm, &rows, |r| r.h);
-    fill(&mut a.frozen, &perm, &rows, |r| r.frozen);
+    fill(&mut a.entity, &source, |c, k| tables[c].0[k]);
+    fill(&mut a.id, &source, |c, k| tables[c].1[k].0);
+    fill(&mut a.mass, &source, |c, k| tables[c].2[k].0);
+    fill(&mut a.pos, &source, |c, k| tables[c].3[k].0);
+    fill(&mut a.vel, &source, |c, k| tables[c].4[k].0);
+    fill(&mut a.u, &source, |c, k| tables[c].5[k].0);
+    fill(&mut a.b, &source, |c, k| tables[c].6[k].0);
+    fill(&mut a.psi, &source, |c, k| tables[c].7[k].0);
+    fill(&mut a.h, &source, |c, k| tables[c].8[k].0);
+    fill(&mut a.frozen, &source, |c, _| tables[c].11);
     // The last solve's ρ and Ω: what particles the density system skips keep.
-    fill(&mut a.rho, &perm, &rows, |r| r.rho);
-    fill(&mut a.omega, &perm, &rows, |r| r.omega);
+    fill(&mut a.rho, &source, |c, k| tables[c].9[k].0);
+    fill(&mut a.omega, &source, |c, k| tables[c].10[k].0);
     a.rated.clear();
     a.rated.resize(n, true);
     a.near.clear();
     a.near.resize(n, true);
     a.sorted_of_row.resize(n, 0);
-    for (s, &r) in perm.iter().enumerate() {
-        a.sorted_of_row[r as usize] = s as u32;
+    for (s, &(c, k)) in source.iter().enumerate() {
+        a.sorted_of_row[first_row[c as usize] + k as usize] = s as u32;
     }
     for v in [
         &mut a.pressure,

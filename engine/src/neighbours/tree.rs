@@ -117,79 +117,14 @@ pub struct NeighbourTree {
 impl NeighbourTree {
     /// Builds the tree over `pos` (sorted order) with smoothing lengths `h`.
     pub fn build(pos: &[DVec3], h: &[f64]) -> NeighbourTree {
-        let mut t = NeighbourTree {
-            nodes: Vec::with_capacity(2 * pos.len() / LEAF + 1),
-            order: (0..pos.len() as u32).collect(),
-        };
+        let mut order: Vec<u32> = (0..pos.len() as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * pos.len() / LEAF + 1);
         if !pos.is_empty() {
-            t.split(pos, &mut Vec::with_capacity(pos.len()), 0, pos.len(), 0);
-            t.refresh_h(h);
+            split(&mut nodes, pos, &mut order, 0, 0, &mut Vec::new());
         }
+        let mut t = NeighbourTree { nodes, order };
+        t.refresh_h(h);
         t
-    }
-
-    /// Appends the node of `order[start..end]` and its subtree.
-    /// `scratch` is the counting sort's buffer, shared down the recursion.
-    fn split(
-        &mut self,
-        pos: &[DVec3],
-        scratch: &mut Vec<u32>,
-        start: usize,
-        end: usize,
-        depth: u32,
-    ) {
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for &j in &self.order[start..end] {
-            lo = lo.min(pos[j as usize]);
-            hi = hi.max(pos[j as usize]);
-        }
-        let me = self.nodes.len();
-        let leaf = end - start <= LEAF || depth >= MAX_DEPTH || lo == hi;
-        self.nodes.push(Node {
-            lo,
-            hi,
-            h_max: 0.0,
-            start: start as u32,
-            end: end as u32,
-            skip: 0,
-            leaf,
-        });
-        if !leaf {
-            // Eight octants about the box's centre, by a counting sort.
-            let c = 0.5 * (lo + hi);
-            let octant = |x: DVec3| {
-                (x.x >= c.x) as usize | ((x.y >= c.y) as usize) << 1 | ((x.z >= c.z) as usize) << 2
-            };
-            let mut count = [0usize; 8];
-            for &j in &self.order[start..end] {
-                count[octant(pos[j as usize])] += 1;
-            }
-            let mut first = [0usize; 9];
-            for o in 0..8 {
-                first[o + 1] = first[o] + count[o];
-            }
-            let mut fill = first;
-            scratch.clear();
-            scratch.resize(end - start, 0);
-            for &j in &self.order[start..end] {
-                let o = octant(pos[j as usize]);
-                scratch[fill[o]] = j;
-                fill[o] += 1;
-            }
-            self.order[start..end].copy_from_slice(scratch);
-            for o in 0..8 {
-                if count[o] > 0 {
-                    self.split(
-                        pos,
-                        scratch,
-                        start + first[o],
-                        start + first[o + 1],
-                        depth + 1,
-                    );
-                }
-            }
-        }
-        self.nodes[me].skip = self.nodes.len() as u32;
     }
 
     /// Sets every node's largest h from `h` (after the density solve changed
@@ -289,4 +224,96 @@ impl NeighbourTree {
     ) {
         self.walk(pos, x, |h_node| radius * h.max(h_node), f);
     }
+}
+
+/// Subtrees with at least this many particles near the root are built in
+/// parallel (the result is the serial one: children are appended in order).
+const PARALLEL_SPLIT: usize = 16384;
+
+/// Appends to `nodes` the node of `order` (the tree's particles
+/// `offset..offset + order.len()`) and its subtree, depth first; `skip`
+/// indices are positions in `nodes`. `scratch` is the counting sort's
+/// buffer, shared down the recursion.
+fn split(
+    nodes: &mut Vec<Node>,
+    pos: &[DVec3],
+    order: &mut [u32],
+    offset: usize,
+    depth: u32,
+    scratch: &mut Vec<u32>,
+) {
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for &j in order.iter() {
+        lo = lo.min(pos[j as usize]);
+        hi = hi.max(pos[j as usize]);
+    }
+    let me = nodes.len();
+    let leaf = order.len() <= LEAF || depth >= MAX_DEPTH || lo == hi;
+    nodes.push(Node {
+        lo,
+        hi,
+        h_max: 0.0,
+        start: offset as u32,
+        end: (offset + order.len()) as u32,
+        skip: 0,
+        leaf,
+    });
+    if !leaf {
+        // Eight octants about the box's centre, by a counting sort.
+        let c = 0.5 * (lo + hi);
+        let octant = |x: DVec3| {
+            (x.x >= c.x) as usize | ((x.y >= c.y) as usize) << 1 | ((x.z >= c.z) as usize) << 2
+        };
+        let mut count = [0usize; 8];
+        for &j in order.iter() {
+            count[octant(pos[j as usize])] += 1;
+        }
+        let mut first = [0usize; 9];
+        for o in 0..8 {
+            first[o + 1] = first[o] + count[o];
+        }
+        let mut fill = first;
+        scratch.clear();
+        scratch.resize(order.len(), 0);
+        for &j in order.iter() {
+            let o = octant(pos[j as usize]);
+            scratch[fill[o]] = j;
+            fill[o] += 1;
+        }
+        order.copy_from_slice(scratch);
+        let parallel = order.len() >= PARALLEL_SPLIT;
+        // The children's particle ranges, in octant order.
+        let mut parts = Vec::with_capacity(8);
+        let mut rest = order;
+        for o in 0..8 {
+            let (part, tail) = rest.split_at_mut(count[o]);
+            rest = tail;
+            if count[o] > 0 {
+                parts.push((offset + first[o], part));
+            }
+        }
+        if parallel {
+            use rayon::prelude::*;
+            let subtrees: Vec<Vec<Node>> = parts
+                .into_par_iter()
+                .map(|(start, part)| {
+                    let mut sub = Vec::new();
+                    split(&mut sub, pos, part, start, depth + 1, &mut Vec::new());
+                    sub
+                })
+                .collect();
+            for sub in subtrees {
+                let base = nodes.len() as u32;
+                nodes.extend(sub.into_iter().map(|mut n| {
+                    n.skip += base;
+                    n
+                }));
+            }
+        } else {
+            for (start, part) in parts {
+                split(nodes, pos, part, start, depth + 1, scratch);
+            }
+        }
+    }
+    nodes[me].skip = nodes.len() as u32;
 }
