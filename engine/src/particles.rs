@@ -56,6 +56,8 @@ pub struct ParticleArrays {
     pub pairs: PairList,
     /// sorted index of ECS query row r at the last gather.
     sorted_of_row: Vec<u32>,
+    /// sorted index by entity index at the last gather (u32::MAX: none).
+    sorted_of_entity: Vec<u32>,
 }
 
 impl ParticleArrays {
@@ -70,6 +72,12 @@ impl ParticleArrays {
     /// The neighbour search of this step: the tree if the box has one, else the grid.
     pub fn search(&self) -> Search<'_> {
         Search::of(&self.grid, self.tree.as_ref())
+    }
+
+    /// The sorted index of entity `e` at the last gather, if it was gathered.
+    pub fn sorted_index(&self, e: Entity) -> Option<usize> {
+        let s = *self.sorted_of_entity.get(e.index_u32() as usize)? as usize;
+        (self.entity.get(s) == Some(&e)).then_some(s)
     }
 
     /// Whether every particle is rated (a global step).
@@ -239,8 +247,12 @@ pub fn gather_particles(
     a.near.clear();
     a.near.resize(n, true);
     a.sorted_of_row.resize(n, 0);
+    let last_index = a.entity.iter().map(|e| e.index_u32() as usize + 1).max();
+    a.sorted_of_entity.clear();
+    a.sorted_of_entity.resize(last_index.unwrap_or(0), u32::MAX);
     for (s, &(c, k)) in source.iter().enumerate() {
         a.sorted_of_row[first_row[c as usize] + k as usize] = s as u32;
+        a.sorted_of_entity[a.entity[s].index_u32() as usize] = s as u32;
     }
     for v in [
         &mut a.pressure,

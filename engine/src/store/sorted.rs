@@ -28,14 +28,14 @@
 
 use crate::particles::ParticleArrays;
 use bevy_ecs::prelude::*;
-use bevy_ecs::query::{QueryData, QueryFilter};
+use bevy_ecs::query::{IterQueryData, QueryData, QueryFilter};
 use bevy_ecs::system::SystemParam;
 
 /// The query `D` (filtered by `F`) by sorted particle index, with the arrays.
 #[derive(SystemParam)]
 pub struct Sorted<'w, 's, D: QueryData + 'static, F: QueryFilter + 'static = ()> {
     arrays: ResMut<'w, ParticleArrays>,
-    rows: Query<'w, 's, D, F>,
+    rows: Query<'w, 's, (Entity, D), F>,
 }
 
 impl<'w, 's, D: QueryData + 'static, F: QueryFilter + 'static> Sorted<'w, 's, D, F> {
@@ -51,28 +51,34 @@ impl<'w, 's, D: QueryData + 'static, F: QueryFilter + 'static> Sorted<'w, 's, D,
     /// e.g. a boundary particle under `Without<Frozen>`).
     pub fn row_mut(&mut self, s: usize) -> Option<D::Item<'_, 's>> {
         let e = *self.arrays.entity.get(s)?;
-        self.rows.get_mut(e).ok()
+        self.rows.get_mut(e).ok().map(|(_, row)| row)
     }
 
-    /// Every sorted particle's row, with the arrays (read-only) beside it.
-    pub fn for_each_mut(&mut self, f: impl FnMut(&ParticleArrays, usize, D::Item<'_, 's>)) {
+    /// Every sorted particle's row, with the arrays (read-only) beside it, in
+    /// the ECS's table order (see [`for_each_mut_where`](Self::for_each_mut_where)).
+    pub fn for_each_mut(&mut self, f: impl FnMut(&ParticleArrays, usize, D::Item<'_, 's>))
+    where
+        D: IterQueryData,
+    {
         self.for_each_mut_where(|_, _| true, f);
     }
 
-    /// The rows of the sorted particles `s` with `wanted(arrays, s)`: with
-    /// individual time steps, e.g. only the `near` ones, so that a sub-step's
-    /// entity lookups scale with its active particles rather than with N.
+    /// The rows of the sorted particles `s` with `wanted(arrays, s)` (with
+    /// individual time steps, e.g. only the `near` ones), visited in the
+    /// ECS's table order: `f` must not depend on the order of its calls.
     pub fn for_each_mut_where(
         &mut self,
         wanted: impl Fn(&ParticleArrays, usize) -> bool,
         mut f: impl FnMut(&ParticleArrays, usize, D::Item<'_, 's>),
-    ) {
+    ) where
+        D: IterQueryData,
+    {
         let a = &*self.arrays;
-        for (s, &e) in a.entity.iter().enumerate() {
-            if !wanted(a, s) {
-                continue;
-            }
-            if let Ok(row) = self.rows.get_mut(e) {
+        // In table order with the gather's entity map: no entity lookups.
+        for (e, row) in self.rows.iter_mut() {
+            if let Some(s) = a.sorted_index(e)
+                && wanted(a, s)
+            {
                 f(a, s, row);
             }
         }

@@ -26,6 +26,7 @@ use super::active_set::{ActiveSet, KickSums, StateDelta};
 use super::leapfrog::{Evolved, HalfStepState};
 use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
+use rayon::prelude::*;
 use spmhd_engine::prelude::*;
 
 /// Levels of halving within a block (ticks per block = 2^MAX_BIN).
@@ -280,27 +281,30 @@ fn mark_active(
     let n = sorted.arrays().len();
     let tau = block.tau();
     let set = &mut *set;
+    let bins = &mut *bins;
+    for v in [&mut bins.last, &mut bins.next] {
+        v.clear();
+        v.resize(n, 0);
+    }
+    bins.bin.clear();
+    bins.bin.resize(n, 0);
+    sorted.for_each_mut(|_, s, tb| {
+        (bins.bin[s], bins.last[s], bins.next[s]) = (tb.bin, tb.last, tb.next);
+    });
     set.active.clear();
     set.since.clear();
-    bins.bin.clear();
-    bins.last.clear();
-    bins.next.clear();
+    let arr = sorted.arrays_mut();
     for s in 0..n {
-        let tb = sorted.row_mut(s).copied().unwrap_or_default();
-        let arr = sorted.arrays_mut();
         let frozen = arr.frozen[s];
-        let active = !frozen && (!block.started || tb.next == block.tick);
+        let active = !frozen && (!block.started || bins.next[s] == block.tick);
         set.active.push(active);
         set.since.push(if frozen {
             f64::INFINITY
         } else if block.started {
-            (block.tick - tb.last) as f64 * tau
+            (block.tick - bins.last[s]) as f64 * tau
         } else {
             0.0
         });
-        bins.bin.push(tb.bin);
-        bins.last.push(tb.last);
-        bins.next.push(tb.next);
         arr.rated[s] = active;
     }
     set.until.clear();
@@ -339,10 +343,13 @@ fn assign_steps(
     let n = arr.len();
     let set = &mut *set;
     let bins = &mut *bins;
+    let limits_now = &*limits;
     let wanted: Vec<f64> = (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
         .map(|i| {
             if set.active[i] {
-                particle_timestep(&arr, i, cfl.0).min(limits.get(i))
+                particle_timestep(&arr, i, cfl.0).min(limits_now.get(i))
             } else {
                 f64::INFINITY
             }
