@@ -73,14 +73,6 @@ pub(crate) struct KickSums {
     pub open: Vec<StateDelta>,
 }
 
-impl KickSums {
-    #[inline]
-    pub fn add(&mut self, i: usize, [close, open]: [StateDelta; 2]) {
-        self.close[i] += close;
-        self.open[i] += open;
-    }
-}
-
 /// The particles' own steps with individual time steps (none with a global
 /// step), for a term that scales with them (the cleaning speed).
 #[derive(SystemParam)]

@@ -369,18 +369,36 @@ fn kick<T: RateTerm>(
     let p = &*p;
     let a = sorted.arrays();
     let s = &*set;
-    let kicks: Vec<Option<[StateDelta; 2]>> = (0..a.len())
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|i| (a.near[i] && !a.frozen[i]).then(|| T::rates(p, a, i, &HalfSteps { set: s, i }).0))
-        .collect();
+    let halves = |i: usize| {
+        (a.near[i] && !a.frozen[i]).then(|| T::rates(p, a, i, &HalfSteps { set: s, i }).0)
+    };
+    // Each particle's sums get this term's halves in place (one term at a
+    // time, in the KickSet order, so the sums' order is fixed).
+    let sums = &mut *sums;
+    let pairs = sums.close.par_iter_mut().zip(sums.open.par_iter_mut());
     let mut booked = vec![[0.0; 2]; if ledger.is_some() { a.len() } else { 0 }];
-    for (i, k) in kicks.into_iter().enumerate() {
-        let Some(halves) = k else { continue };
-        if let Some(b) = booked.get_mut(i) {
-            *b = halves.map(|d| T::booked(p, a, i, &d));
-        }
-        sums.add(i, halves);
+    if ledger.is_some() {
+        pairs
+            .zip(booked.par_iter_mut())
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(i, ((close, open), b))| {
+                if let Some(h) = halves(i) {
+                    *b = h.map(|d| T::booked(p, a, i, &d));
+                    *close += h[0];
+                    *open += h[1];
+                }
+            });
+    } else {
+        pairs
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(i, (close, open))| {
+                if let Some(h) = halves(i) {
+                    *close += h[0];
+                    *open += h[1];
+                }
+            });
     }
     let Some(mut ledger) = ledger else { return };
     for b in &booked {
