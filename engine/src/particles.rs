@@ -54,8 +54,6 @@ pub struct ParticleArrays {
     /// use it instead of the grid ([`search`](Self::search)).
     pub tree: Option<NeighbourTree>,
     pub pairs: PairList,
-    /// sorted index of ECS query row r at the last gather.
-    sorted_of_row: Vec<u32>,
     /// sorted index by entity index at the last gather (u32::MAX: none).
     sorted_of_entity: Vec<u32>,
 }
@@ -171,14 +169,6 @@ pub fn gather_particles(
         .contiguous_iter()
         .expect("the particle components are stored in tables")
         .collect();
-    let first_row: Vec<usize> = tables
-        .iter()
-        .scan(0, |n, t| {
-            let first = *n;
-            *n += t.0.len();
-            Some(first)
-        })
-        .collect();
     let mut rows: Vec<(u32, u32)> = tables
         .iter()
         .enumerate()
@@ -246,13 +236,11 @@ pub fn gather_particles(
     a.rated.resize(n, true);
     a.near.clear();
     a.near.resize(n, true);
-    a.sorted_of_row.resize(n, 0);
     let last_index = a.entity.iter().map(|e| e.index_u32() as usize + 1).max();
     a.sorted_of_entity.clear();
     a.sorted_of_entity.resize(last_index.unwrap_or(0), u32::MAX);
-    for (s, &(c, k)) in source.iter().enumerate() {
-        a.sorted_of_row[first_row[c as usize] + k as usize] = s as u32;
-        a.sorted_of_entity[a.entity[s].index_u32() as usize] = s as u32;
+    for (s, e) in a.entity.iter().enumerate() {
+        a.sorted_of_entity[e.index_u32() as usize] = s as u32;
     }
     for v in [
         &mut a.pressure,
@@ -310,54 +298,9 @@ type ScatterData = (
 /// time over each table's contiguous columns, in parallel.
 pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
     let a = &*arr;
-    let mut offset = 0;
-    // The rows come in the order of the gather query (unless tables changed
-    // in between, which the step does not do: then the slow path).
-    let in_order = q.contiguous_iter_mut().ok().is_some_and(|chunks| {
-        let mut offset = 0;
-        chunks.into_iter().all(|chunk| {
-            let rows = chunk.0;
-            let ok = rows.par_iter().enumerate().all(|(k, &e)| {
-                a.sorted_of_row
-                    .get(offset + k)
-                    .is_some_and(|&s| a.entity[s as usize] == e)
-            });
-            offset += rows.len();
-            ok
-        })
-    }) && a.sorted_of_row.len() == q.iter().len();
-    if !in_order {
-        for s in 0..a.len() {
-            if let Ok((
-                _,
-                mut h,
-                mut rho,
-                mut omega,
-                mut p,
-                mut cs,
-                mut acc,
-                mut du,
-                mut db,
-                mut dpsi,
-                mut divb,
-            )) = q.get_mut(a.entity[s])
-            {
-                (h.0, rho.0, omega.0, p.0, cs.0) = (
-                    a.h[s],
-                    a.rho[s],
-                    a.omega[s],
-                    a.pressure[s],
-                    a.sound_speed[s],
-                );
-                if a.rated[s] {
-                    (acc.0, du.0, db.0, dpsi.0, divb.0) =
-                        (a.acc[s], a.dudt[s], a.dbdt[s], a.dpsidt[s], a.divb[s]);
-                }
-            }
-        }
-        return;
-    }
-    let chunks = q.contiguous_iter_mut().expect("checked above");
+    let tables = q
+        .contiguous_iter_mut()
+        .expect("the particle components are stored in tables");
     for (
         rows,
         mut h,
@@ -370,10 +313,11 @@ pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
         mut db,
         mut dpsi,
         mut divb,
-    ) in chunks
+    ) in tables
     {
-        let sorted = &a.sorted_of_row[offset..offset + rows.len()];
-        offset += rows.len();
+        // Each row's sorted index through the gather's entity map.
+        let sorted: Vec<Option<usize>> = rows.par_iter().map(|&e| a.sorted_index(e)).collect();
+        let sorted = &sorted[..];
         put(&mut h, sorted, |s| Some(SmoothingLength(a.h[s])));
         put(&mut rho, sorted, |s| Some(Density(a.rho[s])));
         put(&mut omega, sorted, |s| Some(GradH(a.omega[s])));
@@ -396,13 +340,17 @@ pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
     }
 }
 
-/// `dst[k] = value(sorted[k])` where that is Some, in parallel.
-fn put<T: Send>(dst: &mut [T], sorted: &[u32], value: impl Fn(usize) -> Option<T> + Sync) {
+/// `dst[k] = value(s)` for rows k gathered as sorted particle s, where that is Some, in parallel.
+fn put<T: Send>(
+    dst: &mut [T],
+    sorted: &[Option<usize>],
+    value: impl Fn(usize) -> Option<T> + Sync,
+) {
     dst.par_iter_mut()
         .with_min_len(4096)
         .zip(sorted.par_iter())
-        .for_each(|(d, &s)| {
-            if let Some(v) = value(s as usize) {
+        .for_each(|(d, s)| {
+            if let Some(v) = s.and_then(&value) {
                 *d = v;
             }
         });
