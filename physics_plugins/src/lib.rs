@@ -33,6 +33,7 @@ pub mod resistivity;
 
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
+    ParamValue::Str,
 };
 use spmhd_engine::prelude::*;
 
@@ -114,6 +115,15 @@ pub fn declare_params(schema: &mut ParamSchema) {
             Bool(false),
             "Use Inutsuka's (2002) interpolated specific volume V_ij^2 = h^2 C^2/4 + D^2 of the pair (linear in 1/rho) instead of 1/rho_i^2 and 1/rho_j^2 in the pressure force and its work: even pair weights across a contact, no spurious push on a uniform pressure there (KH with a density jump).",
         ))
+        .declare(
+            ParamSpec::new(
+                "Hydro",
+                "HeatSplit",
+                Str("upwind".into()),
+                "How each pair's dissipated energy goes to its two particles: \"upwind\" (the gas pressure's work by the interface velocity of the pair's Riemann problem, as in Inutsuka 2002, the magnetic part half each: no negative pressure next to a strong pressure jump) or \"equal\" (all of it half each, the scheme before 2026-12-20).",
+            )
+            .check(Check::StrOneOf(&gspmhd::force::HeatSplit::NAMES)),
+        )
         .declare(
             ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")
                 .check(Check::FloatAboveAtMost(0.0, 1.0)),

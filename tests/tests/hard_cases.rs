@@ -22,3 +22,29 @@ fn strong_field_blast_reaches_its_end_without_collapse() {
     let divb = s.f64("divb_mean").unwrap();
     assert!(divb <= 1e-2, "divb_mean {divb:.3e}");
 }
+
+/// A pressure jump of 10⁴ : 1 at the edge of the hot disc (the bench's
+/// Sedov-like blast at 32²): no particle may reach P < 0, with either
+/// integrator. With `Hydro.HeatSplit = "equal"` (half of each pair's
+/// dissipation to each side) 4 464 and 5 436 particle-steps do.
+#[test]
+fn a_pressure_jump_of_ten_thousand_leaves_no_negative_pressure() {
+    for individual in ["false", "true"] {
+        let steps = format!("Time.IndividualTimeSteps={individual}");
+        let s = run(
+            "mhd_blast",
+            &[
+                "Mode.NParticles=32",
+                "Problem.InitialFieldStrength=0.1",
+                "Problem.PressureHot=1e4",
+                "Hydro.NegativePressure=warn",
+                "Time.TEnd=0.002",
+                &steps,
+            ],
+        );
+        assert_eq!(
+            s.json["n_negative"], 0,
+            "{steps}: particle-steps with P < 0"
+        );
+    }
+}

@@ -7,15 +7,13 @@ use spmhd_engine::prelude::*;
 use spmhd_physics::integrator::individual::TimeBin;
 use spmhd_tests::{momentum, run_keeping_state, run_on_threads};
 
-/// At this contrast (P 1e4 : 1) about 8 of the 1024 particles go to u < 0
-/// for a step or two at the start, with global and individual steps alike:
-/// the run goes on (`warn`) so the two integrators can be compared.
-const BLAST: [&str; 7] = [
+/// A pressure contrast of 1e4 : 1 (with `Hydro.HeatSplit = "equal"` it needs
+/// `Hydro.NegativePressure = "warn"`: thousands of particle-steps go to u < 0).
+const BLAST: [&str; 6] = [
     "Mode.NParticles=32",
     "Problem.InitialFieldStrength=0.1",
     "Problem.PressureHot=1e4",
     "Hydro.FacSrcTermDivB=0",
-    "Hydro.NegativePressure=warn",
     "Time.TEnd=0.002",
     "IO.OutputFileNumber=2",
 ];

@@ -112,7 +112,14 @@ fn bad_parameters_are_refused_or_stop_the_run_with_one_line() {
         ),
         (&["--set", "Mode.NParticles=60000"], 2, "GiB of memory"),
         (
-            &["--set", "Problem.PressureHot=1e6"],
+            // Half of each pair's dissipation to each side: a jump of 10⁶ : 1
+            // leaves cold particles with u < 0 at step 1 (the default split does not).
+            &[
+                "--set",
+                "Problem.PressureHot=1e6",
+                "--set",
+                "Hydro.HeatSplit=equal",
+            ],
             1,
             "with negative pressure or density: the worst is particle id",
         ),
@@ -196,6 +203,8 @@ fn bad_parameters_are_refused_or_stop_the_run_with_one_line() {
         &[
             "--set",
             "Problem.PressureHot=1e6",
+            "--set",
+            "Hydro.HeatSplit=equal",
             "--set",
             "Hydro.NegativePressure=warn",
         ],

@@ -30,6 +30,20 @@
 //! pressure and destroys the Alfvén wave within a few periods (measured: t ≈ 3.7
 //! at N = 32, t ≈ 0.8 at N = 128). Sharing each pair's H equally is stable.
 //!
+//! Equal shares are wrong where the pressures differ a lot, though: next to a
+//! hot particle the interface pressure's work is mostly the hot side's, and half
+//! of it taken from a cold neighbour drives that neighbour's u below zero (the
+//! Sedov-like blast with P 10⁴ : 1 had hundreds of particles with P < 0 in its
+//! first steps). So by default ([`HeatSplit::Upwind`]) the gas pressure's part of
+//! the interface work goes the seed's way, by the interface velocity v*
+//! of the longitudinal Riemann problem: particle i gets g P*_g (v_i − v*)·e in
+//! place of ½ g P*_g v_ij·e (g = g_i + g_j, the force's pair weight), i.e.
+//! g P*_g (v̄ − v*)·e more, v̄ = (v_i + v_j)/2, and j as much less: still
+//! conservative pair by pair. P*_g = P*_tot − B⊥²/2 + B∥²/2 is the interface
+//! gas pressure, the traction's normal part with the two particles' mean magnetic
+//! pressure taken out, in [0, T*·e]. The magnetic work stays shared equally,
+//! which keeps the Alfvén wave (whose gas pressure work is second order) stable.
+//!
 //! Each pair's Riemann problem is solved once, by its owner (the lower sorted
 //! index), and both particles use that one traction with opposite signs:
 //! momentum is conserved to round-off when ξ = 0.
@@ -82,6 +96,31 @@ pub struct RateTerms {
     /// work P_i Σ_j (pair weight) v_ij·e uses the same weights as the force, so
     /// total energy stays conserved term by term.
     pub interpolated_volume: bool,
+    /// How each pair's dissipation is shared between its particles (`HeatSplit`).
+    pub heat_split: HeatSplit,
+}
+
+/// How a pair's dissipation H_ij goes to its two particles (`Hydro.HeatSplit`,
+/// module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeatSplit {
+    /// Half to each.
+    Equal,
+    /// The gas pressure's work by the interface velocity v*, the rest half to each.
+    Upwind,
+}
+
+impl HeatSplit {
+    /// The parameter's values, in the order of [`HeatSplit::from_name`].
+    pub const NAMES: [&'static str; 2] = ["upwind", "equal"];
+
+    pub fn from_name(name: &str) -> Option<HeatSplit> {
+        match name {
+            "upwind" => Some(HeatSplit::Upwind),
+            "equal" => Some(HeatSplit::Equal),
+            _ => None,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Default)]
@@ -305,6 +344,7 @@ fn particle_rates<const W: usize>(
         xi_borve,
         alpha_u,
         interpolated_volume,
+        heat_split,
     } = terms;
     let hi = a.h[i];
     let mut sums = [PairSums::default(); W];
@@ -325,10 +365,10 @@ fn particle_rates<const W: usize>(
         let dx = image_dx(xi, a.pos[j], a.grid.shift(code));
         let e = dx * -a.pairs.inv_r[kk];
         let flux = fluxes.of_entry(&a.pairs, kk);
-        let traction = if PairList::owns(i, j, code) {
-            flux.traction
+        let (traction, v_star) = if PairList::owns(i, j, code) {
+            (flux.traction, flux.v_star)
         } else {
-            -flux.traction
+            (-flux.traction, -flux.v_star)
         };
         // Pair weights m_i a_i and (m_j²/m_i) a_j (m_j a_i, m_j a_j for equal masses).
         let mass_j = a.mass[j] * (a.mass[j] / mi);
@@ -376,9 +416,20 @@ fn particle_rates<const W: usize>(
         } else {
             0.0
         };
+        let share = match heat_split {
+            HeatSplit::Equal => 0.5 * h_ij,
+            HeatSplit::Upwind => {
+                let p_eff = traction.dot(e);
+                let bn = 0.5 * (bni + bnj);
+                let bt2 = 0.5 * (bi.length_squared() - bni * bni + bj.length_squared() - bnj * bnj);
+                let p_gas = (p_eff + 0.5 * (bn * bn - bt2)).clamp(0.0, p_eff.max(0.0));
+                let v_mean = 0.5 * (vi + a.vel[j]).dot(e);
+                0.5 * h_ij + (gi + gj) * p_gas * (v_mean - v_star)
+            }
+        };
         let terms = PairSums {
             acc: -((gi + gj) * traction),
-            heat: 0.5 * h_ij + conduction + compress,
+            heat: share + conduction + compress,
             db_main: -((mi * bni * wi) * vij),
             db_upwind: bracket * flux.upwind,
             divb_sym: bracket,

@@ -32,10 +32,13 @@ impl Plugin for GodunovSpmhdPlugin {
             .expect("Hydro.SlopeLimiter is checked against SlopeLimiter::NUMBERS");
         let alpha_u = params.f64("Hydro", "ThermalConductivity");
         let interpolated_volume = params.bool("Hydro", "InterpolatedVolume");
+        let heat_split = force::HeatSplit::from_name(params.str("Hydro", "HeatSplit"))
+            .expect("Hydro.HeatSplit is checked against HeatSplit::NAMES");
         app.insert_resource(force::RateTerms {
             xi_borve: xi,
             alpha_u,
             interpolated_volume,
+            heat_split,
         })
         .insert_resource(force::PairScheme {
             limiter,

@@ -20,6 +20,8 @@ pub struct PairFlux {
     /// (B_R − B_L)·e of the reconstructed states, the jump that the (B∥, ψ)
     /// Riemann problem of the cleaning upwinds; independent of the orientation.
     pub bn_jump: f64,
+    /// v*·e, the interface's normal velocity of the longitudinal problem. Flips sign with e.
+    pub v_star: f64,
 }
 
 impl PairFlux {
@@ -27,6 +29,7 @@ impl PairFlux {
         traction: DVec3::ZERO,
         upwind: DVec3::ZERO,
         bn_jump: 0.0,
+        v_star: 0.0,
     };
 }
 
@@ -191,6 +194,7 @@ pub fn pair_flux(l: &Primitive, r: &Primitive, e: DVec3, gamma: f64, scale: Jump
         traction: p_eff * e - bn * t.b,
         upwind: t.upwind,
         bn_jump: bn_r - bn_l,
+        v_star: star.v,
     }
 }
 

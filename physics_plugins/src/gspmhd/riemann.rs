@@ -56,7 +56,12 @@ pub fn solve(l: &LagrangianState, r: &LagrangianState) -> Interface {
         wr = r.c * wave_factor(ps, r.p, r.gamma);
         p = interface_pressure(l, r, wl, wr);
     }
-    let v = (wl * l.v + wr * r.v + (l.p - r.p)) / (wl + wr);
+    // Two sides with no pressure and no field (wl = wr = 0) move with their mean.
+    let v = if wl + wr > 0.0 {
+        (wl * l.v + wr * r.v + (l.p - r.p)) / (wl + wr)
+    } else {
+        0.5 * (l.v + r.v)
+    };
     Interface { p: p.max(0.0), v }
 }
 
@@ -113,6 +118,19 @@ mod tests {
         let i = solve(&gas(1.0, 0.0, 1.0, 1.4), &gas(0.125, 0.0, 0.1, 1.4));
         assert!((i.p - 0.30313).abs() < 0.03 * 0.30313, "P* = {}", i.p);
         assert!((i.v - 0.92745).abs() < 0.05 * 0.92745, "v* = {}", i.v);
+    }
+
+    #[test]
+    fn cold_unmagnetised_sides_meet_at_their_mean_velocity() {
+        let cold = |v: f64| LagrangianState {
+            rho: 1.0,
+            v,
+            p: 0.0,
+            c: 0.0,
+            gamma: 5.0 / 3.0,
+        };
+        let i = solve(&cold(0.25), &cold(-0.75));
+        assert_eq!((i.p, i.v), (0.0, -0.25));
     }
 
     #[test]
