@@ -104,8 +104,8 @@ impl ParticleArrays {
                 .flatten_iter()
                 .collect()
         } else {
-            let h_max = h.iter().copied().fold(0.0, f64::max);
             let search = self.search();
+            let reach = search.cell_reach(h);
             (0..self.len())
                 .into_par_iter()
                 .filter(|&i| rated[i])
@@ -115,7 +115,7 @@ impl ParticleArrays {
                         pos,
                         pos[i],
                         h[i],
-                        h_max,
+                        &reach,
                         radius,
                         |j, _, _, r2| {
                             let r = radius * h[i].max(h[j as usize]);

@@ -17,6 +17,17 @@ pub struct CellGrid {
     cell_start: Vec<u32>,
 }
 
+/// The largest h of each cell's particles: a pair search, which reaches
+/// radius·max(h_i, h_j), visits a cell only if it lies within radius·max(h_i,
+/// the cell's largest h) ([`CellGrid::for_each_pair_candidate`]). Where h varies
+/// (a blast's hot centre has h 2.5× the median) this spares most particles the
+/// search out to the largest h of the box.
+#[derive(Clone, Debug, Default)]
+pub struct CellReach {
+    h_max: Vec<f64>,
+    all: f64,
+}
+
 const WRAP_BIAS: i64 = 16;
 const WRAP_BITS: u32 = 5;
 
@@ -150,6 +161,21 @@ impl CellGrid {
             | ((w[2] + WRAP_BIAS) << (2 * WRAP_BITS))) as u16
     }
 
+    /// The largest h of each cell (`h` in sorted order).
+    pub fn cell_reach(&self, h: &[f64]) -> CellReach {
+        let ncell = self.cell_start.len().saturating_sub(1);
+        let h_max: Vec<f64> = (0..ncell)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|c| {
+                let (s, e) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
+                h[s..e].iter().copied().fold(0.0, f64::max)
+            })
+            .collect();
+        let all = h_max.iter().copied().fold(0.0, f64::max);
+        CellReach { h_max, all }
+    }
+
     /// Calls `f(j, shift_code, dx, r²)` for every particle image j with
     /// |dx| < radius, dx = image_dx(x, pos_j, shift) with pos_j = `pos[j]`. `pos` is in sorted order.
     /// The order of calls is deterministic.
@@ -159,6 +185,39 @@ impl CellGrid {
         pos: &[DVec3],
         x: DVec3,
         radius: f64,
+        f: F,
+    ) {
+        self.walk::<false, F>(pos, x, radius, |_| radius, f);
+    }
+
+    /// A superset (in a fixed order) of the particle images j with
+    /// |dx| < radius·max(h, h_j), `reach` holding the cells' largest h_j: the
+    /// particles of [`for_each_within`](Self::for_each_within) out to
+    /// radius·max(h, the largest h) less those of cells beyond
+    /// radius·max(h, the cell's largest h).
+    #[inline]
+    pub fn for_each_pair_candidate<F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        h: f64,
+        reach: &CellReach,
+        radius: f64,
+        f: F,
+    ) {
+        let cell_radius = |c: usize| radius * h.max(reach.h_max[c]);
+        self.walk::<true, F>(pos, x, radius * h.max(reach.all), cell_radius, f);
+    }
+
+    /// The cells within `radius` of x, in a fixed order; with `PER_CELL`, only
+    /// those also within `cell_radius(cell)`.
+    #[inline(always)]
+    fn walk<const PER_CELL: bool, F: FnMut(u32, u16, DVec3, f64)>(
+        &self,
+        pos: &[DVec3],
+        x: DVec3,
+        radius: f64,
+        cell_radius: impl Fn(usize) -> f64,
         mut f: F,
     ) {
         let c = self.cell_coord(x);
@@ -203,13 +262,25 @@ impl CellGrid {
                     let shift = self.shift(code);
                     let first = row + cx as usize;
                     let last = first + (run_end - ox) as usize;
-                    let (s, e) = (self.cell_start[first], self.cell_start[last + 1]);
-                    for j in s..e {
-                        let dx = image_dx(x, pos[j as usize], shift);
-                        let r2 = dx.length_squared();
-                        if r2 < r2max {
-                            f(j, code, dx, r2);
+                    let mut visit = |s: u32, e: u32| {
+                        for j in s..e {
+                            let dx = image_dx(x, pos[j as usize], shift);
+                            let r2 = dx.length_squared();
+                            if r2 < r2max {
+                                f(j, code, dx, r2);
+                            }
                         }
+                    };
+                    if PER_CELL {
+                        for (k, cell) in (first..=last).enumerate() {
+                            // Widened like the x interval: rounding never drops a cell.
+                            let d = cell_radius(cell) * (1.0 + 1e-12);
+                            if gzy + self.gap2(0, ox + k as i64, x) < d * d {
+                                visit(self.cell_start[cell], self.cell_start[cell + 1]);
+                            }
+                        }
+                    } else {
+                        visit(self.cell_start[first], self.cell_start[last + 1]);
                     }
                     ox = run_end + 1;
                 }

@@ -8,7 +8,7 @@ mod morton;
 mod pairs;
 mod tree;
 
-pub use grid::{CellGrid, image_dx};
+pub use grid::{CellGrid, CellReach, image_dx};
 pub use morton::morton_order;
 pub use pairs::PairList;
 pub use tree::{NearLeaves, NeighbourTree};
@@ -55,20 +55,29 @@ impl<'a> Search<'a> {
         }
     }
 
+    /// What a pair search needs to know of every h (`h` in sorted order): the
+    /// grid's largest h per cell; nothing for the tree, whose nodes keep theirs.
+    pub fn cell_reach(&self, h: &[f64]) -> CellReach {
+        match self {
+            Search::Grid(g) => g.cell_reach(h),
+            Search::Tree(_) => CellReach::default(),
+        }
+    }
+
     /// A superset (in a fixed order) of the particle images j with
-    /// |dx| < radius·max(h, h_j), `h_max` being the largest h_j.
+    /// |dx| < radius·max(h, h_j), `reach` from [`cell_reach`](Self::cell_reach).
     #[inline]
     pub fn for_each_pair_candidate<F: FnMut(u32, u16, DVec3, f64)>(
         &self,
         pos: &[DVec3],
         x: DVec3,
         h: f64,
-        h_max: f64,
+        reach: &CellReach,
         radius: f64,
         f: F,
     ) {
         match self {
-            Search::Grid(g) => g.for_each_within(pos, x, radius * h.max(h_max), f),
+            Search::Grid(g) => g.for_each_pair_candidate(pos, x, h, reach, radius, f),
             Search::Tree(t) => t.for_each_pair_candidate(pos, x, h, radius, f),
         }
     }

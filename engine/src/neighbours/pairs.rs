@@ -245,7 +245,7 @@ impl PairList {
     ) {
         let radius = K::RADIUS;
         let n = pos.len();
-        let h_max = h.iter().cloned().fold(0.0, f64::max);
+        let reach = search.cell_reach(h);
         let nchunks = n.div_ceil(CHUNK);
         // Per chunk: neighbour counts, then (j, image, r) of every entry, each
         // particle's entries sorted by (j, image) for the reverse search.
@@ -288,7 +288,7 @@ impl PairList {
                         pos,
                         pos[i],
                         hi,
-                        h_max,
+                        &reach,
                         radius,
                         |j, code, _dx, r2| {
                             if j as usize == i && code == CellGrid::NO_SHIFT {
