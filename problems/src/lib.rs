@@ -11,6 +11,7 @@ pub mod mhd_box;
 pub mod mhd_collapse;
 pub mod mhd_kh;
 pub mod mhd_ot;
+pub mod mhd_rotor;
 pub mod mhd_rt;
 pub mod ohmic_decay;
 pub mod user_ic;
@@ -58,10 +59,11 @@ pub trait Problem: Sync {
     }
 }
 
-static PROBLEMS: [&dyn Problem; 9] = [
+static PROBLEMS: [&dyn Problem; 10] = [
     &mhd_alfven::MhdAlfven,
     &mhd_ot::MhdOt,
     &mhd_blast::MhdBlast,
+    &mhd_rotor::MhdRotor,
     &mhd_kh::MhdKh,
     &mhd_rt::MhdRt,
     &mhd_box::MhdBox,
