@@ -145,13 +145,35 @@ fn resume_from_the_middle_is_bitwise_the_uninterrupted_run() {
     );
 }
 
+/// Runs `run` into `dir/full`, then resumes its recording `name` from frame
+/// `frame` into `dir/resumed` with the `extra` arguments; the two folders.
+fn run_then_resume(
+    dir: &Path,
+    run: &[&str],
+    name: &str,
+    frame: &str,
+    extra: &[&str],
+) -> (PathBuf, PathBuf) {
+    let (full, resumed) = (dir.join("full"), dir.join("resumed"));
+    let into = |d: &Path| format!("IO.OutDir={}", d.display());
+    let (full_set, resumed_set) = (into(&full), into(&resumed));
+    let mut args = run.to_vec();
+    args.extend(["--set", &full_set, "--quiet"]);
+    engine_ok(&args);
+    let rec = full.join(name).display().to_string();
+    let mut args = vec!["--resume", &rec, "--frame", frame];
+    args.extend(extra);
+    args.extend(["--set", &resumed_set, "--quiet"]);
+    engine_ok(&args);
+    (full, resumed)
+}
+
 #[test]
 fn an_individual_step_run_resumes_bitwise() {
     // The integrator's bins, their ticks and the half-step states are store
     // columns, restored with the block: the resumed run takes the same steps.
     let dir = scratch();
-    let full = dir.join("full");
-    let base = [
+    let run = [
         "--problem",
         "mhd_blast",
         "--set",
@@ -162,16 +184,8 @@ fn an_individual_step_run_resumes_bitwise() {
         "Time.IndividualTimeSteps=true",
         "--set",
         "IO.OutputFileNumber=4",
-        "--quiet",
     ];
-    let set = format!("IO.OutDir={}", full.display());
-    let mut args = base.to_vec();
-    args.extend(["--set", &set]);
-    engine_ok(&args);
-    let rec = full.join("mhd_blast.mcap").display().to_string();
-    let resumed = dir.join("resumed");
-    let set = format!("IO.OutDir={}", resumed.display());
-    engine_ok(&["--resume", &rec, "--frame", "2", "--set", &set, "--quiet"]);
+    let (full, resumed) = run_then_resume(&dir, &run, "mhd_blast.mcap", "2", &[]);
     assert_eq!(
         summary(&resumed)["final_state_hash"],
         summary(&full)["final_state_hash"]
@@ -199,9 +213,7 @@ fn an_individual_step_run_resumed_with_an_earlier_end_lands_on_it() {
         &glass,
     ]);
     let ic = format!("Mode.ICFFile={glass}");
-    let full = dir.join("full");
-    let set = format!("IO.OutDir={}", full.display());
-    engine_ok(&[
+    let run = [
         "--problem",
         "mhd_collapse",
         "--set",
@@ -210,24 +222,9 @@ fn an_individual_step_run_resumed_with_an_earlier_end_lands_on_it() {
         "Time.TEnd=0.5",
         "--set",
         "IO.OutputFileNumber=10",
-        "--set",
-        &set,
-        "--quiet",
-    ]);
-    let rec = full.join("mhd_collapse.mcap").display().to_string();
-    let resumed = dir.join("resumed");
-    let set = format!("IO.OutDir={}", resumed.display());
-    engine_ok(&[
-        "--resume",
-        &rec,
-        "--frame",
-        "6",
-        "--set",
-        "Time.TEnd=0.33",
-        "--set",
-        &set,
-        "--quiet",
-    ]);
+    ];
+    let earlier = ["--set", "Time.TEnd=0.33"];
+    let (_, resumed) = run_then_resume(&dir, &run, "mhd_collapse.mcap", "6", &earlier);
     let t_end = summary(&resumed)["t_end"].as_f64().unwrap();
     assert!((t_end - 0.33).abs() < 1e-12, "ended at t = {t_end}");
     std::fs::remove_dir_all(&dir).ok();
