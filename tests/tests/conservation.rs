@@ -152,3 +152,23 @@ fn thermal_conductivity_moves_heat_across_the_contact_and_conserves_energy() {
         "energy errors {e_off:.2e}, {e_on:.2e}"
     );
 }
+
+#[test]
+fn the_upwind_heat_split_leaks_no_energy_into_walls() {
+    // A wall particle does not integrate its u, and beside it the interface
+    // velocity v* is not zero at rest (its hydrostatic pressure is not
+    // reconstructed), so an upwind share of the pair's heat would heat or cool
+    // the gas along the wall. Pairs with a wall particle keep equal shares.
+    // Measured (RT, 16 × 64, t = 0.1): 3.3e-6 with equal shares everywhere,
+    // 3.3e-6 with the upwind split, 2.3e-5 with it at the walls too.
+    let error = |split: &str| {
+        let set = format!("Hydro.HeatSplit={split}");
+        let s = spmhd_tests::run("mhd_rt", &["Mode.NParticles=16", "Time.TEnd=0.1", &set]);
+        s.f64("energy_rel_error").unwrap().abs()
+    };
+    let (upwind, equal) = (error("upwind"), error("equal"));
+    assert!(
+        upwind < 1.5 * equal,
+        "energy error {upwind:.3e} with the upwind split, {equal:.3e} with equal shares"
+    );
+}

@@ -43,6 +43,11 @@
 //! gas pressure, the traction's normal part with the two particles' mean magnetic
 //! pressure taken out, in [0, T*·e]. The magnetic work stays shared equally,
 //! which keeps the Alfvén wave (whose gas pressure work is second order) stable.
+//! Pairs with a boundary particle keep equal shares: a wall particle does not
+//! integrate its u, and with its unreconstructed hydrostatic pressure v* is not
+//! zero at rest, so the upwind share would heat or cool the gas along the wall
+//! (RT at 16 × 64 to t = 0.1: energy error 2.3e-5 against 3.3e-6 with equal
+//! shares there).
 //!
 //! Each pair's Riemann problem is solved once, by its owner (the lower sorted
 //! index), and both particles use that one traction with opposite signs:
@@ -418,6 +423,7 @@ fn particle_rates<const W: usize>(
         };
         let share = match heat_split {
             HeatSplit::Equal => 0.5 * h_ij,
+            HeatSplit::Upwind if a.frozen[i] || a.frozen[j] => 0.5 * h_ij,
             HeatSplit::Upwind => {
                 let p_eff = traction.dot(e);
                 let bn = 0.5 * (bni + bnj);
