@@ -341,7 +341,8 @@ fn particle_rates<const W: usize>(
 ) -> [Rates; W] {
     let (xi, vi, bi, rhoi, mi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i], a.mass[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
-    let p_mag_i = 0.5 * bi.length_squared();
+    let bi2 = bi.length_squared();
+    let p_mag_i = 0.5 * bi2;
     let p_tot_i = a.pressure[i] + p_mag_i;
     let inv_omega_i = 1.0 / a.omega[i];
     let inv_rho_i = 1.0 / rhoi;
@@ -381,6 +382,7 @@ fn particle_rates<const W: usize>(
         let cj = mass_j * aj;
 
         let (bj, vij) = (a.b[j], vi - a.vel[j]);
+        let bj2 = bj.length_squared();
         let (bni, bnj, vn) = (bi.dot(e), bj.dot(e), vij.dot(e));
         let bracket = bni * ci + bnj * cj;
         vsig = vsig.max(cf[i] + cf[j] + 3.0 * vn.max(0.0));
@@ -398,7 +400,7 @@ fn particle_rates<const W: usize>(
             // m_j²/m_i |W'_j|/Ω_j = c_j ρ_j², without a second division by Ω_j
             let gj = cj * (a.rho[j] * a.rho[j]) * (0.25 * hj * hj * c * c + d2);
             let mag_i = p_mag_i * e - bni * bi;
-            let mag_j = (0.5 * bj.length_squared()) * e - bnj * bj;
+            let mag_j = (0.5 * bj2) * e - bnj * bj;
             let t_v = traction.dot(vij);
             let h_ij = gi * (t_v - a.pressure[i] * vn) + gj * (t_v - a.pressure[j] * vn)
                 - ci * mag_i.dot(vij)
@@ -408,7 +410,7 @@ fn particle_rates<const W: usize>(
         } else {
             // Own stresses T·e = P_tot e − B_n B of each particle.
             let own_i = p_tot_i * e - bni * bi;
-            let own_j = (a.pressure[j] + 0.5 * bj.length_squared()) * e - bnj * bj;
+            let own_j = (a.pressure[j] + 0.5 * bj2) * e - bnj * bj;
             let h_ij = ci * (traction - own_i).dot(vij) + cj * (traction - own_j).dot(vij)
                 - bracket * flux.upwind.dot(bi - bj);
             (ci, cj, h_ij, 0.0)
@@ -427,7 +429,7 @@ fn particle_rates<const W: usize>(
             HeatSplit::Upwind => {
                 let p_eff = traction.dot(e);
                 let bn = 0.5 * (bni + bnj);
-                let bt2 = 0.5 * (bi.length_squared() - bni * bni + bj.length_squared() - bnj * bnj);
+                let bt2 = 0.5 * (bi2 - bni * bni + bj2 - bnj * bnj);
                 let p_gas = (p_eff + 0.5 * (bn * bn - bt2)).clamp(0.0, p_eff.max(0.0));
                 let v_mean = 0.5 * (vi + a.vel[j]).dot(e);
                 0.5 * h_ij + (gi + gj) * p_gas * (v_mean - v_star)
