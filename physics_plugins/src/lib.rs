@@ -119,8 +119,8 @@ pub fn declare_params(schema: &mut ParamSchema) {
             ParamSpec::new(
                 "Hydro",
                 "HeatSplit",
-                Str("upwind".into()),
-                "How each pair's dissipated energy goes to its two particles: \"upwind\" (the gas pressure's work by the interface velocity of the pair's Riemann problem, as in Inutsuka 2002, the magnetic part half each: no negative pressure next to a strong pressure jump) or \"equal\" (all of it half each, the scheme before 2026-12-20).",
+                Str("auto".into()),
+                "How each pair's dissipated energy goes to its two particles: \"auto\" (\"upwind\", or \"equal\" where the EOS ignores u, as the barotropic collapse's does: the split cannot change that flow and equal shares are cheaper), \"upwind\" (the gas pressure's work by the interface velocity of the pair's Riemann problem, as in Inutsuka 2002, the magnetic part half each: no negative pressure next to a strong pressure jump) or \"equal\" (all of it half each, the scheme before 2026-12-20).",
             )
             .check(Check::StrOneOf(&gspmhd::force::HeatSplit::NAMES)),
         )

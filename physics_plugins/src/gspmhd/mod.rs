@@ -32,13 +32,12 @@ impl Plugin for GodunovSpmhdPlugin {
             .expect("Hydro.SlopeLimiter is checked against SlopeLimiter::NUMBERS");
         let alpha_u = params.f64("Hydro", "ThermalConductivity");
         let interpolated_volume = params.bool("Hydro", "InterpolatedVolume");
-        let heat_split = force::HeatSplit::from_name(params.str("Hydro", "HeatSplit"))
-            .expect("Hydro.HeatSplit is checked against HeatSplit::NAMES");
         app.insert_resource(force::RateTerms {
             xi_borve: xi,
             alpha_u,
             interpolated_volume,
-            heat_split,
+            // chosen at setup, when the EOS is known (`choose_heat_split`)
+            heat_split: force::HeatSplit::Upwind,
         })
         .insert_resource(force::PairScheme {
             limiter,
@@ -48,6 +47,7 @@ impl Plugin for GodunovSpmhdPlugin {
         .init_resource::<gradients::PrimitiveField>()
         .init_resource::<force::PairFluxes>()
         .add_systems(Setup, density::check_kernel_eta.in_set(SetupSet::Prepare))
+        .add_systems(Setup, force::choose_heat_split.in_set(SetupSet::Prepare))
         .add_systems(Step, density::compute_density.in_set(StepSet::Density))
         .add_systems(
             Step,
