@@ -342,7 +342,8 @@ impl Octree {
             let to_com = (glo - n.com).max(n.com - ghi).max(DVec3::ZERO);
             let gap = (n.lo - ghi).max(glo - n.hi).max(DVec3::ZERO);
             let reach = s_own.max(n.soft);
-            let open = to_com.length_squared() < n.open2 || gap.length_squared() < reach * reach;
+            let softened = gap.length_squared() < reach * reach;
+            let open = to_com.length_squared() < n.open2 || softened;
             if !open {
                 let d = centre - n.com;
                 let d2 = d.length_squared();
@@ -356,8 +357,13 @@ impl Octree {
                 }
                 k = n.skip as usize;
             } else if n.end > n.start {
+                let leaf = n.start as usize..n.end as usize;
                 for (f, t) in out.iter_mut().zip(targets) {
-                    self.add_leaf(f, t, n.start as usize..n.end as usize, soft);
+                    if softened {
+                        self.add_leaf(f, t, leaf.clone(), soft);
+                    } else {
+                        self.add_leaf_point_masses(f, t, leaf.clone());
+                    }
                 }
                 k = n.skip as usize;
             } else {
@@ -391,6 +397,20 @@ impl Octree {
             let (g_over_r, phi) = soft.pair(r, t.h, self.h[s]);
             f.acc -= (m * g_over_r) * dx;
             f.potential += m * phi;
+        }
+    }
+
+    /// [`add_leaf`](Self::add_leaf) for a leaf outside every softening radius
+    /// of the group and of its own particles (so not holding the target
+    /// either): the same sums, without the per-particle tests.
+    #[inline(always)]
+    fn add_leaf_point_masses(&self, f: &mut Field, t: &Target, leaf: std::ops::Range<usize>) {
+        for s in leaf {
+            let dx = t.x - self.pos[s];
+            let inv_r = 1.0 / dx.length();
+            let m = self.mass[s];
+            f.acc -= (m * (inv_r * inv_r * inv_r)) * dx;
+            f.potential += m * -inv_r;
         }
     }
 
