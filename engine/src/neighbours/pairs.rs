@@ -350,7 +350,9 @@ impl PairList {
 
     /// Kernel gradients of every entry: |∂W/∂r|(r_ij, h_i) and (r_ij, h_j). Both
     /// sides of a pair get the same two values swapped, bitwise (r_ij is the
-    /// same from both sides), without a sequential copy between them.
+    /// same from both sides): each entry evaluates the kernel with its own h,
+    /// and takes the other side's from its reverse entry (evaluating it only
+    /// where the neighbour has no list), so a pair costs two evaluations.
     fn fill_gradients<K: Kernel>(&mut self, h: &[f64], kernel: &KernelEval<K>) {
         let n = self.offsets.len() - 1;
         let total = self.neighbours.len();
@@ -360,19 +362,30 @@ impl PairList {
         );
         grad_i.resize(total, 0.0);
         grad_j.resize(total, 0.0);
-        let parts: Vec<_> = self
-            .chunk_slices(&mut grad_i)
-            .into_iter()
-            .zip(self.chunk_slices(&mut grad_j))
-            .collect();
         let list = &*self;
-        parts.into_par_iter().enumerate().for_each(|(c, (gi, gj))| {
+        let rows_of = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
+        let parts = self.chunk_slices(&mut grad_i);
+        parts.into_par_iter().enumerate().for_each(|(c, gi)| {
             let base = list.offsets[c * CHUNK] as usize;
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+            for i in rows_of(c) {
                 for k in list.range(i) {
-                    let j = list.neighbours[k] as usize;
                     gi[k - base] = -kernel.dw_dr(list.dist[k], h[i]);
-                    gj[k - base] = -kernel.dw_dr(list.dist[k], h[j]);
+                }
+            }
+        });
+        let own = &grad_i[..];
+        let parts = self.chunk_slices(&mut grad_j);
+        parts.into_par_iter().enumerate().for_each(|(c, gj)| {
+            let base = list.offsets[c * CHUNK] as usize;
+            for i in rows_of(c) {
+                for k in list.range(i) {
+                    let rev = list.reverse[k];
+                    gj[k - base] = if rev == Self::NONE {
+                        let j = list.neighbours[k] as usize;
+                        -kernel.dw_dr(list.dist[k], h[j])
+                    } else {
+                        own[rev as usize]
+                    };
                 }
             }
         });
