@@ -115,6 +115,12 @@ pub fn declare_params(schema: &mut ParamSchema) {
             Bool(false),
             "Use Inutsuka's (2002) interpolated specific volume V_ij^2 = h^2 C^2/4 + D^2 of the pair (linear in 1/rho) instead of 1/rho_i^2 and 1/rho_j^2 in the pressure force and its work: even pair weights across a contact, no spurious push on a uniform pressure there (KH with a density jump).",
         ))
+        .declare(ParamSpec::new(
+            "Hydro",
+            "ConservativeInduction",
+            Bool(false),
+            "Add v_i (div B)_i to the seed's induction equation (1.13), making it pairwise conservative in sum m B/rho: the right B jumps at shocks (Brio-Wu at 800x12: plateau v_x -0.254 against -0.278, reference -0.240) at the cost of Galilean invariance where div B != 0 (the seed's form is the Powell-like one).",
+        ))
         .declare(
             ParamSpec::new(
                 "Hydro",

@@ -172,3 +172,41 @@ fn the_upwind_heat_split_leaks_no_energy_into_walls() {
         "energy error {upwind:.3e} with the upwind split, {equal:.3e} with equal shares"
     );
 }
+
+/// Σ m B/ρ, the particles' magnetic flux content, after `steps` steps of the
+/// perturbed 2-D box, relative to its start (and Σ m|B|/ρ for scale).
+fn flux_content_drift(extra: &str, steps: usize) -> f64 {
+    let mut sets = vec!["Mode.NParticles=12", "Problem.Dim=2", extra];
+    sets.extend(PERTURBED);
+    let mut sim = initialised("mhd_box", &sets);
+    let content = |sim: &mut Simulation| {
+        let world = sim.world_mut();
+        let mut q = world.query::<(&Mass, &Density, &MagneticField)>();
+        q.iter(world)
+            .fold((DVec3::ZERO, 0.0), |(f, s), (m, rho, b)| {
+                (f + (m.0 / rho.0) * b.0, s + (m.0 / rho.0) * b.0.length())
+            })
+    };
+    let (f0, scale) = content(&mut sim);
+    for _ in 0..steps {
+        let dt = sim.world().resource::<TimestepLimit>().get();
+        sim.step(dt);
+    }
+    let (f1, _) = content(&mut sim);
+    (f1 - f0).length() / scale
+}
+
+#[test]
+fn the_conservative_induction_keeps_the_flux_content_that_the_seed_form_makes() {
+    // The conservative form's pair terms are antisymmetric: Σ m B/ρ moves only
+    // through the time integration (B is advanced with dρ/dt from the
+    // continuity sum, not with the re-solved ρ). The seed's form adds
+    // −v_i (∇·B)_i per particle, which the disordered box makes nonzero.
+    let seed = flux_content_drift("Hydro.ConservativeInduction=false", 50);
+    let conservative = flux_content_drift("Hydro.ConservativeInduction=true", 50);
+    eprintln!("relative drift of Σ m B/ρ: seed form {seed:.3e}, conservative {conservative:.3e}");
+    assert!(
+        conservative < 0.1 * seed,
+        "conservative {conservative:.3e} against the seed form's {seed:.3e}"
+    );
+}

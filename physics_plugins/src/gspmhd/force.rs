@@ -106,6 +106,16 @@ pub struct RateTerms {
     pub interpolated_volume: bool,
     /// How each pair's dissipation is shared between its particles (`HeatSplit`).
     pub heat_split: HeatSplit,
+    /// `ConservativeInduction`: add v_i (∇·B)_i to the seed's d(B/ρ)/dt (eq.
+    /// 1.13), which makes its main term Σ_j (c_i B_i·e v_j + c_j B_j·e v_i):
+    /// pairwise antisymmetric, so Σ m B/ρ is exchanged, not made, as in the
+    /// conservative (Godunov) form of the induction equation. The seed's form
+    /// is that minus v_i (∇·B)_i, the Powell-like source that keeps a uniformly
+    /// moving field unchanged on disordered particles but gives wrong jumps at
+    /// shocks (Tóth 2000, JCP 161, 605, §5 for the 8-wave scheme): on Brio–Wu
+    /// the slow shock's B_y jump misses its Rankine–Hugoniot value by 7%, and the
+    /// plateau ahead of it moves at v_x −0.278 against −0.240 (docs/scheme.md).
+    pub conservative_induction: bool,
 }
 
 /// How a pair's dissipation H_ij goes to its two particles (`Hydro.HeatSplit`,
@@ -380,6 +390,7 @@ fn particle_rates<const W: usize>(
         alpha_u,
         interpolated_volume,
         heat_split,
+        conservative_induction,
     } = terms;
     let hi = a.h[i];
     let mut sums = [PairSums::default(); W];
@@ -479,7 +490,11 @@ fn particle_rates<const W: usize>(
     sums.map(|s| {
         let acc = s.acc - (xi_borve * s.divb_sym) * bi;
         let drho_dt = s.drho / a.omega[i];
-        let dbdt = rhoi * (fac_i * s.db_main + s.db_upwind) + (drho_dt / rhoi) * bi;
+        let mut db_over_rho = fac_i * s.db_main + s.db_upwind;
+        if conservative_induction {
+            db_over_rho += vi * s.divb_sym;
+        }
+        let dbdt = rhoi * db_over_rho + (drho_dt / rhoi) * bi;
         Rates {
             acc,
             dudt: if interpolated_volume {

@@ -32,10 +32,12 @@ impl Plugin for GodunovSpmhdPlugin {
             .expect("Hydro.SlopeLimiter is checked against SlopeLimiter::NUMBERS");
         let alpha_u = params.f64("Hydro", "ThermalConductivity");
         let interpolated_volume = params.bool("Hydro", "InterpolatedVolume");
+        let conservative_induction = params.bool("Hydro", "ConservativeInduction");
         app.insert_resource(force::RateTerms {
             xi_borve: xi,
             alpha_u,
             interpolated_volume,
+            conservative_induction,
             // chosen at setup, when the EOS is known (`choose_heat_split`)
             heat_split: force::HeatSplit::Upwind,
         })
