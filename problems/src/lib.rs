@@ -13,6 +13,7 @@ pub mod mhd_kh;
 pub mod mhd_ot;
 pub mod mhd_rotor;
 pub mod mhd_rt;
+pub mod mhd_shock_tube;
 pub mod ohmic_decay;
 pub mod user_ic;
 pub mod vortex_sheet;
@@ -59,11 +60,12 @@ pub trait Problem: Sync {
     }
 }
 
-static PROBLEMS: [&dyn Problem; 10] = [
+static PROBLEMS: [&dyn Problem; 11] = [
     &mhd_alfven::MhdAlfven,
     &mhd_ot::MhdOt,
     &mhd_blast::MhdBlast,
     &mhd_rotor::MhdRotor,
+    &mhd_shock_tube::MhdShockTube,
     &mhd_kh::MhdKh,
     &mhd_rt::MhdRt,
     &mhd_box::MhdBox,
