@@ -169,24 +169,31 @@ impl PairList {
         });
         let mut pair_of = std::mem::take(&mut self.pair_of);
         pair_of.resize(total, 0);
-        let parts = self.chunk_slices(&mut pair_of);
-        let list = &*self;
-        parts.into_par_iter().enumerate().for_each(|(c, mine)| {
-            let base = list.offsets[c * CHUNK] as usize;
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                for k in list.range(i) {
-                    mine[k - base] =
-                        if PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
-                            owned_pair[k]
-                        } else if list.reverse[k] == Self::NONE {
-                            Self::NONE
-                        } else {
-                            owned_pair[list.reverse[k] as usize]
-                        };
-                }
+        self.fill_per_entry(&mut pair_of, |i, k| {
+            if PairList::owns(i, self.neighbours[k] as usize, self.images[k]) {
+                owned_pair[k]
+            } else if self.reverse[k] == Self::NONE {
+                Self::NONE
+            } else {
+                owned_pair[self.reverse[k] as usize]
             }
         });
         (self.pair_of, self.owned_pair) = (pair_of, owned_pair);
+    }
+
+    /// `v[k] = value(i, k)` for every entry k of every particle i, in parallel
+    /// over chunks of particles.
+    fn fill_per_entry<T: Send>(&self, v: &mut [T], value: impl Fn(usize, usize) -> T + Sync) {
+        let n = self.offsets.len() - 1;
+        let parts = self.chunk_slices(v);
+        parts.into_par_iter().enumerate().for_each(|(c, mine)| {
+            let base = self.offsets[c * CHUNK] as usize;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                for k in self.range(i) {
+                    mine[k - base] = value(i, k);
+                }
+            }
+        });
     }
 
     /// `v` (one value per entry) cut into the entries of each chunk of
@@ -354,7 +361,6 @@ impl PairList {
     /// and takes the other side's from its reverse entry (evaluating it only
     /// where the neighbour has no list), so a pair costs two evaluations.
     fn fill_gradients<K: Kernel>(&mut self, h: &[f64], kernel: &KernelEval<K>) {
-        let n = self.offsets.len() - 1;
         let total = self.neighbours.len();
         let (mut grad_i, mut grad_j) = (
             std::mem::take(&mut self.grad_i),
@@ -362,32 +368,10 @@ impl PairList {
         );
         grad_i.resize(total, 0.0);
         grad_j.resize(total, 0.0);
-        let list = &*self;
-        let rows_of = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
-        let parts = self.chunk_slices(&mut grad_i);
-        parts.into_par_iter().enumerate().for_each(|(c, gi)| {
-            let base = list.offsets[c * CHUNK] as usize;
-            for i in rows_of(c) {
-                for k in list.range(i) {
-                    gi[k - base] = -kernel.dw_dr(list.dist[k], h[i]);
-                }
-            }
-        });
-        let own = &grad_i[..];
-        let parts = self.chunk_slices(&mut grad_j);
-        parts.into_par_iter().enumerate().for_each(|(c, gj)| {
-            let base = list.offsets[c * CHUNK] as usize;
-            for i in rows_of(c) {
-                for k in list.range(i) {
-                    let rev = list.reverse[k];
-                    gj[k - base] = if rev == Self::NONE {
-                        let j = list.neighbours[k] as usize;
-                        -kernel.dw_dr(list.dist[k], h[j])
-                    } else {
-                        own[rev as usize]
-                    };
-                }
-            }
+        self.fill_per_entry(&mut grad_i, |i, k| -kernel.dw_dr(self.dist[k], h[i]));
+        self.fill_per_entry(&mut grad_j, |_, k| match self.reverse[k] {
+            Self::NONE => -kernel.dw_dr(self.dist[k], h[self.neighbours[k] as usize]),
+            rev => grad_i[rev as usize],
         });
         (self.grad_i, self.grad_j) = (grad_i, grad_j);
     }
