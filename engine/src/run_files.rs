@@ -1,5 +1,6 @@
 //! A run's output folder (`IO.OutDir`) and the files it writes there:
-//! `RunName.mcap`, `Energy.dat`, `effective_param.toml`, `summary.json`.
+//! `RunName.mcap`, `RunName.log`, `Energy.dat`, `effective_param.toml`,
+//! `summary.json`.
 //!
 //! A folder holds one run. While a run writes, it holds an exclusive lock on
 //! `OutDir/.engine.lock` (a second engine into the folder is refused). A run
@@ -93,6 +94,10 @@ impl Claim {
         dir.join(format!("{}.mcap", self.run_name))
     }
 
+    fn log_path(&self, dir: &Path) -> PathBuf {
+        dir.join(format!("{}.log", self.run_name))
+    }
+
     fn staging_dir(&self) -> PathBuf {
         self.dir.join(format!(".incoming_{}", self.run_name))
     }
@@ -109,7 +114,8 @@ impl Claim {
             )));
         }
         let mcap = self.recording_path(&self.dir);
-        let existing: Vec<PathBuf> = std::iter::once(mcap.clone())
+        let existing: Vec<PathBuf> = [mcap.clone(), self.log_path(&self.dir)]
+            .into_iter()
             .chain(SIDE_FILES.iter().map(|f| self.dir.join(f)))
             .filter(|p| p.exists())
             .collect();
@@ -164,10 +170,13 @@ impl Claim {
         std::fs::write(&toml_path, params.to_toml()).map_err(|e| io(&toml_path, e))?;
         let energy_path = w.join("Energy.dat");
         let energy = EnergyLog::create(&energy_path, report0).map_err(|e| io(&energy_path, e))?;
+        let log_path = self.log_path(&w);
+        let log = File::create(&log_path).map_err(|e| io(&log_path, e))?;
         Ok(RunFiles {
             claim: self,
             recording,
             energy,
+            log,
             last_snapshot_step: None,
         })
     }
@@ -177,14 +186,17 @@ impl Claim {
         if self.write_dir == self.dir {
             return Ok(());
         }
-        let mcap = (
-            self.recording_path(&self.write_dir),
-            self.recording_path(&self.dir),
-        );
+        let named = [
+            (
+                self.recording_path(&self.write_dir),
+                self.recording_path(&self.dir),
+            ),
+            (self.log_path(&self.write_dir), self.log_path(&self.dir)),
+        ];
         let sides = SIDE_FILES
             .iter()
             .map(|f| (self.write_dir.join(f), self.dir.join(f)));
-        for (from, to) in std::iter::once(mcap).chain(sides) {
+        for (from, to) in named.into_iter().chain(sides) {
             if from.exists() {
                 std::fs::rename(&from, &to).map_err(|e| io(&to, e))?;
             } else if to.exists() {
@@ -259,6 +271,8 @@ pub(crate) struct RunFiles {
     claim: Claim,
     recording: RecordingWriter,
     energy: EnergyLog,
+    /// `RunName.log`, unbuffered: a line is on disk when the run has said it.
+    log: File,
     /// The step of the last snapshot written (a stop right after one writes
     /// no second copy of it).
     last_snapshot_step: Option<u64>,
@@ -281,6 +295,11 @@ impl RunFiles {
     pub(crate) fn energy_row(&mut self, t: f64, dt: f64, r: &EnergyReport) -> Result<(), RunError> {
         let path = self.energy_path();
         self.energy.row(t, dt, r).map_err(|e| io(&path, e))
+    }
+
+    /// Appends a line to `RunName.log`.
+    pub(crate) fn log(&mut self, line: &str) -> Result<(), RunError> {
+        writeln!(self.log, "{line}").map_err(|e| io(&self.claim.log_path(&self.claim.write_dir), e))
     }
 
     pub(crate) fn diagnostics(&mut self, t: f64, row: &serde_json::Value) -> Result<(), RunError> {

@@ -194,6 +194,14 @@ fn bad_parameters_are_refused_or_stop_the_run_with_one_line() {
         expect(&with(blast(&dir), extra), *status, needle);
         if *status == 2 {
             assert!(!dir.exists(), "{extra:?}: refused input left a folder");
+        } else {
+            // A stopped run's log ends with why.
+            let log = std::fs::read_to_string(dir.join("mhd_blast.log")).unwrap();
+            let last = log.lines().last().unwrap();
+            assert!(
+                last.starts_with("stopped ") && last.contains(needle),
+                "{extra:?}: the log ends with {last:?}"
+            );
         }
     }
     // Go on with "warn": it says so while running and at the end, exit 0.
@@ -215,6 +223,11 @@ fn bad_parameters_are_refused_or_stop_the_run_with_one_line() {
         err.contains("warning: step 1,") && err.contains("particle-steps had negative pressure"),
         "{err}"
     );
+    let log = std::fs::read_to_string(dir.join("mhd_blast.log")).unwrap();
+    assert!(
+        log.contains("\nwarning: step 1,"),
+        "the log keeps the warnings: {log}"
+    );
     // A wall-clock limit ends cleanly with a resumable last frame, exit 0.
     let dir = root.join("wall");
     let args = with(
@@ -224,6 +237,12 @@ fn bad_parameters_are_refused_or_stop_the_run_with_one_line() {
     let (code, err) = run_bounded(&args);
     assert_eq!(code, Some(0), "{err}");
     assert!(err.contains("reached Time.WallLimit"), "{err}");
+    let log = std::fs::read_to_string(dir.join("mhd_blast.log")).unwrap();
+    let last = log.lines().last().unwrap();
+    assert!(
+        last.starts_with("end ") && last.contains("Time.WallLimit (resumable"),
+        "{last}"
+    );
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["wall_limit_reached"], true);

@@ -291,6 +291,59 @@ fn a_run_writes_recording_energy_log_and_summary() {
     assert!((summary["t_end"].as_f64().unwrap() - 0.05).abs() < 1e-12);
 }
 
+/// Wall seconds of a progress line ("…, 1.2 s so far, …").
+fn wall_of(line: &str) -> f64 {
+    let before = line.split(" s so far").next().unwrap();
+    before.rsplit(", ").next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_batch_run_prints_progress_lines_at_the_interval_and_keeps_a_log() {
+    let dir = scratch().join("run");
+    let set = format!("IO.OutDir={}", dir.display());
+    // stderr is a pipe here, as in a batch job.
+    let o = engine_ok(&[
+        "--problem",
+        "mhd_ot",
+        "--set",
+        "Mode.NParticles=64",
+        "--set",
+        "Time.TEnd=0.1",
+        "--set",
+        "IO.LogInterval=0.2",
+        "--set",
+        &set,
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter_map(|l| l.strip_prefix("progress: "))
+        .collect();
+    assert!(lines.len() >= 3, "progress lines: {stderr}");
+    for l in &lines {
+        for part in ["step ", "% of TEnd", "dt = ", "energy error ", "ETA "] {
+            assert!(l.contains(part), "{l:?} lacks {part:?}");
+        }
+    }
+    // One line per interval at most (walls are printed to 0.1 s).
+    for w in lines.windows(2) {
+        assert!(wall_of(w[1]) - wall_of(w[0]) >= 0.2 - 0.1 - 1e-9, "{w:?}");
+    }
+    let log = std::fs::read_to_string(dir.join("mhd_ot.log")).unwrap();
+    let rows: Vec<&str> = log.lines().collect();
+    assert!(rows[0].starts_with("start ") && rows[0].contains("problem mhd_ot, 4096 particles"));
+    let logged: Vec<&str> = rows
+        .iter()
+        .filter_map(|l| l.strip_prefix("progress: "))
+        .collect();
+    assert_eq!(logged, lines, "the log holds the same progress lines");
+    let last = rows.last().unwrap();
+    assert!(
+        last.starts_with("end ") && last.contains("reached TEnd at step"),
+        "{last}"
+    );
+}
+
 /// A short recorded run to plot: 2 snapshots after t = 0.
 fn small_run(problem: &str, sets: &[&str]) -> PathBuf {
     let dir = scratch().join("run");

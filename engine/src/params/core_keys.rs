@@ -44,6 +44,15 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
         .declare(
             ParamSpec::new(
                 "IO",
+                "LogInterval",
+                Float(30.0),
+                "Wall-clock seconds between progress lines (step, t, dt, energy error, ETA): on stderr when it is not a terminal, and always in OutDir/RunName.log.",
+            )
+            .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "IO",
                 "dNstepOutput",
                 Int(1),
                 "If > 1, write a snapshot every dNstepOutput steps instead of at even times.",

@@ -5,6 +5,7 @@
 //! `summary.json` (`summary.rs`).
 
 mod cadence;
+mod log;
 mod outputs;
 mod run_loop;
 mod summary;
@@ -29,7 +30,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Progress reporting, implemented by the front end (a progress bar).
 pub trait Progress {
     fn begin(&mut self, _t_end: f64) {}
+    /// After every step (a terminal's bar redraws).
     fn advance(&mut self, _step: u64, _t: f64, _dt: f64) {}
+    /// Every `IO.LogInterval` s of wall time: one line on the run's state
+    /// (step, t, dt, energy error, wall time, ETA), also written to `RunName.log`.
+    fn line(&mut self, _text: &str) {}
     fn end(&mut self) {}
     /// Something the user must hear of while the run goes on.
     fn warn(&mut self, message: &str) {
@@ -173,6 +178,13 @@ impl Simulation {
         }
         self.note_in_step_energy();
         Ok(())
+    }
+
+    /// |E_tot − E₀|/|E₀| at the last in-step measurement (between the block
+    /// ends of individual time steps E_tot is approximate, `EnergyReport::in_step`).
+    pub fn energy_error(&self) -> f64 {
+        let e0 = self.state.e_tot0;
+        (self.in_step_energy.1 - e0).abs() / e0.abs()
     }
 
     /// Keeps (t, E_tot) of the current measurement if it is in step.

@@ -2,6 +2,7 @@
 //! check each step, write the outputs, and summarise.
 
 use super::cadence::{Cadence, step_towards};
+use super::log::{ProgressLines, Say, Status, now, say};
 use super::outputs::{record, run_info, snapshot};
 use super::summary::{RunFacts, RunSummary, Stopped, summary_json};
 use super::{Output, Progress, STOP, Simulation, cpu_seconds};
@@ -73,7 +74,18 @@ impl Simulation {
             }
             None => None,
         };
+        let t_start = self.world().resource::<SimClock>().t;
         if let Some(f) = files.as_mut() {
+            f.log(&format!(
+                "start {}: engine {}, problem {}, {n_particles} particles ({n_boundary} boundary), \
+                 {} threads, from t = {t_start} to TEnd = {}{}",
+                now(),
+                env!("CARGO_PKG_VERSION"),
+                self.problem(),
+                rayon::current_num_threads(),
+                cadence.t_end(),
+                if resumed { " (resumed)" } else { "" }
+            ))?;
             record(f, self)?;
             if !resumed {
                 snapshot(f, self)?;
@@ -81,7 +93,14 @@ impl Simulation {
         }
 
         progress.begin(cadence.t_end());
-        let stopped = match self.step_to_end(&cadence, &mut guards, &mut files, wall0, progress) {
+        let mut lines = ProgressLines::new(
+            params.f64("IO", "LogInterval"),
+            wall0,
+            t_start,
+            cadence.t_end(),
+        );
+        let stepped = self.step_to_end(&cadence, &mut guards, &mut files, &mut lines, progress);
+        let stopped = match stepped {
             Ok(stopped) => stopped,
             Err(Halt::Write(e)) => return Err(e),
             Err(Halt::Stop(msg, write_state)) => return Err(self.abort(files, msg, write_state)),
@@ -104,7 +123,24 @@ impl Simulation {
             interrupted: stopped.interrupted,
             wall_limited: stopped.wall_limited,
         };
-        if let Some(f) = files {
+        if let Some(mut f) = files {
+            let how = if stopped.interrupted {
+                "interrupted (resumable from its last snapshot)"
+            } else if stopped.wall_limited {
+                "stopped at Time.WallLimit (resumable from its last snapshot)"
+            } else {
+                "reached TEnd"
+            };
+            let clock = *self.world().resource::<SimClock>();
+            f.log(&format!(
+                "end {}: {how} at step {}, t = {:.6e}; {:.1} s wall, {:.1} s CPU, energy error {:.2e}",
+                now(),
+                clock.step,
+                clock.t,
+                facts.wall_seconds,
+                facts.cpu_seconds,
+                self.energy_error()
+            ))?;
             f.finish(Some(&summary.json))?;
         }
         Ok(summary)
@@ -117,7 +153,7 @@ impl Simulation {
         cadence: &Cadence,
         guards: &mut Guards,
         files: &mut Option<RunFiles>,
-        wall0: Instant,
+        lines: &mut ProgressLines,
         progress: &mut dyn Progress,
     ) -> Result<Stopped, Halt> {
         loop {
@@ -129,7 +165,7 @@ impl Simulation {
                 return Ok(Stopped::default());
             }
             let interrupted = STOP.swap(false, Ordering::SeqCst);
-            let wall_limited = !interrupted && guards.wall_limit_reached(wall0);
+            let wall_limited = !interrupted && guards.wall_limit_reached(lines.began());
             if interrupted || wall_limited {
                 if let Some(f) = files.as_mut() {
                     snapshot(f, self)?;
@@ -165,12 +201,21 @@ impl Simulation {
             if landed {
                 self.world_mut().resource_mut::<SimClock>().t = target;
             }
-            self.check_step(guards, progress)?;
+            self.check_step(guards, files, progress)?;
             let clock = *self.world().resource::<SimClock>();
             if landed && cadence.counts_landings() {
                 self.state.next_out += 1;
             }
             progress.advance(clock.step, clock.t, dt);
+            let status = Status {
+                step: clock.step,
+                t: clock.t,
+                dt,
+                energy_error: self.energy_error(),
+            };
+            if let Some(line) = lines.due(&status) {
+                say(files, progress, Say::Progress(&line))?;
+            }
             if let Some(f) = files.as_mut() {
                 record(f, self)?;
                 if cadence.snapshot_due(clock.step, clock.t, landed) {
@@ -182,7 +227,12 @@ impl Simulation {
 
     /// What stops a run after a step: a physics failure, a non-finite state,
     /// negative pressures (unless only warned of), an energy runaway.
-    fn check_step(&mut self, guards: &mut Guards, progress: &mut dyn Progress) -> Result<(), Halt> {
+    fn check_step(
+        &mut self,
+        guards: &mut Guards,
+        files: &mut Option<RunFiles>,
+        progress: &mut dyn Progress,
+    ) -> Result<(), Halt> {
         let clock = *self.world().resource::<SimClock>();
         let at = format!("step {}, t = {:.6e}", clock.step, clock.t);
         if let Some(StepFailure(why)) = self.world_mut().remove_resource::<StepFailure>() {
@@ -209,7 +259,7 @@ impl Simulation {
         let total = self.state.n_negative;
         match guards.negative(self.world_mut(), report.n_negative, total) {
             Err(why) => return Err(Halt::Stop(format!("stopped at {at}: {why}; {kept}"), true)),
-            Ok(Some(warning)) => progress.warn(&format!("{at}: {warning}")),
+            Ok(Some(warning)) => say(files, progress, Say::Warning(&format!("{at}: {warning}")))?,
             Ok(None) => {}
         }
         let scale = if self.state.e_scale0 > 0.0 {
@@ -228,6 +278,7 @@ impl Simulation {
     /// collapsed step); a non-finite or failed one is never written.
     fn abort(&mut self, files: Option<RunFiles>, msg: String, write_state: bool) -> RunError {
         if let Some(mut f) = files {
+            let _ = f.log(&format!("stopped {}: {msg}", now()));
             if write_state && self.world().resource::<EnergyReport>().is_finite() {
                 let _ = snapshot(&mut f, self);
             }

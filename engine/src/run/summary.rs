@@ -51,7 +51,7 @@ pub(super) fn summary_json(
     facts: &RunFacts,
 ) -> serde_json::Map<String, serde_json::Value> {
     let state = sim.run_state();
-    let (t_checked, e_checked) = sim.in_step_energy;
+    let (t_checked, energy_error) = (sim.in_step_energy.0, sim.energy_error());
     let problem = sim.problem().to_string();
     let world = sim.world_mut();
     let report = world.resource::<EnergyReport>().clone();
@@ -60,7 +60,6 @@ pub(super) fn summary_json(
     let extras = world.resource::<SummaryExtras>().clone();
     let set_seconds = world.resource::<StepTimings>().to_json();
     let hash = state_hash(world);
-    let e0 = state.e_tot0;
     let mut json = serde_json::Map::new();
     let mut put = |k: &str, v: serde_json::Value| {
         json.insert(k.to_string(), v);
@@ -78,10 +77,7 @@ pub(super) fn summary_json(
     put("step_set_seconds", set_seconds);
     // From the last in-step row: between the block ends of individual
     // time steps E_tot is approximate (EnergyReport::in_step).
-    put(
-        "energy_rel_error",
-        ((e_checked - e0).abs() / e0.abs()).into(),
-    );
+    put("energy_rel_error", energy_error.into());
     put("energy_error_t", t_checked.into());
     put(
         "momentum_abs_error",
