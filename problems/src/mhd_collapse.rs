@@ -237,16 +237,25 @@ pub fn load_glass(name: &str) -> Result<Vec<DVec3>, String> {
     if path.exists() {
         return glass::read_npz(&path);
     }
+    // Measured on 2 cores: 2e4 particles in 0.5 min (278 steps), 3e5 in ~20.
+    let minutes = 0.5 * (n as f64 / 2e4).powf(1.35);
+    let cost = if minutes < 1.0 {
+        "under a minute".to_string()
+    } else {
+        format!("about {minutes:.0} min")
+    };
     eprintln!(
-        "making the glass sphere of {n} particles ({name}; first use, cached as {})",
+        "making the glass sphere of {n} particles ({name}; first use, {cost} on 2 cores; \
+         cached as {}, later runs start at once)",
         path.display()
     );
     let sphere =
         glass::make_glass_sphere(n, GLASS_SEED, GLASS_TOLERANCE, GLASS_MAX_STEPS, |s, r| {
             if s % 50 == 0 {
                 eprintln!(
-                    "  glass step {s}: rms density fluctuation {:.2}%",
-                    100.0 * r
+                    "  glass step {s} (of at most {GLASS_MAX_STEPS}): rms density fluctuation {:.2}% (done below {:.2}%)",
+                    100.0 * r,
+                    100.0 * GLASS_TOLERANCE
                 );
             }
             !spmhd_engine::run::stop_requested()

@@ -36,7 +36,9 @@ pub struct BenchArgs {
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Cases to run, comma separated (alfven2d, box3d, ot3d_slab, blast_global,
-    /// blast_individual; the blasts take minutes each).
+    /// blast_individual). On 2 threads of a 2-core machine: alfven2d 1 s,
+    /// box3d 12 s, ot3d_slab 23 s, blast_global 6 min, blast_individual 3 min
+    /// (about twice that on 1 thread).
     #[arg(long, value_delimiter = ',', default_value = "alfven2d,box3d")]
     pub cases: Vec<String>,
     /// Thread counts, comma separated.
@@ -53,6 +55,24 @@ struct Case {
     sets: &'static [&'static str],
     /// Run to TEnd (and report the flow) instead of `--steps` steps.
     to_end: bool,
+    /// Wall seconds of the case (set-up included, default steps) on 1 and
+    /// 2 threads, measured on a 2-core machine (2026-12): said before it runs.
+    seconds: [f64; 2],
+}
+
+impl Case {
+    /// What the case should take on `threads` threads, as words.
+    fn cost(&self, threads: usize) -> String {
+        let s = match threads {
+            1 => self.seconds[0],
+            t => self.seconds[1] * 2.0 / t as f64,
+        };
+        if s < 90.0 {
+            format!("about {s:.0} s")
+        } else {
+            format!("about {:.0} min", s / 60.0)
+        }
+    }
 }
 
 const SEDOV_BLAST: [&str; 5] = [
@@ -69,6 +89,7 @@ const CASES: [Case; 5] = [
         problem: "mhd_alfven",
         sets: &["Mode.NParticles=128"],
         to_end: false,
+        seconds: [1.5, 0.8],
     },
     Case {
         name: "box3d",
@@ -81,6 +102,7 @@ const CASES: [Case; 5] = [
             "Problem.FieldPerturbation=0.01",
         ],
         to_end: false,
+        seconds: [21.0, 12.0],
     },
     Case {
         name: "ot3d_slab",
@@ -93,12 +115,14 @@ const CASES: [Case; 5] = [
             "Hydro.KernelEta=1.2",
         ],
         to_end: false,
+        seconds: [51.0, 23.0],
     },
     Case {
         name: "blast_global",
         problem: "mhd_blast",
         sets: &SEDOV_BLAST,
         to_end: true,
+        seconds: [620.0, 330.0],
     },
     Case {
         name: "blast_individual",
@@ -112,6 +136,7 @@ const CASES: [Case; 5] = [
             "Time.IndividualTimeSteps=true",
         ],
         to_end: true,
+        seconds: [300.0, 170.0],
     },
 ];
 
@@ -167,6 +192,11 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
             ))
         })?;
         for &threads in &a.threads {
+            eprintln!(
+                "bench: {} on {threads} thread(s), {} on a 2-core machine",
+                case.name,
+                case.cost(threads)
+            );
             let params = params_of(case)?.with("IO", "OutputFileNumber", ParamValue::Int(1))?;
             let steps = a.steps;
             let problem = crate::commands::run::find_problem(case.problem)?;
