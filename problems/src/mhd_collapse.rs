@@ -249,8 +249,12 @@ pub fn load_glass(name: &str) -> Result<Vec<DVec3>, String> {
          cached as {}, later runs start at once)",
         path.display()
     );
-    let sphere =
-        glass::make_glass_sphere(n, GLASS_SEED, GLASS_TOLERANCE, GLASS_MAX_STEPS, |s, r| {
+    let sphere = glass::make_glass_sphere(
+        n,
+        GLASS_SEED,
+        GLASS_TOLERANCE,
+        GLASS_MAX_STEPS,
+        |s, r| {
             if s % 50 == 0 {
                 eprintln!(
                     "  glass step {s} (of at most {GLASS_MAX_STEPS}): rms density fluctuation {:.2}% (done below {:.2}%)",
@@ -259,7 +263,8 @@ pub fn load_glass(name: &str) -> Result<Vec<DVec3>, String> {
                 );
             }
             !spmhd_engine::run::stop_requested()
-        });
+        },
+    );
     if sphere.report.interrupted {
         return Err(format!(
             "interrupted while relaxing the glass of {n} particles (step {}, {:.2}% rms); nothing was cached",

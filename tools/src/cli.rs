@@ -9,7 +9,7 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(
     name = "engine",
-    version,
+    version = concat!(env!("CARGO_PKG_VERSION"), " (", env!("ENGINE_BUILD"), ")"),
     about = "Godunov SPMHD engine: runs the seed's MHD test problems.",
     args_conflicts_with_subcommands = true
 )]

@@ -479,6 +479,55 @@ fn export_writes_the_asked_grid() {
 }
 
 #[test]
+fn export_of_a_3d_run_says_which_plane_it_took() {
+    let rec = small_run(
+        "mhd_box",
+        &["Problem.Dim=3", "Mode.NParticles=8", "Time.TEnd=0.01"],
+    );
+    let out = scratch().join("box.npz");
+    let o = engine_ok(&[
+        "export",
+        &rec.display().to_string(),
+        "--grid",
+        "8",
+        "--fields",
+        "rho",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains("(the x–y plane z = 0.5, the box's mid-plane)"),
+        "{said}"
+    );
+    let bytes = std::fs::read(&out).unwrap();
+    assert!(
+        String::from_utf8_lossy(&bytes).contains("z.npy"),
+        "the npz keeps z"
+    );
+}
+
+#[test]
+fn version_names_the_commit_and_build_and_plot_help_every_type() {
+    let o = engine_ok(&["--version"]);
+    let v = String::from_utf8_lossy(&o.stdout);
+    let commit = v.split("commit ").nth(1).and_then(|r| r.split(',').next());
+    assert!(
+        commit.is_some_and(
+            |c| c == "unknown" || (c.len() == 12 && c.chars().all(|x| x.is_ascii_hexdigit()))
+        ),
+        "{v}"
+    );
+    assert!(v.trim_end().ends_with(" build)"), "{v}");
+    let o = engine_ok(&["plot", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(help.contains("--type <0|1|2>"), "{help}");
+    for t in ["0: particles", "1: gridded maps", "2: ρ, P, v_x, B_y"] {
+        assert!(help.contains(t), "plot --help lacks type {t}");
+    }
+}
+
+#[test]
 fn collapse_runs_report_physical_units_and_plot_the_meridional_slice() {
     let dir = scratch();
     let run = dir.join("run");
@@ -549,6 +598,15 @@ fn growth_reads_a_run_folder_kept_without_its_recording() {
     };
     let with_recording = growth(&dir);
     assert!(with_recording.contains("B0 = 0.3000"), "{with_recording}");
+    // A window after the run's end has no fit, which is not "stable".
+    let o = engine(&["growth", &dir.display().to_string(), "--window", "0.5:1"]);
+    let late = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        late.contains("no fit: too few samples in t = 0.5..1") && !late.contains("stable"),
+        "{late}"
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("has the run reached the window?"));
     std::fs::remove_file(&rec).unwrap();
     let archived = growth(&dir);
     // Identical output, the run-folder line included.

@@ -1,6 +1,7 @@
 //! `engine export RUN.mcap --frame N|last --grid NX[xNY] --fields rho,P --out FILE.npz`:
 //! a snapshot mapped to a grid (appendix A) as float64 arrays of shape (NY, NX),
-//! row j = y index, cell-centred, plus `x`, `y` and the frame's `time`.
+//! row j = y index, cell-centred, plus `x`, `y`, the frame's `time` and, of a
+//! 3-D run, the `z` of the x–y plane taken (the box's mid-plane).
 
 use crate::Failure;
 use crate::gridding::{GridSpec, grid_fields};
@@ -91,6 +92,11 @@ pub fn run(a: &ExportArgs) -> Result<(), Failure> {
     let spec = a.grid.spec(&rec);
     let frames = rec.frames(a.frame)?;
     let many = frames.len() > 1;
+    let plane = if rec.domain().dim == 3 {
+        format!(" (the x–y plane z = {}, the box's mid-plane)", spec.z)
+    } else {
+        String::new()
+    };
     for (index, snap) in frames {
         let g = grid_fields(&snap, &rec.domain(), rec.kernel(), spec, &a.fields)?;
         let path = if many {
@@ -98,13 +104,22 @@ pub fn run(a: &ExportArgs) -> Result<(), Failure> {
         } else {
             a.out.clone()
         };
-        write_npz(&path, &g, snap.time)?;
-        println!("frame {index} (t = {:.6}) -> {}", snap.time, path.display());
+        write_npz(&path, &g, snap.time, rec.domain().dim == 3)?;
+        println!(
+            "frame {index} (t = {:.6}) -> {}{plane}",
+            snap.time,
+            path.display()
+        );
     }
     Ok(())
 }
 
-fn write_npz(path: &Path, g: &crate::gridding::Gridded, time: f64) -> Result<(), Failure> {
+fn write_npz(
+    path: &Path,
+    g: &crate::gridding::Gridded,
+    time: f64,
+    three_d: bool,
+) -> Result<(), Failure> {
     let fail =
         |e: &dyn std::fmt::Display| Failure::run(format!("cannot write {}: {e}", path.display()));
     // Built in memory and written in one go: a full disk or a missing folder
@@ -120,6 +135,9 @@ fn write_npz(path: &Path, g: &crate::gridding::Gridded, time: f64) -> Result<(),
     npz.add_array("y", &Array1::from(g.spec.y()))
         .map_err(|e| fail(&e))?;
     npz.add_array("time", &arr0(time)).map_err(|e| fail(&e))?;
+    if three_d {
+        npz.add_array("z", &arr0(g.spec.z)).map_err(|e| fail(&e))?;
+    }
     let bytes = npz.finish().map_err(|e| fail(&e))?.into_inner();
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|e| fail(&e))?;

@@ -202,6 +202,10 @@ pub fn run(a: &GrowthArgs) -> Result<(), Failure> {
     println!("linear theory Γ = {}", fmt(g.theory));
     match (g.fitted, g.theory) {
         (Some(f), Some(th)) if th > 0.0 => println!("ratio fitted/theory = {:.3}", f / th),
+        (None, Some(th)) if th > 0.0 => println!(
+            "ratio fitted/theory: - (no fit: too few samples in t = {}..{})",
+            a.window.0, a.window.1
+        ),
         (_, Some(_)) => println!("ratio fitted/theory: - (theory says stable)"),
         _ => println!("ratio: - (no linear theory for this problem)"),
     }

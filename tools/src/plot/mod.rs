@@ -1,9 +1,10 @@
-//! `engine plot RUN.mcap --frame N|last|all --type 0|1 --out DIR`: the seed's
+//! `engine plot RUN.mcap --frame N|last|all --type 0|1|2 --out DIR`: the seed's
 //! figures (its `plot.out`, appendix A):
 //!
 //! * type 0: particles coloured by ρ (left) and |B| (right), with colour bars;
 //! * type 1: the same fields mapped to a grid, with field lines (contours of A_z)
 //!   and velocity arrows;
+//! * type 2: ρ, P, v_x and B_y of the particles against x (shock tubes);
 //! * `mhd_alfven`, type 0: B_z along ξ against the exact solution, and the B_z map;
 //! * `mhd_collapse`, types 0 and 1: the plane through the centre y = y_c seen as
 //!   x–z, log ρ (left) and B_φ (right), in au, g cm⁻³ and μG (`plot/collapse.rs`).
@@ -45,7 +46,7 @@ pub struct PlotArgs {
     pub frame: Option<FrameChoice>,
     /// 0: particles; 1: gridded maps with field lines and velocity arrows;
     /// 2: ρ, P, v_x, B_y of the particles against x (shock tubes) [default: 1].
-    #[arg(long = "type", value_name = "0|1")]
+    #[arg(long = "type", value_name = "0|1|2")]
     pub plot_type: Option<u8>,
     /// Output folder [default: plots].
     #[arg(long, value_name = "DIR")]
