@@ -131,7 +131,7 @@ pub fn declare_params(schema: &mut ParamSchema) {
             .check(Check::StrOneOf(&gspmhd::force::HeatSplit::NAMES)),
         )
         .declare(
-            ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig).")
+            ParamSpec::new("Hydro", "CFL", Float(0.3), "Courant number: dt = CFL min(h/v_sig, sqrt(h/|a|)) (Monaghan 1997's signal speed).")
                 .check(Check::FloatAboveAtMost(0.0, 1.0)),
         )
         .declare(ParamSpec::new(

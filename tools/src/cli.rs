@@ -47,6 +47,10 @@ pub struct RunArgs {
     /// Print the complete effective param.toml of the problem and exit.
     #[arg(long)]
     pub print_params: bool,
+    /// With --print-params and no problem: the parameter reference of every
+    /// problem as Markdown (docs/parameters.md holds it).
+    #[arg(long, requires = "print_params", conflicts_with_all = ["problem", "ic", "resume"])]
+    pub markdown: bool,
     /// Replace an existing recording in IO.OutDir (refused otherwise).
     #[arg(long)]
     pub overwrite: bool,

@@ -25,11 +25,11 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
             .check(Check::IntRange(0, 100_000)),
         )
         .declare(
-            ParamSpec::new("IO", "OutDir", Str("runs/run".into()), "Directory for the run's outputs (created if missing).")
+            ParamSpec::new("IO", "OutDir", Str("runs/run".into()), "Folder of one run's outputs (created if missing); an earlier run's files there are replaced only with --overwrite (see docs/outputs.md).")
                 .check(Check::NonEmptyStr),
         )
         .declare(
-            ParamSpec::new("IO", "RunName", Str("run".into()), "Prefix of the output files: RunName.mcap.")
+            ParamSpec::new("IO", "RunName", Str("run".into()), "Name of the run's files RunName.mcap and RunName.log: a file name (no '/', no leading '.', at most 200 bytes).")
                 .check(Check::NonEmptyStr),
         )
         .declare(
@@ -118,7 +118,7 @@ pub fn declare_core_params(schema: &mut ParamSchema) {
             .check(Check::IntOneOf(&[1], "1 (Newton iteration of h and rho)")),
         )
         .declare(
-            ParamSpec::new("Hydro", "KernelEta", Float(1.2), "eta in h = eta (m/rho)^(1/d); at most 4 (beyond, a kernel holds thousands of neighbours in 3-D).")
+            ParamSpec::new("Hydro", "KernelEta", Float(1.2), "eta in h = eta (m/rho)^(1/d); at most 4 (beyond, a kernel holds thousands of neighbours in 3-D), and above the kernel's floor 1.05 W(0, 1)^(1/d) (Gaussian 0.59, cubic spline 0.71 in 2-D), below which no h solves the density.")
                 .check(Check::FloatAboveAtMost(0.0, 4.0)),
         );
 }

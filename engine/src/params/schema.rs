@@ -26,6 +26,30 @@ pub enum Check {
 }
 
 impl Check {
+    /// The values it allows, as the parameter reference states them.
+    pub fn allowed(&self, kind: ParamKind) -> String {
+        let quoted = |set: &[&str]| {
+            set.iter()
+                .map(|s| format!("\"{s}\""))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match *self {
+            Check::None if kind == ParamKind::Bool => "true, false".into(),
+            Check::None => String::new(),
+            Check::IntAtLeast(m) => format!("≥ {m}"),
+            Check::IntRange(lo, hi) => format!("{lo} … {hi}"),
+            Check::EvenIntRange(lo, hi) => format!("even, {lo} … {hi}"),
+            Check::StrOneOf(set) => quoted(set),
+            Check::IntOneOf(_, desc) => desc.into(),
+            Check::FloatAbove(m) => format!("> {m}"),
+            Check::FloatAtLeast(m) => format!("≥ {m}"),
+            Check::FloatRange(lo, hi) => format!("[{lo}, {hi}]"),
+            Check::FloatAboveAtMost(lo, hi) => format!("({lo}, {hi}]"),
+            Check::NonEmptyStr => "non-empty".into(),
+        }
+    }
+
     fn apply(&self, v: &ParamValue) -> Result<(), String> {
         let bad = |what: String| Err(what);
         match (*self, v) {
@@ -159,6 +183,14 @@ impl ParamSchema {
         );
         spec.default = value;
         self
+    }
+
+    /// Every declared key, section by section in the order of a parameter file.
+    pub fn specs(&self) -> Vec<&ParamSpec> {
+        let sections = self.sections();
+        let mut out: Vec<&ParamSpec> = self.specs.iter().collect();
+        out.sort_by_key(|s| sections.iter().position(|x| *x == s.section));
+        out
     }
 
     fn find(&self, section: &str, key: &str) -> Option<&ParamSpec> {

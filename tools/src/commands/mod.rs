@@ -5,6 +5,7 @@ pub mod export;
 pub mod glass;
 pub mod growth;
 pub mod history;
+pub mod params_reference;
 pub mod replay;
 pub mod run;
 pub mod scan;

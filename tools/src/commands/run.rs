@@ -54,6 +54,10 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         return Ok(());
     }
+    if args.markdown {
+        print!("{}", super::params_reference::markdown(catalogue()));
+        return Ok(());
+    }
     if let Some(recording) = &args.resume {
         return resume(args, recording);
     }
