@@ -37,6 +37,7 @@ pub fn spawn_engine(args: &[String]) -> std::process::Child {
 }
 
 /// A fresh folder under the temp dir, unique per process and call.
+#[allow(dead_code)] // not every test file writes files
 pub fn scratch(tag: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
     let d = std::env::temp_dir().join(format!(
