@@ -37,3 +37,173 @@ fn the_parameter_reference_in_the_docs_is_the_generated_one() {
         );
     }
 }
+
+/// A fenced code block of a Markdown page, with the `<!-- test: … -->`
+/// comments just above it that say how the test runs it.
+struct Block {
+    lang: String,
+    body: String,
+    rules: Vec<String>,
+}
+
+fn blocks(page: &str) -> Vec<Block> {
+    let mut out = Vec::new();
+    let mut rules = Vec::new();
+    let mut lines = page.lines();
+    while let Some(line) = lines.next() {
+        if let Some(rule) = line.strip_prefix("<!-- test: ") {
+            rules.push(rule.trim_end_matches("-->").trim().to_string());
+        } else if let Some(lang) = line.strip_prefix("```") {
+            let body: Vec<&str> = lines
+                .by_ref()
+                .take_while(|l| !l.starts_with("```"))
+                .collect();
+            out.push(Block {
+                lang: lang.trim().to_string(),
+                body: body.join("\n"),
+                rules: std::mem::take(&mut rules),
+            });
+        } else if !line.trim().is_empty() {
+            rules.clear();
+        }
+    }
+    out
+}
+
+/// `"A" => "B"` (replace) or `"A" += "B"` (append B to lines starting with A).
+fn rewrite(rules: &[String], line: &str) -> String {
+    let mut line = line.to_string();
+    for r in rules {
+        let quoted: Vec<&str> = r.split('"').collect();
+        if quoted.len() != 5 {
+            continue;
+        }
+        let (a, op, b) = (quoted[1], quoted[2].trim(), quoted[3]);
+        match op {
+            "=>" => line = line.replace(a, b),
+            "+=" if line.starts_with(a) => line = format!("{line} {b}"),
+            "+=" => {}
+            other => panic!("unknown test rule operator {other:?} in {r:?}"),
+        }
+    }
+    line
+}
+
+/// The commands of a shell block: continuation lines joined, comments cut,
+/// `cargo run … --bin NAME --` as the built binary NAME; `cargo test` (what
+/// CI itself runs) left out.
+fn commands(body: &str) -> Vec<String> {
+    let joined = body.replace("\\\n", " ");
+    joined
+        .lines()
+        .map(|l| {
+            let code = l.split(" # ").next().unwrap();
+            code.split_whitespace().collect::<Vec<_>>().join(" ")
+        })
+        .filter(|l| !l.is_empty() && !l.starts_with("cargo test"))
+        .map(|l| {
+            if !l.starts_with("cargo") {
+                return l;
+            }
+            let (head, args) = l.split_once(" -- ").expect("cargo run … -- ARGS");
+            let bin = head
+                .split_whitespace()
+                .skip_while(|w| *w != "--bin")
+                .nth(1)
+                .unwrap_or_else(|| panic!("a cargo command the docs test does not know: {l}"));
+            format!("{bin} {args}")
+        })
+        .collect()
+}
+
+fn python_with_numpy() -> bool {
+    std::process::Command::new("python3")
+        .args(["-c", "import numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn every_command_block_of_the_readme_and_the_docs_runs() {
+    let dir = common::scratch("docs_commands");
+    let bin_dir = std::path::Path::new(env!("CARGO_BIN_EXE_engine"))
+        .parent()
+        .unwrap();
+    let path = format!(
+        "{}:{}",
+        bin_dir.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let mut pages: Vec<String> =
+        std::fs::read_dir(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs"))
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.ends_with(".md"))
+            .map(|n| format!("docs/{n}"))
+            .collect();
+    pages.sort();
+    // The docs first: the README's commands use what their examples write.
+    pages.push("README.md".into());
+    let python = python_with_numpy();
+    let mut missing: Vec<String> = Vec::new();
+    let mut ran = 0;
+    for page in &pages {
+        for b in blocks(&repo_file(page)) {
+            if let Some(name) = b.rules.iter().find_map(|r| r.strip_prefix("file ")) {
+                std::fs::write(dir.join(name), format!("{}\n", b.body)).unwrap();
+                continue;
+            }
+            if b.lang == "python" && b.rules.iter().any(|r| r.starts_with("run")) {
+                let writes: Vec<String> = b
+                    .rules
+                    .iter()
+                    .filter_map(|r| r.strip_prefix("run, writes "))
+                    .flat_map(|w| w.split_whitespace().map(String::from))
+                    .collect();
+                if !python {
+                    eprintln!("note: no python3 with numpy: {page}'s example not run");
+                    missing.extend(writes);
+                    continue;
+                }
+                let o = std::process::Command::new("python3")
+                    .args(["-c", &b.body])
+                    .current_dir(&dir)
+                    .output()
+                    .unwrap();
+                assert!(
+                    o.status.success(),
+                    "{page}: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                continue;
+            }
+            if b.lang != "sh" {
+                continue;
+            }
+            for cmd in commands(&b.body) {
+                let cmd = rewrite(&b.rules, &cmd);
+                if let Some(m) = missing.iter().find(|m| cmd.contains(m.as_str())) {
+                    eprintln!("note: {cmd:?} needs {m}, which the skipped Python writes");
+                    continue;
+                }
+                let began = std::time::Instant::now();
+                let o = std::process::Command::new("bash")
+                    .args(["-c", &cmd])
+                    .current_dir(&dir)
+                    .env("PATH", &path)
+                    .env("SPMHD_GLASS_DIR", dir.join("glass"))
+                    .output()
+                    .unwrap();
+                assert!(
+                    o.status.success(),
+                    "{page}: `{cmd}` failed: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                eprintln!("{page}: `{cmd}` ({:.1} s)", began.elapsed().as_secs_f64());
+                ran += 1;
+            }
+        }
+    }
+    assert!(ran >= 15, "only {ran} commands found in the docs");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -47,6 +47,11 @@ pub struct BenchArgs {
     /// Timed steps per case (after the untimed first rate evaluation).
     #[arg(long, default_value_t = 5)]
     pub steps: u64,
+    /// Parameter overrides for every case, after the case's own (e.g. a
+    /// smaller `Mode.NParticles` for a quick look; the figures are then not
+    /// the benchmark's).
+    #[arg(long, value_name = "Section.Key=VALUE")]
+    pub set: Vec<String>,
 }
 
 struct Case {
@@ -143,9 +148,11 @@ const CASES: [Case; 5] = [
 /// Cells along each axis of the gridded density whose diagonal is reported.
 const PROFILE_CELLS: usize = 256;
 
-fn params_of(case: &Case) -> Result<Params, Failure> {
+/// The case's parameters, with the user's `--set` overrides after its own.
+fn params_of(case: &Case, extra: &[String]) -> Result<Params, Failure> {
     let problem = crate::commands::run::find_problem(case.problem)?;
-    let sets: Vec<String> = case.sets.iter().map(|s| s.to_string()).collect();
+    let mut sets: Vec<String> = case.sets.iter().map(|s| s.to_string()).collect();
+    sets.extend(extra.iter().cloned());
     Ok(crate::app::catalogue()
         .schema_for(problem)
         .resolve(None, &sets)?)
@@ -192,12 +199,14 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
             ))
         })?;
         for &threads in &a.threads {
-            eprintln!(
-                "bench: {} on {threads} thread(s), {} on a 2-core machine",
-                case.name,
-                case.cost(threads)
-            );
-            let params = params_of(case)?.with("IO", "OutputFileNumber", ParamValue::Int(1))?;
+            let cost = if a.set.is_empty() {
+                format!("{} on a 2-core machine", case.cost(threads))
+            } else {
+                "sizes changed by --set".to_string()
+            };
+            eprintln!("bench: {} on {threads} thread(s), {cost}", case.name);
+            let params =
+                params_of(case, &a.set)?.with("IO", "OutputFileNumber", ParamValue::Int(1))?;
             let steps = a.steps;
             let problem = crate::commands::run::find_problem(case.problem)?;
             let to_end = case.to_end;
