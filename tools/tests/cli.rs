@@ -478,6 +478,76 @@ fn export_writes_the_asked_grid() {
     );
 }
 
+/// (x, y, text-anchor, text) of every text of an SVG written by plotters.
+fn svg_texts(svg: &str) -> Vec<(f64, f64, String, String)> {
+    let attr = |tag: &str, name: &str| -> String {
+        tag.split(&format!(" {name}=\""))
+            .nth(1)
+            .map(|r| r.split('"').next().unwrap().to_string())
+            .unwrap_or_default()
+    };
+    svg.split("<text")
+        .skip(1)
+        .map(|part| {
+            let (tag, rest) = part.split_once('>').unwrap();
+            let text = rest.split("</text>").next().unwrap().trim().to_string();
+            let num = |n: &str| attr(tag, n).parse::<f64>().unwrap();
+            (num("x"), num("y"), attr(tag, "text-anchor"), text)
+        })
+        .collect()
+}
+
+#[test]
+fn history_panels_carry_labelled_ticks_on_narrow_log_axes() {
+    let rec = small_run("mhd_ot", &["Mode.NParticles=16", "Time.TEnd=0.05"]);
+    let dir = rec.parent().unwrap();
+    let out = dir.join("h.svg");
+    // Both columns span less than a decade from t = 0.02 on: plotters' own log
+    // axes label one tick there, or none.
+    engine_ok(&[
+        "history",
+        &dir.display().to_string(),
+        "--y",
+        "E_kin,divB_mean",
+        "--log",
+        "E_kin,divB_mean",
+        "--from",
+        "0.02",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    let svg = std::fs::read_to_string(&out).unwrap();
+    let height: f64 = svg
+        .split("height=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let texts = svg_texts(&svg);
+    let numeric = |t: &str| t.parse::<f64>().is_ok();
+    for panel in 0..2 {
+        let (top, bottom) = (
+            panel as f64 * height / 2.0,
+            (panel + 1) as f64 * height / 2.0,
+        );
+        let ticks = |anchor: &str| {
+            texts
+                .iter()
+                .filter(|t| t.1 >= top && t.1 < bottom && t.2 == anchor && numeric(&t.3))
+                .count()
+        };
+        assert!(ticks("end") >= 2, "panel {panel}: y ticks {texts:?}");
+        assert!(ticks("middle") >= 2, "panel {panel}: x ticks");
+    }
+    assert!(
+        !texts.iter().any(|t| t.3 == "-0" || t.3 == "-0.0"),
+        "a -0 tick"
+    );
+}
+
 #[test]
 fn export_of_a_3d_run_says_which_plane_it_took() {
     let rec = small_run(

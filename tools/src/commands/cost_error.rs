@@ -80,16 +80,20 @@ pub fn draw(path: &Path, title: &str, error_name: &str, series: &[Series]) -> Re
         .x_label_area_size(44)
         .y_label_area_size(80)
         .build_cartesian_2d(
-            (x0 * 0.5..x1 * 2.0).log_scale(),
-            (y0 * 0.5..y1 * 2.0).log_scale(),
+            (x0 * 0.5..x1 * 2.0)
+                .log_scale()
+                .with_key_points(style::log_ticks(x0 * 0.5, x1 * 2.0)),
+            (y0 * 0.5..y1 * 2.0)
+                .log_scale()
+                .with_key_points(style::log_ticks(y0 * 0.5, y1 * 2.0)),
         )
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
         .x_desc("CPU seconds")
         .y_desc(error_name)
-        .x_label_formatter(&|v| format!("{v:.0e}"))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| style::log_tick_label(*v))
+        .y_label_formatter(&|v| style::log_tick_label(*v))
         .label_style((style::FONT, 14))
         .axis_desc_style((style::FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))

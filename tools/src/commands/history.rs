@@ -29,7 +29,8 @@ pub struct HistoryArgs {
     /// Columns (of --y) drawn on a logarithmic axis; only their positive values are drawn.
     #[arg(long, value_delimiter = ',')]
     pub log: Vec<String>,
-    /// The PNG to write [default: history.png in the first run's folder].
+    /// The figure to write, PNG or (for a `.svg` name) SVG [default:
+    /// history.png in the first run's folder].
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -140,9 +141,38 @@ fn draw(
 ) -> Result<(), String> {
     style::init_fonts();
     let err = |e: &dyn std::fmt::Debug| format!("drawing {} failed: {e:?}", path.display());
+    let size = (900, 240 * names.len() as u32 + 40);
+    if path.extension().is_some_and(|e| e == "svg") {
+        draw_on(
+            SVGBackend::new(path, size).into_drawing_area(),
+            x_name,
+            names,
+            log,
+            runs,
+        )
+        .map_err(|e| err(&e))
+    } else {
+        draw_on(
+            BitMapBackend::new(path, size).into_drawing_area(),
+            x_name,
+            names,
+            log,
+            runs,
+        )
+        .map_err(|e| err(&e))
+    }
+}
+
+/// One panel per column on `root`, stacked.
+fn draw_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    x_name: &str,
+    names: &[String],
+    log: &[String],
+    runs: &[Curves],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (x0, x1) = style::range(runs.iter().flat_map(|r| r.xs.iter().copied()));
-    let root = BitMapBackend::new(path, (900, 240 * names.len() as u32 + 40)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    root.fill(&WHITE)?;
     for (k, (panel, name)) in root
         .split_evenly((names.len(), 1))
         .iter()
@@ -164,19 +194,19 @@ fn draw(
         chart.margin(10).x_label_area_size(36).y_label_area_size(80);
         if logged {
             let lo = if lo > 0.0 { lo } else { hi.max(1e-300) * 1e-3 };
-            let mut c = chart
-                .build_cartesian_2d(x0..x1, (lo * 0.8..hi.max(lo) * 1.25).log_scale())
-                .map_err(|e| err(&e))?;
-            panel_curves(&mut c, (x_name, name), true, runs, &shown).map_err(|e| err(&e))?;
+            let (y0, y1) = (lo * 0.8, hi.max(lo) * 1.25);
+            let y = (y0..y1)
+                .log_scale()
+                .with_key_points(style::log_ticks(y0, y1));
+            let mut c = chart.build_cartesian_2d(x0..x1, y)?;
+            panel_curves(&mut c, (x_name, name), true, runs, &shown)?;
         } else {
             let pad = 0.05 * (hi - lo);
-            let mut c = chart
-                .build_cartesian_2d(x0..x1, lo - pad..hi + pad)
-                .map_err(|e| err(&e))?;
-            panel_curves(&mut c, (x_name, name), false, runs, &shown).map_err(|e| err(&e))?;
+            let mut c = chart.build_cartesian_2d(x0..x1, lo - pad..hi + pad)?;
+            panel_curves(&mut c, (x_name, name), false, runs, &shown)?;
         }
     }
-    root.present().map_err(|e| err(&e))
+    root.present()
 }
 
 /// One panel's axes, one line per run and, for several runs, the legend.
@@ -226,8 +256,10 @@ fn mesh<'a, DB: DrawingBackend + 'a, Y>(
 where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let sci = |v: &f64| format!("{v:.2e}");
-    let plain = |v: &f64| format!("{v:.4}");
+    let y = chart.as_coord_spec().y_spec().range();
+    let span = y.end - y.start;
+    let sci = |v: &f64| style::log_tick_label(*v);
+    let plain = |v: &f64| style::linear_tick_label(*v, span);
     chart
         .configure_mesh()
         .x_desc(x_name)

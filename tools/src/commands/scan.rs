@@ -255,19 +255,28 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("{problem}: E_kin,y(t) — solid: this engine, dashed: Athena++"),
+            if rows.iter().any(|r| r.reference.is_some()) {
+                format!("{problem}: E_kin,y(t) — solid: this engine, dashed: Athena++")
+            } else {
+                format!("{problem}: E_kin,y(t) of this engine")
+            },
             (style::FONT, 20),
         )
         .margin(14)
         .x_label_area_size(44)
         .y_label_area_size(80)
-        .build_cartesian_2d(0.0..t_max.max(1e-9), (lo * 0.8..hi * 1.25).log_scale())
+        .build_cartesian_2d(
+            0.0..t_max.max(1e-9),
+            (lo * 0.8..hi * 1.25)
+                .log_scale()
+                .with_key_points(style::log_ticks(lo * 0.8, hi * 1.25)),
+        )
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
         .x_desc("t")
         .y_desc("E_kin,y = Σ ½ m v_y²")
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| style::log_tick_label(*v))
         .label_style((style::FONT, 14))
         .axis_desc_style((style::FONT, 16))
         .light_line_style(RGBColor(235, 235, 235))

@@ -1,7 +1,7 @@
 //! Drawing the panels of a figure: particle scatter, gridded map with field
 //! lines and velocity arrows, 1-D profile, and their colour bars.
 
-use super::style::{FONT, colour, range};
+use super::style::{self, FONT, colour, range};
 use crate::gridding::GridSpec;
 use glam::DVec3;
 use plotters::coord::Shift;
@@ -88,8 +88,8 @@ fn axes<'a, DB: DrawingBackend>(
         .build_cartesian_2d(b.xmin..b.xmax, b.ymin..b.ymax)
         .map_err(err)?;
     let (x_tick, y_tick) = (
-        |v: &f64| tick_label(*v, b.xmax - b.xmin),
-        |v: &f64| tick_label(*v, b.ymax - b.ymin),
+        |v: &f64| style::linear_tick_label(*v, b.xmax - b.xmin),
+        |v: &f64| style::linear_tick_label(*v, b.ymax - b.ymin),
     );
     chart
         .configure_mesh()
@@ -105,19 +105,6 @@ fn axes<'a, DB: DrawingBackend>(
         .draw()
         .map_err(err)?;
     Ok(chart)
-}
-
-/// A tick value with the decimals its axis span needs (0.25 on a unit axis,
-/// 2000 on one of 6000 au), trailing zeros dropped.
-fn tick_label(v: f64, span: f64) -> String {
-    let decimals = (2.0 - span.abs().log10().floor()).clamp(0.0, 6.0) as usize;
-    let s = format!("{v:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        &s
-    };
-    if s == "-0" { "0".into() } else { s.into() }
 }
 
 /// Particles coloured by `values`, each a square of its own size `side`

@@ -66,6 +66,90 @@ pub fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo, hi)
 }
 
+/// Ticks of a log axis over [lo, hi]: the decades, or 1-2-5 in each decade
+/// where it spans few, or 1…9 where it spans about one, or round linear
+/// values where it spans less: at least two labelled ticks (three, mostly) on
+/// any axis with hi > lo (plotters' own log ticks label only powers of ten).
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return vec![];
+    }
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let within = |mults: &[f64]| -> Vec<f64> {
+        (k0..=k1)
+            .flat_map(|k| mults.iter().map(move |m| m * 10f64.powi(k)))
+            .filter(|v| (lo..=hi).contains(v))
+            .collect()
+    };
+    for mults in [
+        &[1.0][..],
+        &[1.0, 2.0, 5.0],
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+    ] {
+        let t = within(mults);
+        if t.len() >= 3 {
+            // Many decades: every few, at most about 8 labels.
+            let every = t.len().div_ceil(8);
+            return t.into_iter().step_by(every).collect();
+        }
+    }
+    // Less than a factor of ~1.5: round values on a linear scale.
+    let step = {
+        let raw = (hi - lo) / 3.0;
+        let mag = 10f64.powf(raw.log10().floor());
+        [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|m| m * mag)
+            .find(|s| *s >= raw)
+            .unwrap()
+    };
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    // k·step may round past an end that is itself a multiple of step.
+    (first..=last)
+        .map(|k| (k as f64 * step).clamp(lo, hi))
+        .collect()
+}
+
+/// A tick label of a log axis: 0.02, 5, 300, or 2e-5 / 3e6 outside
+/// [0.01, 1e4); up to three significant digits, never "-0".
+pub fn log_tick_label(v: f64) -> String {
+    let a = v.abs();
+    let s = if a != 0.0 && !(1e-2..1e4).contains(&a) {
+        let s = format!("{v:.2e}");
+        let (m, e) = s.split_once('e').expect("exponent form");
+        let m = m.trim_end_matches('0').trim_end_matches('.');
+        format!("{m}e{e}")
+    } else {
+        let decimals = if a == 0.0 {
+            0
+        } else {
+            (2 - a.log10().floor() as i32).max(0) as usize
+        };
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    if s == "-0" { "0".into() } else { s }
+}
+
+/// A tick value of a linear axis with the decimals its axis span needs
+/// (0.25 on a unit axis, 2000 on one of 6000 au), trailing zeros dropped,
+/// never "-0".
+pub fn linear_tick_label(v: f64, span: f64) -> String {
+    let decimals = (2.0 - span.abs().log10().floor()).clamp(0.0, 12.0) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
 /// Axis label of a field.
 pub fn label(field: &str) -> &'static str {
     match field {
@@ -81,7 +165,35 @@ pub fn label(field: &str) -> &'static str {
 
 #[cfg(test)]
 mod tests {
-    use super::range;
+    use super::{log_tick_label, log_ticks, range};
+
+    #[test]
+    fn every_log_axis_gets_two_or_more_labelled_ticks() {
+        for (lo, hi) in [
+            (1e-6, 1e3),
+            (2e-3, 8e-3),
+            (0.3, 0.9),
+            (1.0, 1.3),
+            (1.0e-4, 1.02e-4),
+            (5e-12, 7e3),
+            (3.3, 3.4),
+        ] {
+            let t = log_ticks(lo, hi);
+            assert!(t.len() >= 2 && t.len() <= 12, "[{lo}, {hi}]: {t:?}");
+            assert!(
+                t.iter().all(|v| (lo..=hi).contains(v)),
+                "[{lo}, {hi}]: {t:?}"
+            );
+            let labels: Vec<String> = t.iter().map(|v| log_tick_label(*v)).collect();
+            let mut distinct = labels.clone();
+            distinct.dedup();
+            assert_eq!(distinct.len(), labels.len(), "[{lo}, {hi}]: {labels:?}");
+        }
+        assert_eq!(log_tick_label(2e-5), "2e-5");
+        assert_eq!(log_tick_label(0.05), "0.05");
+        assert_eq!(log_tick_label(300.0), "300");
+        assert_eq!(log_tick_label(-0.0), "0");
+    }
 
     #[test]
     fn colour_ranges_of_flat_fields_are_readable() {
