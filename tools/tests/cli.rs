@@ -549,6 +549,59 @@ fn history_panels_carry_labelled_ticks_on_narrow_log_axes() {
 }
 
 #[test]
+fn maps_label_their_colour_bars_and_arrows_and_say_their_plane() {
+    for (problem, sets, plane) in [
+        (
+            "mhd_rt",
+            vec!["Mode.NParticles=16", "Time.TEnd=0.01"],
+            false,
+        ),
+        (
+            "mhd_box",
+            vec!["Problem.Dim=3", "Mode.NParticles=8", "Time.TEnd=0.01"],
+            true,
+        ),
+    ] {
+        let rec = small_run(problem, &sets);
+        let out = scratch().join("plots");
+        for t in ["0", "1"] {
+            engine_ok(&[
+                "plot",
+                &rec.display().to_string(),
+                "--type",
+                t,
+                "--format",
+                "svg",
+                "--out",
+                &out.display().to_string(),
+            ]);
+            let svg =
+                std::fs::read_to_string(out.join(format!("{problem}_type{t}_0002.svg"))).unwrap();
+            let texts = svg_texts(&svg);
+            let bars = texts
+                .iter()
+                .filter(|x| x.3.ends_with("(code units)"))
+                .count();
+            assert_eq!(
+                bars, 2,
+                "{problem} type {t}: colour bar labels in {texts:?}"
+            );
+            if t == "1" && problem == "mhd_rt" {
+                assert!(
+                    texts.iter().any(|x| x.3.starts_with("|v| = ")),
+                    "{problem}: no arrow key"
+                );
+            }
+            assert_eq!(
+                texts.iter().any(|x| x.3.contains("(the plane z = 0.5)")),
+                plane,
+                "{problem} type {t}: which plane"
+            );
+        }
+    }
+}
+
+#[test]
 fn export_of_a_3d_run_says_which_plane_it_took() {
     let rec = small_run(
         "mhd_box",

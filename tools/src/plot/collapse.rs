@@ -8,7 +8,7 @@
 //! run's `physical_units`, in code units otherwise.
 
 use super::figure::{Axes, Bounds};
-use super::{Content, Overlay, arrows, fieldlines};
+use super::{Content, Overlay, arrows, fieldlines, style};
 use crate::Failure;
 use crate::gridding::{GridSpec, grid_fields};
 use crate::recording::Recording;
@@ -21,6 +21,7 @@ struct Units {
     density: f64,
     field: f64,
     time_yr: Option<f64>,
+    velocity_kms: Option<f64>,
 }
 
 fn units(rec: &Recording) -> Units {
@@ -36,12 +37,14 @@ fn units(rec: &Recording) -> Units {
             density,
             field,
             time_yr: get("time_yr"),
+            velocity_kms: get("velocity_kms"),
         },
         _ => Units {
             length: 1.0,
             density: 1.0,
             field: 1.0,
             time_yr: None,
+            velocity_kms: None,
         },
     }
 }
@@ -202,15 +205,23 @@ pub(super) fn content(
     // No lines across the vacuum, where Ψ is only carried along the rows.
     let gas: Vec<bool> = get("rho").iter().map(|r| r.is_finite()).collect();
     let lines = fieldlines::clip_to_cells(&spec, fieldlines::contour_lines(&spec, &psi, 16), &gas);
+    let (arrow_list, key) = arrows(&spec, &get("vx"), &get("vy"));
     let overlay = Overlay {
         lines: lines
             .into_iter()
             .map(|l| l.into_iter().map(draw).collect())
             .collect(),
-        arrows: arrows(&spec, &get("vx"), &get("vy"))
+        arrows: arrow_list
             .into_iter()
             .map(|(a, b)| (draw(a), draw(b)))
             .collect(),
+        arrow_key: key.map(|(length, v)| {
+            let label = match u.velocity_kms {
+                Some(kms) => format!("|v| = {} km/s", style::log_tick_label(v * kms)),
+                None => format!("|v| = {}", style::log_tick_label(v)),
+            };
+            (length * u.length, label)
+        }),
     };
     let content = Content::Maps {
         spec: shown,

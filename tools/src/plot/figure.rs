@@ -13,8 +13,8 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("drawing failed: {e:?}")
 }
 
-/// Width of a colour bar with its labels, in pixels.
-pub const BAR_WIDTH: u32 = 90;
+/// Width of a colour bar with its tick labels and its label, in pixels.
+pub const BAR_WIDTH: u32 = 104;
 
 /// Plot region of a figure: x and y extent, and how its axes are labelled.
 #[derive(Clone, Copy, Debug)]
@@ -62,10 +62,23 @@ impl Bounds {
 }
 
 /// Extra layers of a map: field lines and velocity arrows.
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub struct Overlay {
     pub lines: Vec<Vec<(f64, f64)>>,
     pub arrows: Vec<((f64, f64), (f64, f64))>,
+    /// The arrows' scale: an arrow of `length` (plot units) is a speed `label`.
+    pub arrow_key: Option<(f64, String)>,
+}
+
+/// The largest font size (18 down to 9 px) at which `text` fits `width` pixels.
+fn fitting_size<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, width: u32) -> u32 {
+    (9..=18)
+        .rev()
+        .find(|&s| {
+            area.estimate_text_size(text, &(FONT, s).into_text_style(area))
+                .is_ok_and(|(w, _)| w + 6 <= width)
+        })
+        .unwrap_or(9)
 }
 
 fn axes<'a, DB: DrawingBackend>(
@@ -80,8 +93,10 @@ fn axes<'a, DB: DrawingBackend>(
     >,
     String,
 > {
+    // A caption wider than a narrow panel would be cut at both ends.
+    let width = area.dim_in_pixel().0;
     let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, 18))
+        .caption(caption, (FONT, fitting_size(area, caption, width)))
         .margin(8)
         .x_label_area_size(38)
         .y_label_area_size(52)
@@ -100,7 +115,8 @@ fn axes<'a, DB: DrawingBackend>(
         .y_label_formatter(&y_tick)
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
-        .x_labels(6)
+        // About 60 px per x label, so that they never overlap.
+        .x_labels(((width / 60) as usize).clamp(2, 6))
         .y_labels(6)
         .draw()
         .map_err(err)?;
@@ -115,7 +131,7 @@ pub fn scatter_panel<DB: DrawingBackend>(
     pos: &[DVec3],
     side: &[f64],
     values: &[f64],
-    caption: &str,
+    (caption, bar_label): (&str, &str),
 ) -> PlotResult {
     let (map, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(BAR_WIDTH));
     let (lo, hi) = range(values.iter().copied());
@@ -143,7 +159,7 @@ pub fn scatter_panel<DB: DrawingBackend>(
                 }),
         )
         .map_err(err)?;
-    colour_bar(&bar, lo, hi)
+    colour_bar(&bar, lo, hi, bar_label)
 }
 
 /// A gridded field as coloured cells, with optional field lines and arrows.
@@ -152,7 +168,7 @@ pub fn map_panel<DB: DrawingBackend>(
     spec: &GridSpec,
     axes_of: Axes,
     values: &[f64],
-    caption: &str,
+    (caption, bar_label): (&str, &str),
     overlay: &Overlay,
 ) -> PlotResult {
     let (map, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(BAR_WIDTH));
@@ -193,7 +209,64 @@ pub fn map_panel<DB: DrawingBackend>(
             ])
             .map_err(err)?;
     }
-    colour_bar(&bar, lo, hi)
+    if let Some((length, label)) = &overlay.arrow_key {
+        arrow_key(&chart, spec, *length, label, arrow_style)?;
+    }
+    colour_bar(&bar, lo, hi, bar_label)
+}
+
+/// The arrows' scale in the map's upper right corner: one arrow of `length`
+/// (plot units) and the speed it stands for, on a white box.
+fn arrow_key<DB: DrawingBackend>(
+    chart: &ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    spec: &GridSpec,
+    length: f64,
+    label: &str,
+    style: ShapeStyle,
+) -> PlotResult {
+    let area = chart.plotting_area();
+    let (right, top) = chart.backend_coord(&(spec.xmax, spec.ymax));
+    let (left, _) = chart.backend_coord(&(spec.xmax - length, spec.ymax));
+    let arrow_px = (right - left).max(8);
+    let font = (FONT, 12).into_font();
+    let (text_w, _) = area
+        .estimate_text_size(label, &font.clone().into_text_style(area))
+        .map_err(err)?;
+    let box_w = arrow_px + text_w as i32 + 18;
+    let (x0, y0) = (right - box_w - 4, top + 4);
+    let root = area.strip_coord_spec();
+    let (ox, oy) = area.get_base_pixel();
+    let at = |x: i32, y: i32| (x - ox, y - oy);
+    root.draw(&Rectangle::new(
+        [at(x0, y0), at(x0 + box_w, y0 + 20)],
+        WHITE.mix(0.85).filled(),
+    ))
+    .map_err(err)?;
+    let (ax, ay) = (x0 + 6, y0 + 10);
+    root.draw(&PathElement::new(
+        vec![at(ax, ay), at(ax + arrow_px, ay)],
+        style,
+    ))
+    .map_err(err)?;
+    root.draw(&PathElement::new(
+        vec![
+            at(ax + arrow_px - 5, ay - 3),
+            at(ax + arrow_px, ay),
+            at(ax + arrow_px - 5, ay + 3),
+        ],
+        style,
+    ))
+    .map_err(err)?;
+    root.draw(&Text::new(
+        label.to_string(),
+        at(ax + arrow_px + 6, ay - 7),
+        font,
+    ))
+    .map_err(err)
 }
 
 /// A vertical colour bar from `lo` to `hi`, drawn in pixels: the bar at the
@@ -202,6 +275,7 @@ pub fn colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     lo: f64,
     hi: f64,
+    label: &str,
 ) -> PlotResult {
     let (_, h) = area.dim_in_pixel();
     let (top, bottom) = (42i32, h as i32 - 46);
@@ -230,7 +304,19 @@ pub fn colour_bar<DB: DrawingBackend>(
         let text = Text::new(format_value(v), (x1 + 7, y - 7), (FONT, 13));
         area.draw(&text).map_err(err)?;
     }
-    Ok(())
+    // The quantity and its unit, along the bar's right edge.
+    let size = fitting_size(area, label, span as u32).min(14);
+    let font = (FONT, size).into_font().transform(FontTransform::Rotate270);
+    let (w, _) = area
+        .estimate_text_size(label, &(FONT, size).into_text_style(area))
+        .map_err(err)?;
+    let mid = top + span / 2;
+    area.draw(&Text::new(
+        label.to_string(),
+        (BAR_WIDTH as i32 - 20, mid + w as i32 / 2),
+        font,
+    ))
+    .map_err(err)
 }
 
 /// Round tick values inside [lo, hi], about `n` of them.

@@ -289,6 +289,10 @@ impl Figure {
         if opts.show_time {
             title.push_str(&format!("   t = {:.4}", snap.time));
         }
+        if rec.domain().dim == 3 && opts.plot_type != 2 {
+            // What a map of a 3-D run shows (the collapse says its own).
+            title.push_str(&format!("   (the plane z = {})", spec.z));
+        }
         let values = |f: &str| crate::gridding::particle_values(snap, f);
         let content = if opts.plot_type == 2 {
             let Some(Column::Vec3(pos)) = snap.column("pos") else {
@@ -341,9 +345,12 @@ impl Figure {
             let g = grid_fields(snap, &rec.domain(), rec.kernel(), spec, &names)?;
             let get = |n: &str| g.field(n).unwrap().to_vec();
             let a = fieldlines::flux_function(&spec, &get("Bx"), &get("By"));
+            let (arrows, key) = arrows(&spec, &get("vx"), &get("vy"));
             let overlay = Overlay {
                 lines: fieldlines::contour_lines(&spec, &a, 16),
-                arrows: arrows(&spec, &get("vx"), &get("vy")),
+                arrows,
+                arrow_key: key
+                    .map(|(length, v)| (length, format!("|v| = {}", style::log_tick_label(v)))),
             };
             Content::Maps {
                 spec,
@@ -388,7 +395,8 @@ impl Figure {
             }
             Content::Particles { pos, side, panels } => {
                 for (area, (v, caption)) in [&left, &right].into_iter().zip(panels) {
-                    figure::scatter_panel(area, self.bounds, pos, side, v, caption)?;
+                    let bar = style::bar_label(caption);
+                    figure::scatter_panel(area, self.bounds, pos, side, v, (caption, &bar))?;
                 }
             }
             Content::Maps {
@@ -397,12 +405,13 @@ impl Figure {
                 overlay,
             } => {
                 let axes = self.bounds.axes;
-                figure::map_panel(&left, spec, axes, first, c1, overlay)?;
+                let (b1, b2) = (style::bar_label(c1), style::bar_label(c2));
+                figure::map_panel(&left, spec, axes, first, (c1, &b1), overlay)?;
                 let lines_only = Overlay {
                     lines: overlay.lines.clone(),
-                    arrows: Vec::new(),
+                    ..Overlay::default()
                 };
-                figure::map_panel(&right, spec, axes, second, c2, &lines_only)?;
+                figure::map_panel(&right, spec, axes, second, (c2, &b2), &lines_only)?;
             }
             Content::Alfven {
                 points,
@@ -420,15 +429,19 @@ impl Figure {
                     (0.0, 1.0),
                 )?;
                 let axes = self.bounds.axes;
-                figure::map_panel(&right, spec, axes, bz, "B_z", &Overlay::default())?;
+                let bar = style::bar_label("B_z");
+                figure::map_panel(&right, spec, axes, bz, ("B_z", &bar), &Overlay::default())?;
             }
         }
         figure::present(root)
     }
 }
 
-/// About 16 velocity arrows along the longer side; the longest spans 90% of their spacing.
-fn arrows(spec: &GridSpec, vx: &[f64], vy: &[f64]) -> Vec<((f64, f64), (f64, f64))> {
+/// About 16 velocity arrows along the longer side; the longest spans 90% of
+/// their spacing. Also their key: that longest length and its speed.
+type Arrows = (Vec<((f64, f64), (f64, f64))>, Option<(f64, f64)>);
+
+fn arrows(spec: &GridSpec, vx: &[f64], vy: &[f64]) -> Arrows {
     let step = (spec.nx.max(spec.ny) / 16).max(1);
     let dx = (spec.xmax - spec.xmin) / spec.nx as f64;
     let dy = (spec.ymax - spec.ymin) / spec.ny as f64;
@@ -448,13 +461,14 @@ fn arrows(spec: &GridSpec, vx: &[f64], vy: &[f64]) -> Vec<((f64, f64), (f64, f64
     }
     let vmax = picks.iter().map(|p| p.2.hypot(p.3)).fold(0.0, f64::max);
     if vmax <= 0.0 {
-        return Vec::new();
+        return (Vec::new(), None);
     }
     let scale = 0.9 * step as f64 * dx.min(dy) / vmax;
-    picks
+    let drawn = picks
         .into_iter()
         .map(|(x, y, u, v)| ((x, y), (x + scale * u, y + scale * v)))
-        .collect()
+        .collect();
+    (drawn, Some((scale * vmax, vmax)))
 }
 
 fn alfven_content(rec: &Recording, snap: &Snapshot, spec: GridSpec) -> Result<Content, Failure> {

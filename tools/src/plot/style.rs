@@ -150,6 +150,17 @@ pub fn linear_tick_label(v: f64, span: f64) -> String {
     if s == "-0" { "0".into() } else { s.into() }
 }
 
+/// A colour bar's label from its panel's caption: the quantity (the caption
+/// up to its first comma), in code units unless it names its own unit.
+pub fn bar_label(caption: &str) -> String {
+    let quantity = caption.split(", ").next().unwrap_or(caption);
+    if quantity.contains('[') {
+        quantity.to_string()
+    } else {
+        format!("{quantity} (code units)")
+    }
+}
+
 /// Axis label of a field.
 pub fn label(field: &str) -> &'static str {
     match field {
