@@ -577,6 +577,13 @@ fn maps_label_their_colour_bars_and_arrows_and_say_their_plane() {
             ]);
             let svg =
                 std::fs::read_to_string(out.join(format!("{problem}_type{t}_0002.svg"))).unwrap();
+            // Particles, grid cells and colour bars are embedded images, not
+            // a rectangle per particle, cell or colour.
+            let rects = svg.matches("<rect").count();
+            assert!(
+                rects < 100 && svg.contains("<image"),
+                "{problem} type {t}: {rects} rectangles"
+            );
             let texts = svg_texts(&svg);
             let bars = texts
                 .iter()

@@ -9,6 +9,10 @@ use plotters::prelude::*;
 
 pub type PlotResult = Result<(), String>;
 
+/// A panel's data coordinates: x and y in plot units.
+type Plane =
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>;
+
 fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("drawing failed: {e:?}")
 }
@@ -85,14 +89,7 @@ fn axes<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     b: Bounds,
     caption: &str,
-) -> Result<
-    ChartContext<
-        'a,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    String,
-> {
+) -> Result<ChartContext<'a, DB, Plane>, String> {
     // A caption wider than a narrow panel would be cut at both ends.
     let width = area.dim_in_pixel().0;
     let mut chart = ChartBuilder::on(area)
@@ -135,31 +132,78 @@ pub fn scatter_panel<DB: DrawingBackend>(
 ) -> PlotResult {
     let (map, bar) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(BAR_WIDTH));
     let (lo, hi) = range(values.iter().copied());
-    let mut chart = axes(&map, b, caption)?;
+    let chart = axes(&map, b, caption)?;
     let inside = |x: &DVec3| x.x >= b.xmin && x.x <= b.xmax && x.y >= b.ymin && x.y <= b.ymax;
-    chart
-        .draw_series(
-            pos.iter()
-                .zip(side)
-                .zip(values)
-                .filter(|((x, _), _)| inside(x))
-                .map(|((x, &s), &v)| {
-                    // 1.5× the particle's own size: sheared particles still cover the plane.
-                    let (hx, hy) = (0.75 * s, 0.75 * s);
-                    let corner = |sx: f64, sy: f64| {
-                        (
-                            (x.x + sx).clamp(b.xmin, b.xmax),
-                            (x.y + sy).clamp(b.ymin, b.ymax),
-                        )
-                    };
-                    Rectangle::new(
-                        [corner(-hx, -hy), corner(hx, hy)],
-                        colour(v, lo, hi).filled(),
-                    )
-                }),
-        )
-        .map_err(err)?;
+    raster_layer(&chart, b, |canvas| {
+        paint_particles(canvas, b, pos, side, values, (lo, hi), &inside)
+    })?;
     colour_bar(&bar, lo, hi, bar_label)
+}
+
+/// Paints a layer of many small shapes (particles, grid cells) into an image
+/// of the chart's plot area, which the figure then holds whole: a vector
+/// figure (SVG) keeps its axes and text as vectors, not 10⁵ rectangles.
+fn raster_layer<DB: DrawingBackend>(
+    chart: &ChartContext<'_, DB, Plane>,
+    b: Bounds,
+    paint: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Plane>) -> PlotResult,
+) -> PlotResult {
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    let (w, h) = (
+        (px.end - px.start).max(1) as u32,
+        (py.end - py.start).max(1) as u32,
+    );
+    let mut image = vec![255u8; (w * h * 3) as usize];
+    {
+        let canvas = BitMapBackend::with_buffer(&mut image, (w, h))
+            .into_drawing_area()
+            .apply_coord_spec(Plane::new(
+                b.xmin..b.xmax,
+                b.ymin..b.ymax,
+                // As a chart maps them: y grows upwards, pixel rows downwards.
+                (0..w as i32 - 1, h as i32 - 1..0),
+            ));
+        paint(&canvas)?;
+        canvas.present().map_err(err)?;
+    }
+    let element = BitMapElement::with_owned_buffer((b.xmin, b.ymax), (w, h), image)
+        .ok_or("layer image of the wrong size")?;
+    chart.plotting_area().draw(&element).map_err(err)
+}
+
+/// The particles as squares of their own size on `canvas`.
+fn paint_particles<DB: DrawingBackend>(
+    canvas: &DrawingArea<DB, Plane>,
+    b: Bounds,
+    pos: &[DVec3],
+    side: &[f64],
+    values: &[f64],
+    (lo, hi): (f64, f64),
+    inside: &dyn Fn(&DVec3) -> bool,
+) -> PlotResult {
+    for square in pos
+        .iter()
+        .zip(side)
+        .zip(values)
+        .filter(|((x, _), _)| inside(x))
+        .map(|((x, &s), &v)| {
+            // 1.5× the particle's own size: sheared particles still cover the plane.
+            let (hx, hy) = (0.75 * s, 0.75 * s);
+            let corner = |sx: f64, sy: f64| {
+                (
+                    (x.x + sx).clamp(b.xmin, b.xmax),
+                    (x.y + sy).clamp(b.ymin, b.ymax),
+                )
+            };
+            Rectangle::new(
+                [corner(-hx, -hy), corner(hx, hy)],
+                colour(v, lo, hi).filled(),
+            )
+        })
+    {
+        canvas.draw(&square).map_err(err)?;
+    }
+    Ok(())
 }
 
 /// A gridded field as coloured cells, with optional field lines and arrows.
@@ -180,17 +224,20 @@ pub fn map_panel<DB: DrawingBackend>(
     let mut chart = axes(&map, bounds, caption)?;
     let dx = (spec.xmax - spec.xmin) / spec.nx as f64;
     let dy = (spec.ymax - spec.ymin) / spec.ny as f64;
-    chart
-        .draw_series((0..spec.ny).flat_map(|j| {
-            (0..spec.nx).map(move |i| {
+    raster_layer(&chart, bounds, |canvas| {
+        for j in 0..spec.ny {
+            for i in 0..spec.nx {
                 let (x0, y0) = (spec.xmin + i as f64 * dx, spec.ymin + j as f64 * dy);
-                Rectangle::new(
-                    [(x0, y0), (x0 + dx, y0 + dy)],
-                    colour(values[j * spec.nx + i], lo, hi).filled(),
-                )
-            })
-        }))
-        .map_err(err)?;
+                canvas
+                    .draw(&Rectangle::new(
+                        [(x0, y0), (x0 + dx, y0 + dy)],
+                        colour(values[j * spec.nx + i], lo, hi).filled(),
+                    ))
+                    .map_err(err)?;
+            }
+        }
+        Ok(())
+    })?;
     let line_style = RGBColor(255, 255, 255).mix(0.75).stroke_width(1);
     for l in &overlay.lines {
         chart
@@ -218,11 +265,7 @@ pub fn map_panel<DB: DrawingBackend>(
 /// The arrows' scale in the map's upper right corner: one arrow of `length`
 /// (plot units) and the speed it stands for, on a white box.
 fn arrow_key<DB: DrawingBackend>(
-    chart: &ChartContext<
-        '_,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
+    chart: &ChartContext<'_, DB, Plane>,
     spec: &GridSpec,
     length: f64,
     label: &str,
@@ -281,14 +324,18 @@ pub fn colour_bar<DB: DrawingBackend>(
     let (top, bottom) = (42i32, h as i32 - 46);
     let (x0, x1) = (6i32, 26i32);
     let span = (bottom - top).max(1);
-    for k in 0..span {
-        let v = hi - (hi - lo) * (k as f64 + 0.5) / span as f64;
-        area.draw(&Rectangle::new(
-            [(x0, top + k), (x1, top + k + 1)],
-            colour(v, lo, hi).filled(),
-        ))
-        .map_err(err)?;
-    }
+    // The gradient as one image (a row of pixels per colour).
+    let bar_w = (x1 - x0) as usize;
+    let gradient: Vec<u8> = (0..span)
+        .flat_map(|k| {
+            let v = hi - (hi - lo) * (k as f64 + 0.5) / span as f64;
+            let c = colour(v, lo, hi);
+            std::iter::repeat_n([c.0, c.1, c.2], bar_w).flatten()
+        })
+        .collect();
+    let image = BitMapElement::with_owned_buffer((x0, top), (bar_w as u32, span as u32), gradient)
+        .ok_or("colour bar image of the wrong size")?;
+    area.draw(&image).map_err(err)?;
     area.draw(&Rectangle::new(
         [(x0, top), (x1, bottom)],
         BLACK.stroke_width(1),
@@ -430,4 +477,44 @@ pub fn titled<DB: DrawingBackend>(
 
 pub fn present<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>) -> PlotResult {
     root.present().map_err(err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_raster_layer_lands_where_its_vector_shapes_would() {
+        // Red in the upper left quarter of [0, 1]², drawn as an image.
+        let (w, h) = (200u32, 200u32);
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            let chart = ChartBuilder::on(&root)
+                .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+                .unwrap();
+            let b = Bounds {
+                xmin: 0.0,
+                xmax: 1.0,
+                ymin: 0.0,
+                ymax: 1.0,
+                axes: Axes::default(),
+            };
+            raster_layer(&chart, b, |canvas| {
+                canvas
+                    .draw(&Rectangle::new([(0.0, 0.5), (0.5, 1.0)], RED.filled()))
+                    .map_err(err)
+            })
+            .unwrap();
+            root.present().unwrap();
+        }
+        let at = |x: u32, y: u32| {
+            let k = ((y * w + x) * 3) as usize;
+            [buf[k], buf[k + 1], buf[k + 2]]
+        };
+        assert_eq!(at(50, 50), [255, 0, 0], "upper left is red");
+        assert_eq!(at(150, 50), [255, 255, 255], "upper right is white");
+        assert_eq!(at(50, 150), [255, 255, 255], "lower left is white");
+    }
 }
