@@ -420,18 +420,21 @@ fn the_seeds_plot_file_is_understood() {
         out.display(),
         rec.parent().unwrap().display()
     ));
-    let res = engine_ok(&["plot", "--param", &file.display().to_string()]);
-    assert!(String::from_utf8_lossy(&res.stderr).contains("writing SVG instead"));
+    engine_ok(&["plot", "--param", &file.display().to_string()]);
+    // WriteMode = 0 is PDF: text as text in the embedded font, maps as images.
     for f in [1, 2] {
-        let svg =
-            std::fs::read_to_string(out.join(format!("alfvenwave_type0_{f:04}.svg"))).unwrap();
+        let pdf = std::fs::read(out.join(format!("alfvenwave_type0_{f:04}.pdf"))).unwrap();
+        let text = String::from_utf8_lossy(&pdf);
+        assert!(pdf.starts_with(b"%PDF-"), "frame {f} is not PDF");
         assert!(
-            svg.starts_with("<svg") || svg.contains("<svg"),
-            "frame {f} is not SVG"
+            text.contains("DejaVuSans")
+                && text.contains("/FontFile2")
+                && text.contains("/Subtype /Image"),
+            "frame {f}: no embedded font or image"
         );
     }
     assert!(
-        !out.join("alfvenwave_type0_0000.svg").exists(),
+        !out.join("alfvenwave_type0_0000.pdf").exists(),
         "FileStart = 1 skips frame 0"
     );
     let bad = param_file("[AlfvenWave]\nGridsize = 32\n");

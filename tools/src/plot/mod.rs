@@ -12,12 +12,15 @@
 //! `--param plot.toml` accepts the seed's plot file: `[Mode] PlotType, WriteMode,
 //! ShowTime`, `[TargetFiles] FileStart, FileEnd` and per-problem sections
 //! (`[AlfvenWave]`, `[OrszagTang]`, `[BlastWave]`, …) with `OutDir, FileName,
-//! DataDir, PlotType, Xmin, Xmax, Ymin, Ymax, GridSize`. WriteMode 0 (pdf) and 1
-//! (eps) are written as SVG, and the command says so.
+//! DataDir, PlotType, Xmin, Xmax, Ymin, Ymax, GridSize`. WriteMode 0 is pdf,
+//! 2 png; 1 (eps) is written as SVG, and the command says so.
+//!
+//! PDF figures are the SVG figure converted (`pdf.rs`).
 
 mod collapse;
 mod fieldlines;
 mod figure;
+mod pdf;
 mod seed_toml;
 pub mod style;
 
@@ -54,7 +57,7 @@ pub struct PlotArgs {
     /// Grid cells along y for the maps [default: 200].
     #[arg(long, value_name = "N")]
     pub grid: Option<usize>,
-    /// png or svg [default: png].
+    /// png, svg or pdf [default: png].
     #[arg(long)]
     pub format: Option<Format>,
     /// Figure size in pixels, WxH [default: from the box's aspect ratio].
@@ -117,6 +120,7 @@ impl std::str::FromStr for FigureSize {
 pub enum Format {
     Png,
     Svg,
+    Pdf,
 }
 
 /// Everything one figure needs, resolved from the flags and plot.toml.
@@ -220,6 +224,7 @@ pub fn render(
     let ext = match opts.format {
         Format::Png => "png",
         Format::Svg => "svg",
+        Format::Pdf => "pdf",
     };
     let path = opts
         .out_dir
@@ -229,6 +234,11 @@ pub fn render(
     let result = match opts.format {
         Format::Png => fig.draw(&BitMapBackend::new(&path, size).into_drawing_area()),
         Format::Svg => fig.draw(&SVGBackend::new(&path, size).into_drawing_area()),
+        Format::Pdf => {
+            let mut svg = String::new();
+            let drawn = fig.draw(&SVGBackend::with_string(&mut svg, size).into_drawing_area());
+            drawn.and_then(|()| pdf::write(&svg, &path))
+        }
     };
     result.map_err(|e| Failure::run(format!("{}: {e}", path.display())))?;
     Ok(path)

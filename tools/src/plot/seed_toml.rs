@@ -32,7 +32,7 @@ fn schema() -> ParamSchema {
             "Mode",
             "WriteMode",
             Int(2),
-            "0 pdf, 1 eps (both written as SVG here), 2 png.",
+            "0 pdf, 1 eps (written as SVG here), 2 png.",
         )
         .check(Check::IntOneOf(&[0, 1, 2], "0, 1 or 2")),
     )
@@ -172,16 +172,15 @@ impl SeedPlotFile {
     }
 
     pub fn format(&self) -> Option<Format> {
-        Some(if self.params.i64("Mode", "WriteMode") == 2 {
-            Format::Png
-        } else {
-            Format::Svg
+        Some(match self.params.i64("Mode", "WriteMode") {
+            0 => Format::Pdf,
+            2 => Format::Png,
+            _ => Format::Svg,
         })
     }
 
     pub fn format_note(&self) -> Option<String> {
         match self.params.i64("Mode", "WriteMode") {
-            0 => Some("note: WriteMode = 0 asks for pdf; writing SVG instead (vector, convertible to pdf)".into()),
             1 => Some("note: WriteMode = 1 asks for eps; writing SVG instead (vector, convertible to eps)".into()),
             _ => None,
         }
