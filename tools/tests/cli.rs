@@ -549,6 +549,26 @@ fn history_panels_carry_labelled_ticks_on_narrow_log_axes() {
         !texts.iter().any(|t| t.3 == "-0" || t.3 == "-0.0"),
         "a -0 tick"
     );
+    // Two runs: their legend sits beside the panels, not on the curves.
+    let out2 = dir.join("h2.svg");
+    let d = dir.display().to_string();
+    engine_ok(&[
+        "history",
+        &d,
+        &d,
+        "--y",
+        "E_kin",
+        "--out",
+        &out2.display().to_string(),
+    ]);
+    let texts = svg_texts(&std::fs::read_to_string(&out2).unwrap());
+    let run = dir.file_name().unwrap().to_string_lossy().to_string();
+    let keys: Vec<_> = texts.iter().filter(|t| t.3 == run).collect();
+    assert_eq!(keys.len(), 2, "{texts:?}");
+    assert!(
+        keys.iter().all(|t| t.0 > 900.0),
+        "legend inside the panels: {keys:?}"
+    );
 }
 
 #[test]

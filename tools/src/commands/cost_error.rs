@@ -72,9 +72,10 @@ pub fn draw(path: &Path, title: &str, error_name: &str, series: &[Series]) -> Re
         (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64),
         |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
     );
-    let root = BitMapBackend::new(path, (900, 650)).into_drawing_area();
+    let root = BitMapBackend::new(path, (900 + style::LEGEND_WIDTH, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut chart = ChartBuilder::on(&root)
+    let (main, side) = root.split_horizontally(900);
+    let mut chart = ChartBuilder::on(&main)
         .caption(title, (style::FONT, 20))
         .margin(14)
         .x_label_area_size(44)
@@ -112,10 +113,7 @@ pub fn draw(path: &Path, title: &str, error_name: &str, series: &[Series]) -> Re
         } else {
             chart.draw_series(DashedLineSeries::new(line.clone(), 6, 4, c.stroke_width(2)))
         };
-        drawn
-            .map_err(|e| err(&e))?
-            .label(s.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        drawn.map_err(|e| err(&e))?;
         chart
             .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
             .map_err(|e| err(&e))?;
@@ -129,7 +127,16 @@ pub fn draw(path: &Path, title: &str, error_name: &str, series: &[Series]) -> Re
             }))
             .map_err(|e| err(&e))?;
     }
-    style::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    let entries: Vec<style::Entry> = series
+        .iter()
+        .enumerate()
+        .map(|(k, s)| style::Entry {
+            label: s.label.clone(),
+            colour: Palette99::pick(k).to_rgba(),
+            dashed: k > 0,
+        })
+        .collect();
+    style::legend_strip(&side, &entries).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))
 }
 

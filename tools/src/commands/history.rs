@@ -141,7 +141,13 @@ fn draw(
 ) -> Result<(), String> {
     style::init_fonts();
     let err = |e: &dyn std::fmt::Debug| format!("drawing {} failed: {e:?}", path.display());
-    let size = (900, 240 * names.len() as u32 + 40);
+    // Several runs: their legend in a strip to the right of the panels.
+    let legend = if runs.len() > 1 {
+        style::LEGEND_WIDTH
+    } else {
+        0
+    };
+    let size = (900 + legend, 240 * names.len() as u32 + 40);
     if path.extension().is_some_and(|e| e == "svg") {
         draw_on(
             SVGBackend::new(path, size).into_drawing_area(),
@@ -173,7 +179,20 @@ fn draw_on<DB: DrawingBackend>(
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (x0, x1) = style::range(runs.iter().flat_map(|r| r.xs.iter().copied()));
     root.fill(&WHITE)?;
-    for (k, (panel, name)) in root
+    let (panels, side) = root.split_horizontally(900);
+    if runs.len() > 1 {
+        let entries: Vec<style::Entry> = runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| style::Entry {
+                label: r.label.clone(),
+                colour: Palette99::pick(i).to_rgba(),
+                dashed: false,
+            })
+            .collect();
+        style::legend_strip(&side, &entries)?;
+    }
+    for (k, (panel, name)) in panels
         .split_evenly((names.len(), 1))
         .iter()
         .zip(names)
@@ -223,28 +242,9 @@ where
     mesh(chart, x_name, y_name, logged)?;
     let line = |i: usize| Palette99::pick(i).to_rgba().stroke_width(2);
     for (i, r) in runs.iter().enumerate() {
-        chart
-            .draw_series(LineSeries::new(shown(r), line(i)))?
-            .label(r.label.clone())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], line(i)));
-    }
-    if runs.len() > 1 {
-        key(chart)?;
+        chart.draw_series(LineSeries::new(shown(r), line(i)))?;
     }
     Ok(())
-}
-
-/// The legend naming each run's colour.
-fn key<'a, DB: DrawingBackend + 'a, X: Ranged, Y: Ranged>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .label_font((style::FONT, 13))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
 }
 
 fn mesh<'a, DB: DrawingBackend + 'a, Y>(

@@ -251,9 +251,10 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
     let (lo, hi) = all
         .filter(positive)
         .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
-    let root = BitMapBackend::new(path, (1000, 650)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1000 + style::LEGEND_WIDTH, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut chart = ChartBuilder::on(&root)
+    let (main, side) = root.split_horizontally(1000);
+    let mut chart = ChartBuilder::on(&main)
         .caption(
             if rows.iter().any(|r| r.reference.is_some()) {
                 format!("{problem}: E_kin,y(t) — solid: this engine, dashed: Athena++")
@@ -293,9 +294,7 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
             .map(|(t, e)| (*t, *e));
         chart
             .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-            .map_err(|e| err(&e))?
-            .label(format!("B0 = {}", r.b0))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+            .map_err(|e| err(&e))?;
         if let Some((t, e)) = &r.reference {
             let pts: Vec<(f64, f64)> = t
                 .iter()
@@ -308,7 +307,23 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
                 .map_err(|e| err(&e))?;
         }
     }
-    style::draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+    let mut entries: Vec<style::Entry> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| style::Entry {
+            label: format!("B0 = {}", r.b0),
+            colour: Palette99::pick(k).to_rgba(),
+            dashed: false,
+        })
+        .collect();
+    if rows.iter().any(|r| r.reference.is_some()) {
+        entries.push(style::Entry {
+            label: "Athena++ (same colours)".into(),
+            colour: BLACK.to_rgba(),
+            dashed: true,
+        });
+    }
+    style::legend_strip(&side, &entries).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))
 }
 

@@ -17,19 +17,37 @@ pub fn init_fonts() {
     });
 }
 
-/// The series legend of a line chart: white box, black border, `FONT` at 14 px.
-pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    position: SeriesLabelPosition,
-) -> Result<(), String> {
-    chart
-        .configure_series_labels()
-        .position(position)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 14))
-        .draw()
-        .map_err(|e| format!("drawing failed: {e:?}"))
+/// Pixels a line chart's legend strip takes, to the right of the chart.
+pub const LEGEND_WIDTH: u32 = 230;
+
+/// One line of a legend.
+pub struct Entry {
+    pub label: String,
+    pub colour: RGBAColor,
+    pub dashed: bool,
+}
+
+/// The legend of a line chart in its own strip `area` beside the chart, so
+/// that it never covers a curve (plotters' legend sits inside the plot area):
+/// one entry per row, its line then its label.
+pub fn legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[Entry],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for (k, e) in entries.iter().enumerate() {
+        let y = 40 + 22 * k as i32;
+        let line = e.colour.stroke_width(2);
+        let pieces: &[(i32, i32)] = if e.dashed {
+            &[(8, 14), (17, 23), (26, 32)]
+        } else {
+            &[(8, 32)]
+        };
+        for &(x0, x1) in pieces {
+            area.draw(&PathElement::new(vec![(x0, y), (x1, y)], line))?;
+        }
+        area.draw(&Text::new(e.label.clone(), (40, y - 8), (FONT, 14)))?;
+    }
+    Ok(())
 }
 
 /// Viridis colour of `v` on the scale [lo, hi] (clamped; NaN is grey).
