@@ -5,6 +5,7 @@
 //! later read back without a terminal.
 
 use super::Progress;
+use super::summary::RunFacts;
 use crate::run_error::RunError;
 use crate::run_files::RunFiles;
 use std::time::{Duration, Instant, SystemTime};
@@ -69,8 +70,47 @@ impl ProgressLines {
 }
 
 /// The time of day as RFC 3339 (UTC), for the log's records.
-pub(super) fn now() -> String {
+fn now() -> String {
     humantime::format_rfc3339_seconds(SystemTime::now()).to_string()
+}
+
+/// The log's first line: what runs, on what, over which span of t.
+pub(super) fn start_record(
+    problem: &str,
+    (n_particles, n_boundary): (usize, usize),
+    (t_start, t_end): (f64, f64),
+    resumed: bool,
+) -> String {
+    format!(
+        "start {}: engine {}, problem {problem}, {n_particles} particles ({n_boundary} boundary), \
+         {} threads, from t = {t_start} to TEnd = {t_end}{}",
+        now(),
+        env!("CARGO_PKG_VERSION"),
+        rayon::current_num_threads(),
+        if resumed { " (resumed)" } else { "" }
+    )
+}
+
+/// The log's last line of a run that ended without a failure.
+pub(super) fn end_record(facts: &RunFacts, (step, t): (u64, f64), energy_error: f64) -> String {
+    let how = if facts.stopped.interrupted {
+        "interrupted (resumable from its last snapshot)"
+    } else if facts.stopped.wall_limited {
+        "stopped at Time.WallLimit (resumable from its last snapshot)"
+    } else {
+        "reached TEnd"
+    };
+    format!(
+        "end {}: {how} at step {step}, t = {t:.6e}; {:.1} s wall, {:.1} s CPU, energy error {energy_error:.2e}",
+        now(),
+        facts.wall_seconds,
+        facts.cpu_seconds,
+    )
+}
+
+/// The log's last line of a run that a failure stopped.
+pub(super) fn stop_record(why: &str) -> String {
+    format!("stopped {}: {why}", now())
 }
 
 /// What the run tells its user while it goes.

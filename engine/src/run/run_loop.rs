@@ -2,7 +2,7 @@
 //! check each step, write the outputs, and summarise.
 
 use super::cadence::{Cadence, step_towards};
-use super::log::{ProgressLines, Say, Status, now, say};
+use super::log::{ProgressLines, Say, Status, end_record, say, start_record, stop_record};
 use super::outputs::{record, run_info, snapshot};
 use super::summary::{RunFacts, RunSummary, Stopped, summary_json};
 use super::{Output, Progress, STOP, Simulation, cpu_seconds};
@@ -76,15 +76,12 @@ impl Simulation {
         };
         let t_start = self.world().resource::<SimClock>().t;
         if let Some(f) = files.as_mut() {
-            f.log(&format!(
-                "start {}: engine {}, problem {}, {n_particles} particles ({n_boundary} boundary), \
-                 {} threads, from t = {t_start} to TEnd = {}{}",
-                now(),
-                env!("CARGO_PKG_VERSION"),
+            let counts = (n_particles, n_boundary);
+            f.log(&start_record(
                 self.problem(),
-                rayon::current_num_threads(),
-                cadence.t_end(),
-                if resumed { " (resumed)" } else { "" }
+                counts,
+                (t_start, cadence.t_end()),
+                resumed,
             ))?;
             record(f, self)?;
             if !resumed {
@@ -124,22 +121,11 @@ impl Simulation {
             wall_limited: stopped.wall_limited,
         };
         if let Some(mut f) = files {
-            let how = if stopped.interrupted {
-                "interrupted (resumable from its last snapshot)"
-            } else if stopped.wall_limited {
-                "stopped at Time.WallLimit (resumable from its last snapshot)"
-            } else {
-                "reached TEnd"
-            };
             let clock = *self.world().resource::<SimClock>();
-            f.log(&format!(
-                "end {}: {how} at step {}, t = {:.6e}; {:.1} s wall, {:.1} s CPU, energy error {:.2e}",
-                now(),
-                clock.step,
-                clock.t,
-                facts.wall_seconds,
-                facts.cpu_seconds,
-                self.energy_error()
+            f.log(&end_record(
+                &facts,
+                (clock.step, clock.t),
+                self.energy_error(),
             ))?;
             f.finish(Some(&summary.json))?;
         }
@@ -278,7 +264,7 @@ impl Simulation {
     /// collapsed step); a non-finite or failed one is never written.
     fn abort(&mut self, files: Option<RunFiles>, msg: String, write_state: bool) -> RunError {
         if let Some(mut f) = files {
-            let _ = f.log(&format!("stopped {}: {msg}", now()));
+            let _ = f.log(&stop_record(&msg));
             if write_state && self.world().resource::<EnergyReport>().is_finite() {
                 let _ = snapshot(&mut f, self);
             }
