@@ -13,7 +13,6 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 // Its scratch folders and spawning are used here.
-#[allow(dead_code)]
 mod common;
 
 /// The small blast, into `dir`.

@@ -116,13 +116,6 @@ fn commands(body: &str) -> Vec<String> {
         .collect()
 }
 
-fn python_with_numpy() -> bool {
-    std::process::Command::new("python3")
-        .args(["-c", "import numpy"])
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
-
 #[test]
 fn every_command_block_of_the_readme_and_the_docs_runs() {
     let dir = common::scratch("docs_commands");
@@ -144,7 +137,7 @@ fn every_command_block_of_the_readme_and_the_docs_runs() {
     pages.sort();
     // The docs first: the README's commands use what their examples write.
     pages.push("README.md".into());
-    let python = python_with_numpy();
+    let python = common::python_can_import("numpy");
     let mut missing: Vec<String> = Vec::new();
     let mut ran = 0;
     for page in &pages {

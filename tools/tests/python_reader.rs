@@ -2,6 +2,8 @@
 //! recording, where Python with `mcap` and `numpy` is installed (skipped, with a
 //! note, elsewhere: the Rust reader tests cover the same layout).
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -17,13 +19,6 @@ fn readme_python() -> String {
         + "```python\n".len();
     let end = start + readme[start..].find("```").unwrap();
     readme[start..end].to_string()
-}
-
-fn python_has_mcap() -> bool {
-    Command::new("python3")
-        .args(["-c", "import mcap, numpy"])
-        .output()
-        .is_ok_and(|o| o.status.success())
 }
 
 fn frames_read(code: &str, recording: &std::path::Path) -> usize {
@@ -45,7 +40,7 @@ fn frames_read(code: &str, recording: &std::path::Path) -> usize {
 
 #[test]
 fn the_readme_python_reader_reads_complete_and_killed_recordings() {
-    if !python_has_mcap() {
+    if !common::python_can_import("mcap, numpy") {
         eprintln!("note: python3 with mcap and numpy not available; README reader not exercised");
         return;
     }

@@ -3,7 +3,8 @@
 //! of `docs/parameters.md`, which a test keeps equal to it).
 
 use spmhd_engine::params::{ParamSchema, ParamSpec, ParamValue};
-use spmhd_problems::{Catalogue, Problem};
+use spmhd_problems::Catalogue;
+use std::collections::HashSet;
 
 /// The markers around the generated block in `docs/parameters.md`.
 pub const BEGIN: &str =
@@ -84,13 +85,16 @@ pub fn markdown(cat: &Catalogue) -> String {
         .collect();
     // Every problem's `[Problem]` keys are its own, and so is any key that
     // not every problem has (the `[Domain]` of user initial conditions).
+    let keys = |s: &ParamSchema| -> HashSet<(&'static str, &'static str)> {
+        s.specs().iter().map(|o| (o.section, o.key)).collect()
+    };
+    let everywhere = per_problem
+        .iter()
+        .map(|(_, s)| keys(s))
+        .reduce(|a, b| a.intersection(&b).copied().collect())
+        .unwrap_or_default();
     let shared = |spec: &ParamSpec| {
-        spec.section != "Problem"
-            && per_problem.iter().all(|(_, s)| {
-                s.specs()
-                    .iter()
-                    .any(|o| (o.section, o.key) == (spec.section, spec.key))
-            })
+        spec.section != "Problem" && everywhere.contains(&(spec.section, spec.key))
     };
     let mut out = format!("{BEGIN}\n\n### Keys of every problem\n\n{HEADER}");
     for spec in per_problem[0].1.specs().into_iter().filter(|s| shared(s)) {
@@ -101,7 +105,10 @@ pub fn markdown(cat: &Catalogue) -> String {
     }
     for (problem, (name, schema)) in cat.problems().iter().zip(&per_problem) {
         let own: Vec<&ParamSpec> = schema.specs().into_iter().filter(|s| !shared(s)).collect();
-        out.push_str(&format!("\n### `{name}`: {}\n\n", problem_line(*problem)));
+        out.push_str(&format!(
+            "\n### `{name}`: {}\n\n",
+            escaped(problem.summary())
+        ));
         if own.is_empty() {
             out.push_str("No keys of its own.\n");
             continue;
@@ -113,8 +120,4 @@ pub fn markdown(cat: &Catalogue) -> String {
     }
     out.push_str(&format!("\n{END}\n"));
     out
-}
-
-fn problem_line(p: &dyn Problem) -> String {
-    escaped(p.summary())
 }

@@ -66,7 +66,7 @@ impl Bounds {
 }
 
 /// Extra layers of a map: field lines and velocity arrows.
-#[derive(Default, Clone)]
+#[derive(Default)]
 pub struct Overlay {
     pub lines: Vec<Vec<(f64, f64)>>,
     pub arrows: Vec<((f64, f64), (f64, f64))>,
@@ -341,7 +341,7 @@ pub fn colour_bar<DB: DrawingBackend>(
         BLACK.stroke_width(1),
     ))
     .map_err(err)?;
-    for v in nice_ticks(lo, hi, 6) {
+    for v in style::nice_ticks(lo, hi, 6) {
         let y = bottom - (((v - lo) / (hi - lo)) * span as f64).round() as i32;
         area.draw(&PathElement::new(
             vec![(x1, y), (x1 + 4, y)],
@@ -366,40 +366,13 @@ pub fn colour_bar<DB: DrawingBackend>(
     .map_err(err)
 }
 
-/// Round tick values inside [lo, hi], about `n` of them.
-fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    let raw = (hi - lo) / n as f64;
-    if raw.is_nan() || raw <= 0.0 {
-        return vec![lo];
-    }
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
-}
-
 /// Three significant digits, without trailing zeros.
 fn format_value(v: f64) -> String {
     let a = v.abs();
     if a != 0.0 && !(1e-3..1e5).contains(&a) {
         return format!("{v:.2e}");
     }
-    let decimals = if a == 0.0 {
-        0
-    } else {
-        (2 - a.log10().floor() as i32).max(0) as usize
-    };
-    let s = format!("{v:.decimals$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
+    style::three_digits(v)
 }
 
 /// Points (particles) against a curve (the exact solution).

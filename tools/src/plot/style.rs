@@ -112,21 +112,45 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
         }
     }
     // Less than a factor of ~1.5: round values on a linear scale.
-    let step = {
-        let raw = (hi - lo) / 3.0;
-        let mag = 10f64.powf(raw.log10().floor());
-        [1.0, 2.0, 5.0, 10.0]
-            .iter()
-            .map(|m| m * mag)
-            .find(|s| *s >= raw)
-            .unwrap()
-    };
+    nice_ticks(lo, hi, 3)
+}
+
+/// Round tick values inside [lo, hi], about `n` of them (steps of 1, 2, 2.5
+/// or 5 times a power of ten).
+pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let raw = (hi - lo) / n as f64;
+    if raw.is_nan() || raw <= 0.0 {
+        return vec![lo];
+    }
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
     // k·step may round past an end that is itself a multiple of step.
     (first..=last)
         .map(|k| (k as f64 * step).clamp(lo, hi))
         .collect()
+}
+
+/// `v` with three significant digits, trailing zeros dropped (plain
+/// decimals: for values not far from 1).
+pub fn three_digits(v: f64) -> String {
+    let a = v.abs();
+    let decimals = if a == 0.0 {
+        0
+    } else {
+        (2 - a.log10().floor() as i32).max(0) as usize
+    };
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// A tick label of a log axis: 0.02, 5, 300, or 2e-5 / 3e6 outside
@@ -139,17 +163,7 @@ pub fn log_tick_label(v: f64) -> String {
         let m = m.trim_end_matches('0').trim_end_matches('.');
         format!("{m}e{e}")
     } else {
-        let decimals = if a == 0.0 {
-            0
-        } else {
-            (2 - a.log10().floor() as i32).max(0) as usize
-        };
-        let s = format!("{v:.decimals$}");
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
+        three_digits(v)
     };
     if s == "-0" { "0".into() } else { s }
 }

@@ -1,4 +1,6 @@
 //! Helpers shared by the `engine` binary's integration tests.
+// Each test file uses a part of them.
+#![allow(dead_code)]
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -26,7 +28,6 @@ pub fn engine_ok(args: &[&str]) -> Output {
 }
 
 /// Starts the `engine` binary with `args`, its output discarded.
-#[allow(dead_code)] // not every test file spawns
 pub fn spawn_engine(args: &[String]) -> std::process::Child {
     Command::new(env!("CARGO_BIN_EXE_engine"))
         .args(args)
@@ -36,8 +37,16 @@ pub fn spawn_engine(args: &[String]) -> std::process::Child {
         .expect("engine starts")
 }
 
+/// Whether `python3` can import `modules` (e.g. "numpy, mcap"): the tests
+/// that run the docs' Python skip, with a note, where it cannot.
+pub fn python_can_import(modules: &str) -> bool {
+    Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
 /// A fresh folder under the temp dir, unique per process and call.
-#[allow(dead_code)] // not every test file writes files
 pub fn scratch(tag: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
     let d = std::env::temp_dir().join(format!(
