@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 mod common;
-use common::{engine, engine_ok};
+use common::{engine, engine_ok, small_run};
 
 fn scratch() -> PathBuf {
     common::scratch("cli")
@@ -358,26 +358,6 @@ fn a_batch_run_prints_progress_lines_at_the_interval_and_keeps_a_log() {
     );
 }
 
-/// A short recorded run to plot: 2 snapshots after t = 0.
-fn small_run(problem: &str, sets: &[&str]) -> PathBuf {
-    let dir = scratch().join("run");
-    let set = format!("IO.OutDir={}", dir.display());
-    let mut args = vec![
-        "--problem",
-        problem,
-        "--set",
-        "IO.OutputFileNumber=2",
-        "--set",
-        &set,
-        "--quiet",
-    ];
-    for s in sets {
-        args.extend(["--set", s]);
-    }
-    engine_ok(&args);
-    dir.join(format!("{problem}.mcap"))
-}
-
 fn assert_real_png(path: &Path, size: (u32, u32)) {
     let img = image::open(path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
@@ -495,156 +475,6 @@ fn export_writes_the_asked_grid() {
     );
 }
 
-/// (x, y, text-anchor, text) of every text of an SVG written by plotters.
-fn svg_texts(svg: &str) -> Vec<(f64, f64, String, String)> {
-    let attr = |tag: &str, name: &str| -> String {
-        tag.split(&format!(" {name}=\""))
-            .nth(1)
-            .map(|r| r.split('"').next().unwrap().to_string())
-            .unwrap_or_default()
-    };
-    svg.split("<text")
-        .skip(1)
-        .map(|part| {
-            let (tag, rest) = part.split_once('>').unwrap();
-            let text = rest.split("</text>").next().unwrap().trim().to_string();
-            let num = |n: &str| attr(tag, n).parse::<f64>().unwrap();
-            (num("x"), num("y"), attr(tag, "text-anchor"), text)
-        })
-        .collect()
-}
-
-#[test]
-fn history_panels_carry_labelled_ticks_on_narrow_log_axes() {
-    let rec = small_run("mhd_ot", &["Mode.NParticles=16", "Time.TEnd=0.05"]);
-    let dir = rec.parent().unwrap();
-    let out = dir.join("h.svg");
-    // Both columns span less than a decade from t = 0.02 on: plotters' own log
-    // axes label one tick there, or none.
-    engine_ok(&[
-        "history",
-        &dir.display().to_string(),
-        "--y",
-        "E_kin,divB_mean",
-        "--log",
-        "E_kin,divB_mean",
-        "--from",
-        "0.02",
-        "--out",
-        &out.display().to_string(),
-    ]);
-    let svg = std::fs::read_to_string(&out).unwrap();
-    let height: f64 = svg
-        .split("height=\"")
-        .nth(1)
-        .unwrap()
-        .split('"')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
-    let texts = svg_texts(&svg);
-    let numeric = |t: &str| t.parse::<f64>().is_ok();
-    for panel in 0..2 {
-        let (top, bottom) = (
-            panel as f64 * height / 2.0,
-            (panel + 1) as f64 * height / 2.0,
-        );
-        let ticks = |anchor: &str| {
-            texts
-                .iter()
-                .filter(|t| t.1 >= top && t.1 < bottom && t.2 == anchor && numeric(&t.3))
-                .count()
-        };
-        assert!(ticks("end") >= 2, "panel {panel}: y ticks {texts:?}");
-        assert!(ticks("middle") >= 2, "panel {panel}: x ticks");
-    }
-    assert!(
-        !texts.iter().any(|t| t.3 == "-0" || t.3 == "-0.0"),
-        "a -0 tick"
-    );
-    // Two runs: their legend sits beside the panels, not on the curves.
-    let out2 = dir.join("h2.svg");
-    let d = dir.display().to_string();
-    engine_ok(&[
-        "history",
-        &d,
-        &d,
-        "--y",
-        "E_kin",
-        "--out",
-        &out2.display().to_string(),
-    ]);
-    let texts = svg_texts(&std::fs::read_to_string(&out2).unwrap());
-    let run = dir.file_name().unwrap().to_string_lossy().to_string();
-    let keys: Vec<_> = texts.iter().filter(|t| t.3 == run).collect();
-    assert_eq!(keys.len(), 2, "{texts:?}");
-    assert!(
-        keys.iter().all(|t| t.0 > 900.0),
-        "legend inside the panels: {keys:?}"
-    );
-}
-
-#[test]
-fn maps_label_their_colour_bars_and_arrows_and_say_their_plane() {
-    for (problem, sets, plane) in [
-        (
-            "mhd_rt",
-            vec!["Mode.NParticles=16", "Time.TEnd=0.01"],
-            false,
-        ),
-        (
-            "mhd_box",
-            vec!["Problem.Dim=3", "Mode.NParticles=8", "Time.TEnd=0.01"],
-            true,
-        ),
-    ] {
-        let rec = small_run(problem, &sets);
-        let out = scratch().join("plots");
-        for t in ["0", "1"] {
-            engine_ok(&[
-                "plot",
-                &rec.display().to_string(),
-                "--type",
-                t,
-                "--format",
-                "svg",
-                "--out",
-                &out.display().to_string(),
-            ]);
-            let svg =
-                std::fs::read_to_string(out.join(format!("{problem}_type{t}_0002.svg"))).unwrap();
-            // Particles, grid cells and colour bars are embedded images, not
-            // a rectangle per particle, cell or colour.
-            let rects = svg.matches("<rect").count();
-            assert!(
-                rects < 100 && svg.contains("<image"),
-                "{problem} type {t}: {rects} rectangles"
-            );
-            let texts = svg_texts(&svg);
-            let bars = texts
-                .iter()
-                .filter(|x| x.3.ends_with("(code units)"))
-                .count();
-            assert_eq!(
-                bars, 2,
-                "{problem} type {t}: colour bar labels in {texts:?}"
-            );
-            if t == "1" && problem == "mhd_rt" {
-                assert!(
-                    texts.iter().any(|x| x.3.starts_with("|v| = ")),
-                    "{problem}: no arrow key"
-                );
-            }
-            assert_eq!(
-                texts.iter().any(|x| x.3.contains("(the plane z = 0.5)")),
-                plane,
-                "{problem} type {t}: which plane"
-            );
-        }
-    }
-}
-
 #[test]
 fn export_of_a_3d_run_says_which_plane_it_took() {
     let rec = small_run(
@@ -739,6 +569,23 @@ fn collapse_runs_report_physical_units_and_plot_the_meridional_slice() {
         assert_real_png(
             &out.join(format!("mhd_collapse_type{t}_0001.png")),
             (800, 400),
+        );
+        engine_ok(&[
+            "plot",
+            &rec.display().to_string(),
+            "--type",
+            t,
+            "--format",
+            "svg",
+            "--out",
+            &out.display().to_string(),
+        ]);
+        let svg = std::fs::read_to_string(out.join(format!("mhd_collapse_type{t}_0001.svg")));
+        common::svg::assert_labelled_axes(
+            &svg.unwrap(),
+            &format!("collapse type {t}"),
+            (2, 1),
+            &[1, 1],
         );
     }
     std::fs::remove_dir_all(dir).ok();

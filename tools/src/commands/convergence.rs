@@ -1,13 +1,15 @@
 //! `engine convergence --problem mhd_alfven --n 16,32,64,128`: runs a resolution
 //! series and tabulates the error against the exact solution, the observed
 //! order between successive resolutions, and the cost; writes the table
-//! (`convergence.csv`) and the error against CPU seconds (`cost_error.png`),
+//! (`convergence.csv`) and the error against CPU seconds (`cost_error.png`, or
+//! `.svg`/`.pdf` with `--format`),
 //! with a grid code's errors on the same axes where a table is given.
 
 use crate::Failure;
 use crate::cli::with_threads;
 use crate::commands::cost_error;
 use crate::commands::run::{find_problem, resolve_params};
+use crate::plot::save::{Format, save};
 use crate::progress::Bar;
 use clap::Args;
 use spmhd_engine::params::ParamValue;
@@ -38,6 +40,9 @@ pub struct ConvergenceArgs {
     /// Replace recordings left by an earlier series in the same folder.
     #[arg(long)]
     pub overwrite: bool,
+    /// The figure's format.
+    #[arg(long, value_enum, default_value_t = Format::Png)]
+    pub format: Format,
     /// A grid code's error table to draw beside ours (Athena++'s CPAW table;
     /// used for mhd_alfven only; skipped with a note if the file is missing).
     #[arg(
@@ -174,14 +179,13 @@ pub fn run(a: &ConvergenceArgs) -> Result<(), Failure> {
             Err(e) => println!("# no grid-code line ({e}); give --reference FILE"),
         }
     }
-    let png = out.join("cost_error.png");
-    cost_error::draw(
-        &png,
-        &format!("{}: error against CPU seconds", a.problem),
-        key,
-        &series,
-    )
-    .map_err(Failure::run)?;
-    println!("# error against CPU seconds: {}", png.display());
+    let figure = out.join(format!("cost_error.{}", a.format.extension()));
+    let chart = cost_error::CostError {
+        title: &format!("{}: error against CPU seconds", a.problem),
+        error_name: key,
+        series: &series,
+    };
+    save(&chart, &figure, cost_error::SIZE).map_err(Failure::run)?;
+    println!("# error against CPU seconds: {}", figure.display());
     Ok(())
 }

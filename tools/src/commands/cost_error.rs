@@ -2,7 +2,9 @@
 //! on log–log axes, beside a grid code's table of the same problem
 //! (Athena++'s `cpaw_errors.txt` for the Alfvén wave).
 
+use crate::plot::save::Chart;
 use crate::plot::style;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -55,9 +57,29 @@ pub fn read_athena_cpaw(path: &Path) -> Result<Vec<Series>, String> {
     Ok(out)
 }
 
-/// Draws every series (ours first, solid with markers; the references dashed).
-pub fn draw(path: &Path, title: &str, error_name: &str, series: &[Series]) -> Result<(), String> {
-    style::init_fonts();
+/// Every series against CPU seconds (ours first, solid with markers; the
+/// references dashed), log-log, with the legend beside the chart.
+pub struct CostError<'a> {
+    pub title: &'a str,
+    pub error_name: &'a str,
+    pub series: &'a [Series],
+}
+
+/// The figure's size in pixels.
+pub const SIZE: (u32, u32) = (900 + style::LEGEND_WIDTH, 650);
+
+impl Chart for CostError<'_> {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_on(root, self.title, self.error_name, self.series)
+    }
+}
+
+fn draw_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    error_name: &str,
+    series: &[Series],
+) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
     let pts = || {
         series
@@ -72,7 +94,6 @@ pub fn draw(path: &Path, title: &str, error_name: &str, series: &[Series]) -> Re
         (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64),
         |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
     );
-    let root = BitMapBackend::new(path, (900 + style::LEGEND_WIDTH, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (main, side) = root.split_horizontally(900);
     let mut chart = ChartBuilder::on(&main)

@@ -6,8 +6,10 @@
 
 use crate::Failure;
 use crate::commands::growth::EnergyTable;
+use crate::plot::save::{Chart, save};
 use crate::plot::style;
 use clap::Args;
+use plotters::coord::Shift;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -29,7 +31,7 @@ pub struct HistoryArgs {
     /// Columns (of --y) drawn on a logarithmic axis; only their positive values are drawn.
     #[arg(long, value_delimiter = ',')]
     pub log: Vec<String>,
-    /// The figure to write, PNG or (for a `.svg` name) SVG [default:
+    /// The figure to write: PNG, or SVG or PDF for a `.svg` or `.pdf` name [default:
     /// history.png in the first run's folder].
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -132,6 +134,21 @@ pub fn run(a: &HistoryArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The panels of `draw_on`, as a figure to save.
+struct History<'a> {
+    x_name: &'a str,
+    names: &'a [String],
+    log: &'a [String],
+    runs: &'a [Curves],
+}
+
+impl Chart for History<'_> {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_on(root, self.x_name, self.names, self.log, self.runs)
+            .map_err(|e| format!("drawing failed: {e:?}"))
+    }
+}
+
 fn draw(
     path: &Path,
     x_name: &str,
@@ -139,8 +156,6 @@ fn draw(
     log: &[String],
     runs: &[Curves],
 ) -> Result<(), String> {
-    style::init_fonts();
-    let err = |e: &dyn std::fmt::Debug| format!("drawing {} failed: {e:?}", path.display());
     // Several runs: their legend in a strip to the right of the panels.
     let legend = if runs.len() > 1 {
         style::LEGEND_WIDTH
@@ -148,30 +163,18 @@ fn draw(
         0
     };
     let size = (900 + legend, 240 * names.len() as u32 + 40);
-    if path.extension().is_some_and(|e| e == "svg") {
-        draw_on(
-            SVGBackend::new(path, size).into_drawing_area(),
-            x_name,
-            names,
-            log,
-            runs,
-        )
-        .map_err(|e| err(&e))
-    } else {
-        draw_on(
-            BitMapBackend::new(path, size).into_drawing_area(),
-            x_name,
-            names,
-            log,
-            runs,
-        )
-        .map_err(|e| err(&e))
-    }
+    let chart = History {
+        x_name,
+        names,
+        log,
+        runs,
+    };
+    save(&chart, path, size)
 }
 
 /// One panel per column on `root`, stacked.
 fn draw_on<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
+    root: &DrawingArea<DB, Shift>,
     x_name: &str,
     names: &[String],
     log: &[String],

@@ -8,9 +8,11 @@ use super::growth::{Window, analyse, fit_growth};
 use crate::Failure;
 use crate::cli::{RunArgs, with_threads};
 use crate::commands::run::{find_problem, resolve_params};
+use crate::plot::save::{Chart, Format, save};
 use crate::plot::style;
 use crate::progress::Bar;
 use clap::Args;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use spmhd_engine::params::ParamValue;
 use spmhd_engine::run::Output;
@@ -46,6 +48,9 @@ pub struct ScanArgs {
     /// Run again where a folder already holds a recording.
     #[arg(long)]
     pub overwrite: bool,
+    /// The figure's format.
+    #[arg(long, value_enum, default_value_t = Format::Png)]
+    pub format: Format,
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
     #[arg(long)]
@@ -221,21 +226,39 @@ pub fn run(a: &ScanArgs) -> Result<(), Failure> {
     let table = out.join("growth.csv");
     std::fs::write(&table, csv)
         .map_err(|e| Failure::run(format!("cannot write {}: {e}", table.display())))?;
-    let png = out.join(format!("{}_ekiny.png", a.problem));
-    overlay(&png, &a.problem, &rows)
-        .map_err(|e| Failure::run(format!("{}: {e}", png.display())))?;
+    let figure = out.join(format!("{}_ekiny.{}", a.problem, a.format.extension()));
+    let chart = Overlay {
+        problem: &a.problem,
+        rows: &rows,
+    };
+    save(&chart, &figure, (1000 + style::LEGEND_WIDTH, 650)).map_err(Failure::run)?;
     if rows.iter().all(|r| r.reference.is_none()) {
         eprintln!(
             "note: no Athena++ history found under {}",
             a.reference.display()
         );
     }
-    println!("# table: {}   plot: {}", table.display(), png.display());
+    println!("# table: {}   plot: {}", table.display(), figure.display());
     Ok(())
 }
 
-fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
-    style::init_fonts();
+/// E_kin,y(t) of every B0 on a log axis, with the Athena++ histories dashed.
+struct Overlay<'a> {
+    problem: &'a str,
+    rows: &'a [Row],
+}
+
+impl Chart for Overlay<'_> {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        overlay(root, self.problem, self.rows)
+    }
+}
+
+fn overlay<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    problem: &str,
+    rows: &[Row],
+) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
     let t_max = rows
         .iter()
@@ -251,7 +274,6 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
     let (lo, hi) = all
         .filter(positive)
         .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
-    let root = BitMapBackend::new(path, (1000 + style::LEGEND_WIDTH, 650)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (main, side) = root.split_horizontally(1000);
     let mut chart = ChartBuilder::on(&main)
@@ -277,6 +299,7 @@ fn overlay(path: &Path, problem: &str, rows: &[Row]) -> Result<(), String> {
         .configure_mesh()
         .x_desc("t")
         .y_desc("E_kin,y = Σ ½ m v_y²")
+        .x_label_formatter(&|v| style::linear_tick_label(*v, t_max))
         .y_label_formatter(&|v| style::log_tick_label(*v))
         .label_style((style::FONT, 14))
         .axis_desc_style((style::FONT, 16))

@@ -348,7 +348,7 @@ pub fn colour_bar<DB: DrawingBackend>(
             BLACK.stroke_width(1),
         ))
         .map_err(err)?;
-        let text = Text::new(format_value(v), (x1 + 7, y - 7), (FONT, 13));
+        let text = Text::new(format_value(v, hi - lo), (x1 + 7, y - 7), (FONT, 13));
         area.draw(&text).map_err(err)?;
     }
     // The quantity and its unit, along the bar's right edge.
@@ -366,13 +366,18 @@ pub fn colour_bar<DB: DrawingBackend>(
     .map_err(err)
 }
 
-/// Three significant digits, without trailing zeros.
-fn format_value(v: f64) -> String {
+/// A colour-bar tick on a bar spanning `span`: as many digits as tell the
+/// ticks apart (0.2215 and 0.222 on a bar from 0.2205 to 0.2225), in
+/// exponent form far from 1.
+fn format_value(v: f64, span: f64) -> String {
     let a = v.abs();
     if a != 0.0 && !(1e-3..1e5).contains(&a) {
-        return format!("{v:.2e}");
+        let digits = (a.log10().floor() - span.log10().floor() + 2.0).clamp(1.0, 8.0) as usize;
+        let s = format!("{v:.digits$e}");
+        let (m, e) = s.split_once('e').expect("exponent form");
+        return format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'));
     }
-    style::three_digits(v)
+    style::linear_tick_label(v, span)
 }
 
 /// Points (particles) against a curve (the exact solution).
@@ -386,6 +391,10 @@ pub fn profile_panel<DB: DrawingBackend>(
 ) -> PlotResult {
     let (lo, hi) = range(points.iter().map(|p| p.1).chain(curve.iter().map(|p| p.1)));
     let pad = 0.08 * (hi - lo);
+    let (x_tick, y_tick) = (
+        |v: &f64| style::linear_tick_label(*v, x_range.1 - x_range.0),
+        |v: &f64| style::linear_tick_label(*v, hi - lo + 2.0 * pad),
+    );
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, 18))
         .margin(10)
@@ -397,6 +406,8 @@ pub fn profile_panel<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(labels.0)
         .y_desc(labels.1)
+        .x_label_formatter(&x_tick)
+        .y_label_formatter(&y_tick)
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 15))
         .light_line_style(RGBColor(235, 235, 235))

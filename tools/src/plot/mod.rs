@@ -21,6 +21,7 @@ mod collapse;
 mod fieldlines;
 mod figure;
 mod pdf;
+pub mod save;
 mod seed_toml;
 pub mod style;
 
@@ -116,12 +117,7 @@ impl std::str::FromStr for FigureSize {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
-pub enum Format {
-    Png,
-    Svg,
-    Pdf,
-}
+pub use save::Format;
 
 /// Everything one figure needs, resolved from the flags and plot.toml.
 #[derive(Clone, Debug)]
@@ -215,32 +211,19 @@ pub fn render(
     index: usize,
     opts: &PlotOptions,
 ) -> Result<PathBuf, Failure> {
-    style::init_fonts();
     let run_name = rec.info["params"]["IO"]["RunName"]
         .as_str()
         .unwrap_or(rec.problem())
         .to_string();
     let prefix = opts.prefix.clone().unwrap_or(run_name);
-    let ext = match opts.format {
-        Format::Png => "png",
-        Format::Svg => "svg",
-        Format::Pdf => "pdf",
-    };
-    let path = opts
-        .out_dir
-        .join(format!("{prefix}_type{}_{index:04}.{ext}", opts.plot_type));
+    let path = opts.out_dir.join(format!(
+        "{prefix}_type{}_{index:04}.{}",
+        opts.plot_type,
+        opts.format.extension()
+    ));
     let fig = Figure::prepare(rec, snap, opts)?;
     let size = opts.size.map(|s| (s.0, s.1)).unwrap_or_else(|| fig.size());
-    let result = match opts.format {
-        Format::Png => fig.draw(&BitMapBackend::new(&path, size).into_drawing_area()),
-        Format::Svg => fig.draw(&SVGBackend::new(&path, size).into_drawing_area()),
-        Format::Pdf => {
-            let mut svg = String::new();
-            let drawn = fig.draw(&SVGBackend::with_string(&mut svg, size).into_drawing_area());
-            drawn.and_then(|()| pdf::write(&svg, &path))
-        }
-    };
-    result.map_err(|e| Failure::run(format!("{}: {e}", path.display())))?;
+    save::save(&fig, &path, size).map_err(Failure::run)?;
     Ok(path)
 }
 
@@ -391,8 +374,10 @@ impl Figure {
             + 80;
         (2 * panel_w, h + 36 + 90)
     }
+}
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+impl save::Chart for Figure {
+    fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let body = figure::titled(root, &self.title)?;
         let (w, _) = body.dim_in_pixel();
         let (left, right) = body.split_horizontally(w / 2);

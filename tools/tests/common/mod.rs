@@ -2,6 +2,8 @@
 // Each test file uses a part of them.
 #![allow(dead_code)]
 
+pub mod svg;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -56,4 +58,24 @@ pub fn scratch(tag: &str) -> PathBuf {
     ));
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// A short recorded run to plot: 2 snapshots after t = 0.
+pub fn small_run(problem: &str, sets: &[&str]) -> PathBuf {
+    let dir = scratch("run");
+    let set = format!("IO.OutDir={}", dir.display());
+    let mut args = vec![
+        "--problem",
+        problem,
+        "--set",
+        "IO.OutputFileNumber=2",
+        "--set",
+        &set,
+        "--quiet",
+    ];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    engine_ok(&args);
+    dir.join(format!("{problem}.mcap"))
 }
