@@ -116,9 +116,81 @@ fn commands(body: &str) -> Vec<String> {
         .collect()
 }
 
+/// Every Markdown page under `docs/` (its sub-folders too), sorted, as
+/// repository paths.
+fn doc_pages() -> Vec<String> {
+    fn walk(dir: &std::path::Path, rel: &str, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()) {
+            let name = e.file_name().to_string_lossy().to_string();
+            let path = format!("{rel}/{name}");
+            if e.file_type().unwrap().is_dir() {
+                walk(&e.path(), &path, out);
+            } else if name.ends_with(".md") {
+                out.push(path);
+            }
+        }
+    }
+    let mut pages = Vec::new();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    walk(&root.join("docs"), "docs", &mut pages);
+    pages.sort();
+    pages
+}
+
+/// The targets of a page's Markdown links `](…)` and HTML `src="…"`, without
+/// their `#anchor`.
+fn link_targets(page: &str) -> Vec<String> {
+    let md = page.split("](").skip(1).filter_map(|r| r.split(')').next());
+    let html = page
+        .split("src=\"")
+        .skip(1)
+        .filter_map(|r| r.split('"').next());
+    md.chain(html)
+        .map(|t| t.split('#').next().unwrap().trim().to_string())
+        .filter(|t| !t.is_empty())
+        .collect()
+}
+
+#[test]
+fn every_link_of_the_readme_and_the_docs_stays_inside_the_repository_and_exists() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut pages = doc_pages();
+    pages.push("README.md".into());
+    let mut bad = Vec::new();
+    for page in &pages {
+        let text = repo_file(page);
+        let dir = std::path::Path::new(page).parent().unwrap();
+        for target in link_targets(&text) {
+            if target.starts_with("http://") || target.starts_with("https://") {
+                continue;
+            }
+            let path = root.join(dir).join(&target);
+            let inside = path
+                .canonicalize()
+                .ok()
+                .filter(|p| p.starts_with(root.canonicalize().unwrap()));
+            if inside.is_none() {
+                bad.push(format!("{page}: {target}"));
+            }
+        }
+        if text.contains("../shared") {
+            bad.push(format!("{page}: names ../shared"));
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "links that lead nowhere or outside the repository:\n{}",
+        bad.join("\n")
+    );
+}
+
 #[test]
 fn every_command_block_of_the_readme_and_the_docs_runs() {
     let dir = common::scratch("docs_commands");
+    // The commands run from the repository's root in the docs: its docs/ (the
+    // Athena++ reference data) is where they look for it.
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs");
+    std::os::unix::fs::symlink(docs.canonicalize().unwrap(), dir.join("docs")).unwrap();
     let bin_dir = std::path::Path::new(env!("CARGO_BIN_EXE_engine"))
         .parent()
         .unwrap();
@@ -127,15 +199,8 @@ fn every_command_block_of_the_readme_and_the_docs_runs() {
         bin_dir.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    let mut pages: Vec<String> =
-        std::fs::read_dir(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs"))
-            .unwrap()
-            .filter_map(|e| e.ok()?.file_name().into_string().ok())
-            .filter(|n| n.ends_with(".md"))
-            .map(|n| format!("docs/{n}"))
-            .collect();
-    pages.sort();
     // The docs first: the README's commands use what their examples write.
+    let mut pages = doc_pages();
     pages.push("README.md".into());
     let python = common::python_can_import("numpy");
     let mut missing: Vec<String> = Vec::new();
