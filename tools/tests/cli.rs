@@ -570,23 +570,8 @@ fn collapse_runs_report_physical_units_and_plot_the_meridional_slice() {
             &out.join(format!("mhd_collapse_type{t}_0001.png")),
             (800, 400),
         );
-        engine_ok(&[
-            "plot",
-            &rec.display().to_string(),
-            "--type",
-            t,
-            "--format",
-            "svg",
-            "--out",
-            &out.display().to_string(),
-        ]);
-        let svg = std::fs::read_to_string(out.join(format!("mhd_collapse_type{t}_0001.svg")));
-        common::svg::assert_labelled_axes(
-            &svg.unwrap(),
-            &format!("collapse type {t}"),
-            (2, 1),
-            &[1, 1],
-        );
+        let svg = common::svg::plot_svg(&rec, t, &out, &format!("mhd_collapse_type{t}_0001.svg"));
+        common::svg::assert_labelled_axes(&svg, &format!("collapse type {t}"), (2, 1), &[1, 1]);
     }
     std::fs::remove_dir_all(dir).ok();
 }

@@ -7,7 +7,7 @@
 use std::path::Path;
 
 mod common;
-use common::svg::{assert_labelled_axes, texts};
+use common::svg::{assert_labelled_axes, plot_svg, texts};
 use common::{engine_ok, small_run};
 
 fn read(path: &Path) -> String {
@@ -48,17 +48,7 @@ fn every_plot_type_labels_its_axes_and_colour_bars() {
         let rec = small_run(problem, sets);
         let out = rec.parent().unwrap().join("plots");
         for &(t, layout, bars) in types {
-            engine_ok(&[
-                "plot",
-                &rec.display().to_string(),
-                "--type",
-                t,
-                "--format",
-                "svg",
-                "--out",
-                &out.display().to_string(),
-            ]);
-            let svg = read(&out.join(format!("{problem}_type{t}_0002.svg")));
+            let svg = plot_svg(&rec, t, &out, &format!("{problem}_type{t}_0002.svg"));
             assert_labelled_axes(&svg, &format!("{problem} type {t}"), layout, bars);
         }
     }
@@ -81,17 +71,7 @@ fn maps_label_their_colour_bars_and_arrows_and_say_their_plane() {
         let rec = small_run(problem, &sets);
         let out = rec.parent().unwrap().join("plots");
         for t in ["0", "1"] {
-            engine_ok(&[
-                "plot",
-                &rec.display().to_string(),
-                "--type",
-                t,
-                "--format",
-                "svg",
-                "--out",
-                &out.display().to_string(),
-            ]);
-            let svg = read(&out.join(format!("{problem}_type{t}_0002.svg")));
+            let svg = plot_svg(&rec, t, &out, &format!("{problem}_type{t}_0002.svg"));
             // Particles, grid cells and colour bars are embedded images, not
             // a rectangle per particle, cell or colour.
             let rects = svg.matches("<rect").count();

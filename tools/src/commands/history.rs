@@ -1,6 +1,7 @@
 //! `engine history RUN_DIR… --y COL[,COL…] [--x COL] [--from X] [--log COL,…]`:
 //! columns of runs' `Energy.dat` against one of them (default `t`), one panel
-//! per column on a shared x axis, one colour per run, as a PNG: e.g. the
+//! per column on a shared x axis, one colour per run, as a PNG (SVG or PDF by
+//! the name given): e.g. the
 //! collapse's central density against t/t_ff and its outflow mass and speed
 //! against time, for two field strengths.
 

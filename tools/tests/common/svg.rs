@@ -2,6 +2,24 @@
 //! ticks and its colour bars.
 
 use std::collections::BTreeMap;
+use std::path::Path;
+
+/// `engine plot REC --type T --format svg --out OUT` and the SVG it writes,
+/// `OUT/FILE` (e.g. `mhd_ot_type1_0002.svg`).
+pub fn plot_svg(rec: &Path, plot_type: &str, out: &Path, file: &str) -> String {
+    super::engine_ok(&[
+        "plot",
+        &rec.display().to_string(),
+        "--type",
+        plot_type,
+        "--format",
+        "svg",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    let path = out.join(file);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
 
 /// One text of an SVG: where it is anchored, how, and what it says.
 #[derive(Debug, Clone)]
