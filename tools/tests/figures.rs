@@ -18,7 +18,7 @@ fn read(path: &Path) -> String {
 fn every_plot_type_labels_its_axes_and_colour_bars() {
     // A plot type, its layout (cols, rows) and the colour bars of each panel.
     type Layout<'a> = (&'a str, (usize, usize), &'a [usize]);
-    let cases: [(&str, &[&str], &[Layout]); 4] = [
+    let cases: [(&str, &[&str], &[Layout]); 5] = [
         (
             "mhd_ot",
             &["Mode.NParticles=16", "Time.TEnd=0.01"],
@@ -37,6 +37,11 @@ fn every_plot_type_labels_its_axes_and_colour_bars() {
             "mhd_rt",
             &["Mode.NParticles=16", "Time.TEnd=0.01"],
             &[("0", (2, 1), &[1, 1]), ("1", (2, 1), &[1, 1])],
+        ),
+        (
+            "ohmic_decay",
+            &["Mode.NParticles=16", "Time.TEnd=0.05"],
+            &[("2", (2, 2), &[0; 4])],
         ),
         (
             "mhd_box",

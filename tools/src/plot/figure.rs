@@ -395,11 +395,18 @@ pub fn profile_panel<DB: DrawingBackend>(
         |v: &f64| style::linear_tick_label(*v, x_range.1 - x_range.0),
         |v: &f64| style::linear_tick_label(*v, hi - lo + 2.0 * pad),
     );
+    // Room for the widest tick label (0.999892 on a nearly flat profile) and
+    // the axis description beside it.
+    let widest = style::nice_ticks(lo - pad, hi + pad, 10)
+        .iter()
+        .map(|v| y_tick(v).chars().count())
+        .max()
+        .unwrap_or(4);
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, 18))
         .margin(10)
         .x_label_area_size(40)
-        .y_label_area_size(62)
+        .y_label_area_size(30 + 8 * widest as u32)
         .build_cartesian_2d(x_range.0..x_range.1, (lo - pad)..(hi + pad))
         .map_err(err)?;
     chart

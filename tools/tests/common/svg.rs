@@ -28,6 +28,9 @@ pub struct Text {
     pub y: f64,
     pub anchor: String,
     pub text: String,
+    pub size: f64,
+    /// Drawn turned by 270° (a y axis's description).
+    pub rotated: bool,
 }
 
 /// Every text of an SVG written by plotters.
@@ -48,6 +51,8 @@ pub fn texts(svg: &str) -> Vec<Text> {
                 x: num("x"),
                 y: num("y"),
                 anchor: attr(tag, "text-anchor"),
+                size: num("font-size"),
+                rotated: attr(tag, "transform").starts_with("rotate(270"),
                 text,
             }
         })
@@ -89,7 +94,8 @@ fn size(svg: &str) -> (f64, f64) {
 /// (with `bars[k]` colour bars in cell k, row by row): in each cell the y axis (right-aligned numbers in
 /// a column), the x axis (centred numbers in a row) and every colour bar
 /// (left-aligned numbers in a column) has at least two ticks, all different,
-/// and none reads "-0".
+/// and none reads "-0"; and no y tick label reaches into its axis's
+/// description (a label is taken as 0.6 of its font size wide per character).
 pub fn assert_labelled_axes(svg: &str, what: &str, (cols, rows): (usize, usize), bars: &[usize]) {
     assert_eq!(bars.len(), cols * rows, "one colour-bar count per cell");
     let (w, h) = size(svg);
@@ -103,6 +109,28 @@ pub fn assert_labelled_axes(svg: &str, what: &str, (cols, rows): (usize, usize),
                 .filter(|t| t.x >= x0 && t.x < x1 && t.y >= y0 && t.y < y1)
                 .cloned()
                 .collect();
+            let y_ticks: Vec<&Text> = cell
+                .iter()
+                .filter(|t| t.anchor == "end" && is_number(&t.text))
+                .collect();
+            let axis_x = y_ticks.iter().map(|t| t.x).fold(f64::INFINITY, f64::min);
+            // The description is the turned text left of the ticks (a colour
+            // bar's label is turned too, but right of them).
+            let desc = cell
+                .iter()
+                .filter(|t| t.rotated && t.x < axis_x)
+                .map(|t| t.x + 0.6 * t.size);
+            if let Some(desc_right) = desc.reduce(f64::max) {
+                let label_left = y_ticks
+                    .iter()
+                    .map(|t| t.x - 0.6 * t.size * t.text.chars().count() as f64)
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    label_left > desc_right,
+                    "{what}, panel ({c}, {r}): y tick labels reach x = {label_left:.0}, into the \
+                     axis description ending at {desc_right:.0}"
+                );
+            }
             for (kind, anchor, by_x, want) in [
                 ("y axis", "end", true, 1),
                 ("x axis", "middle", false, 1),
