@@ -70,95 +70,87 @@ pub const SIZE: (u32, u32) = (900 + style::LEGEND_WIDTH, 650);
 
 impl Chart for CostError<'_> {
     fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        draw_on(root, self.title, self.error_name, self.series)
-    }
-}
-
-fn draw_on<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    error_name: &str,
-    series: &[Series],
-) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
-    let pts = || {
-        series
-            .iter()
-            .flat_map(|s| &s.points)
-            .filter(|p| p.0 > 0.0 && p.1 > 0.0)
-    };
-    if pts().next().is_none() {
-        return Err("nothing to draw: no point with positive cost and error".into());
-    }
-    let (x0, x1, y0, y1) = pts().fold(
-        (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64),
-        |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
-    );
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let (main, side) = root.split_horizontally(900);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, (style::FONT, 20))
-        .margin(14)
-        .x_label_area_size(44)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            (x0 * 0.5..x1 * 2.0)
-                .log_scale()
-                .with_key_points(style::log_ticks(x0 * 0.5, x1 * 2.0)),
-            (y0 * 0.5..y1 * 2.0)
-                .log_scale()
-                .with_key_points(style::log_ticks(y0 * 0.5, y1 * 2.0)),
-        )
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("CPU seconds")
-        .y_desc(error_name)
-        .x_label_formatter(&|v| style::log_tick_label(*v))
-        .y_label_formatter(&|v| style::log_tick_label(*v))
-        .label_style((style::FONT, 14))
-        .axis_desc_style((style::FONT, 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| err(&e))?;
-    for (k, s) in series.iter().enumerate() {
-        let c = Palette99::pick(k).to_rgba();
-        let line: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .filter(|p| p.0 > 0.0 && p.1 > 0.0)
-            .map(|p| (p.0, p.1))
-            .collect();
-        let drawn = if k == 0 {
-            chart.draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-        } else {
-            chart.draw_series(DashedLineSeries::new(line.clone(), 6, 4, c.stroke_width(2)))
+        let (title, error_name, series) = (self.title, self.error_name, self.series);
+        let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
+        let pts = || {
+            series
+                .iter()
+                .flat_map(|s| &s.points)
+                .filter(|p| p.0 > 0.0 && p.1 > 0.0)
         };
-        drawn.map_err(|e| err(&e))?;
-        chart
-            .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
+        if pts().next().is_none() {
+            return Err("nothing to draw: no point with positive cost and error".into());
+        }
+        let (x0, x1, y0, y1) = pts().fold(
+            (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64),
+            |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
+        );
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (main, side) = root.split_horizontally(900);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, (style::FONT, 20))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                (x0 * 0.5..x1 * 2.0)
+                    .log_scale()
+                    .with_key_points(style::log_ticks(x0 * 0.5, x1 * 2.0)),
+                (y0 * 0.5..y1 * 2.0)
+                    .log_scale()
+                    .with_key_points(style::log_ticks(y0 * 0.5, y1 * 2.0)),
+            )
             .map_err(|e| err(&e))?;
         chart
-            .draw_series(s.points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0).map(|p| {
-                Text::new(
-                    format!("N={}", p.2),
-                    (p.0, p.1),
-                    (style::FONT, 12).into_font().color(&c),
-                )
-            }))
+            .configure_mesh()
+            .x_desc("CPU seconds")
+            .y_desc(error_name)
+            .x_label_formatter(&|v| style::log_tick_label(*v))
+            .y_label_formatter(&|v| style::log_tick_label(*v))
+            .label_style((style::FONT, 14))
+            .axis_desc_style((style::FONT, 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
             .map_err(|e| err(&e))?;
+        for (k, s) in series.iter().enumerate() {
+            let c = Palette99::pick(k).to_rgba();
+            let line: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .filter(|p| p.0 > 0.0 && p.1 > 0.0)
+                .map(|p| (p.0, p.1))
+                .collect();
+            let drawn = if k == 0 {
+                chart.draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
+            } else {
+                chart.draw_series(DashedLineSeries::new(line.clone(), 6, 4, c.stroke_width(2)))
+            };
+            drawn.map_err(|e| err(&e))?;
+            chart
+                .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                .map_err(|e| err(&e))?;
+            chart
+                .draw_series(s.points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0).map(|p| {
+                    Text::new(
+                        format!("N={}", p.2),
+                        (p.0, p.1),
+                        (style::FONT, 12).into_font().color(&c),
+                    )
+                }))
+                .map_err(|e| err(&e))?;
+        }
+        let entries: Vec<style::Entry> = series
+            .iter()
+            .enumerate()
+            .map(|(k, s)| style::Entry {
+                label: s.label.clone(),
+                colour: Palette99::pick(k).to_rgba(),
+                dashed: k > 0,
+            })
+            .collect();
+        style::legend_strip(&side, &entries).map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))
     }
-    let entries: Vec<style::Entry> = series
-        .iter()
-        .enumerate()
-        .map(|(k, s)| style::Entry {
-            label: s.label.clone(),
-            colour: Palette99::pick(k).to_rgba(),
-            dashed: k > 0,
-        })
-        .collect();
-    style::legend_strip(&side, &entries).map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))
 }
 
 #[cfg(test)]

@@ -250,104 +250,97 @@ struct Overlay<'a> {
 
 impl Chart for Overlay<'_> {
     fn draw_on<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        overlay(root, self.problem, self.rows)
-    }
-}
-
-fn overlay<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    problem: &str,
-    rows: &[Row],
-) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
-    let t_max = rows
-        .iter()
-        .flat_map(|r| r.run.0.last().copied())
-        .fold(0.0, f64::max);
-    let positive = |v: &&f64| **v > 0.0;
-    let all = rows.iter().flat_map(|r| {
-        r.run
-            .1
+        let (problem, rows) = (self.problem, self.rows);
+        let err = |e: &dyn std::fmt::Debug| format!("drawing failed: {e:?}");
+        let t_max = rows
             .iter()
-            .chain(r.reference.iter().flat_map(|x| x.1.iter()))
-    });
-    let (lo, hi) = all
-        .filter(positive)
-        .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let (main, side) = root.split_horizontally(1000);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(
-            if rows.iter().any(|r| r.reference.is_some()) {
-                format!("{problem}: E_kin,y(t) — solid: this engine, dashed: Athena++")
-            } else {
-                format!("{problem}: E_kin,y(t) of this engine")
-            },
-            (style::FONT, 20),
-        )
-        .margin(14)
-        .x_label_area_size(44)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            0.0..t_max.max(1e-9),
-            (lo * 0.8..hi * 1.25)
-                .log_scale()
-                .with_key_points(style::log_ticks(lo * 0.8, hi * 1.25)),
-        )
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("t")
-        .y_desc("E_kin,y = Σ ½ m v_y²")
-        .x_label_formatter(&|v| style::linear_tick_label(*v, t_max))
-        .y_label_formatter(&|v| style::log_tick_label(*v))
-        .label_style((style::FONT, 14))
-        .axis_desc_style((style::FONT, 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| err(&e))?;
-    for (k, r) in rows.iter().enumerate() {
-        let c = Palette99::pick(k).to_rgba();
-        let pts = r
-            .run
-            .0
-            .iter()
-            .zip(&r.run.1)
-            .filter(|p| *p.1 > 0.0)
-            .map(|(t, e)| (*t, *e));
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-            .map_err(|e| err(&e))?;
-        if let Some((t, e)) = &r.reference {
-            let pts: Vec<(f64, f64)> = t
+            .flat_map(|r| r.run.0.last().copied())
+            .fold(0.0, f64::max);
+        let positive = |v: &&f64| **v > 0.0;
+        let all = rows.iter().flat_map(|r| {
+            r.run
+                .1
                 .iter()
-                .zip(e)
-                .filter(|p| *p.0 <= t_max && *p.1 > 0.0)
-                .map(|(t, e)| (*t, *e))
-                .collect();
-            chart
-                .draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1)))
-                .map_err(|e| err(&e))?;
-        }
-    }
-    let mut entries: Vec<style::Entry> = rows
-        .iter()
-        .enumerate()
-        .map(|(k, r)| style::Entry {
-            label: format!("B0 = {}", r.b0),
-            colour: Palette99::pick(k).to_rgba(),
-            dashed: false,
-        })
-        .collect();
-    if rows.iter().any(|r| r.reference.is_some()) {
-        entries.push(style::Entry {
-            label: "Athena++ (same colours)".into(),
-            colour: BLACK.to_rgba(),
-            dashed: true,
+                .chain(r.reference.iter().flat_map(|x| x.1.iter()))
         });
+        let (lo, hi) = all
+            .filter(positive)
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (main, side) = root.split_horizontally(1000);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(
+                if rows.iter().any(|r| r.reference.is_some()) {
+                    format!("{problem}: E_kin,y(t) — solid: this engine, dashed: Athena++")
+                } else {
+                    format!("{problem}: E_kin,y(t) of this engine")
+                },
+                (style::FONT, 20),
+            )
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                0.0..t_max.max(1e-9),
+                (lo * 0.8..hi * 1.25)
+                    .log_scale()
+                    .with_key_points(style::log_ticks(lo * 0.8, hi * 1.25)),
+            )
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("t")
+            .y_desc("E_kin,y = Σ ½ m v_y²")
+            .x_label_formatter(&|v| style::linear_tick_label(*v, t_max))
+            .y_label_formatter(&|v| style::log_tick_label(*v))
+            .label_style((style::FONT, 14))
+            .axis_desc_style((style::FONT, 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for (k, r) in rows.iter().enumerate() {
+            let c = Palette99::pick(k).to_rgba();
+            let pts = r
+                .run
+                .0
+                .iter()
+                .zip(&r.run.1)
+                .filter(|p| *p.1 > 0.0)
+                .map(|(t, e)| (*t, *e));
+            chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .map_err(|e| err(&e))?;
+            if let Some((t, e)) = &r.reference {
+                let pts: Vec<(f64, f64)> = t
+                    .iter()
+                    .zip(e)
+                    .filter(|p| *p.0 <= t_max && *p.1 > 0.0)
+                    .map(|(t, e)| (*t, *e))
+                    .collect();
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 6, 4, c.stroke_width(1)))
+                    .map_err(|e| err(&e))?;
+            }
+        }
+        let mut entries: Vec<style::Entry> = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| style::Entry {
+                label: format!("B0 = {}", r.b0),
+                colour: Palette99::pick(k).to_rgba(),
+                dashed: false,
+            })
+            .collect();
+        if rows.iter().any(|r| r.reference.is_some()) {
+            entries.push(style::Entry {
+                label: "Athena++ (same colours)".into(),
+                colour: BLACK.to_rgba(),
+                dashed: true,
+            });
+        }
+        style::legend_strip(&side, &entries).map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))
     }
-    style::legend_strip(&side, &entries).map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))
 }
 
 #[cfg(test)]

@@ -373,9 +373,7 @@ fn format_value(v: f64, span: f64) -> String {
     let a = v.abs();
     if a != 0.0 && !(1e-3..1e5).contains(&a) {
         let digits = (a.log10().floor() - span.log10().floor() + 2.0).clamp(1.0, 8.0) as usize;
-        let s = format!("{v:.digits$e}");
-        let (m, e) = s.split_once('e').expect("exponent form");
-        return format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'));
+        return style::exponent_label(v, digits);
     }
     style::linear_tick_label(v, span)
 }

@@ -42,7 +42,7 @@ pub fn save(chart: &impl Chart, path: &Path, size: (u32, u32)) -> Result<(), Str
     drawn.map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The SVG text of `chart` (for PDF, and for tests that read a figure's labels).
+/// The SVG text of `chart`, which the PDF is converted from.
 pub fn svg_text(chart: &impl Chart, size: (u32, u32)) -> Result<String, String> {
     super::style::init_fonts();
     let mut svg = String::new();

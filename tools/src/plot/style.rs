@@ -153,15 +153,20 @@ pub fn three_digits(v: f64) -> String {
     }
 }
 
+/// `v` in exponent form with up to `digits` decimals of the mantissa,
+/// trailing zeros dropped: 2e-5, 3.25e6.
+pub fn exponent_label(v: f64, digits: usize) -> String {
+    let s = format!("{v:.digits$e}");
+    let (m, e) = s.split_once('e').expect("exponent form");
+    format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+}
+
 /// A tick label of a log axis: 0.02, 5, 300, or 2e-5 / 3e6 outside
 /// [0.01, 1e4); up to three significant digits, never "-0".
 pub fn log_tick_label(v: f64) -> String {
     let a = v.abs();
     let s = if a != 0.0 && !(1e-2..1e4).contains(&a) {
-        let s = format!("{v:.2e}");
-        let (m, e) = s.split_once('e').expect("exponent form");
-        let m = m.trim_end_matches('0').trim_end_matches('.');
-        format!("{m}e{e}")
+        exponent_label(v, 2)
     } else {
         three_digits(v)
     };
