@@ -17,23 +17,33 @@ use crate::time::{SimClock, TimestepLimit};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
-/// Runs `steps` quenched steps on a world whose rates have been evaluated once.
-pub fn relax_positions(world: &mut World, steps: usize) {
+/// Runs up to `steps` quenched steps on a world whose rates have been
+/// evaluated once. `go_on(done)` is asked before each step (after `done`
+/// steps): returning false stops the relaxation there (an interrupt), and the
+/// number of steps done is returned.
+pub fn relax_positions(
+    world: &mut World,
+    steps: usize,
+    go_on: &mut dyn FnMut(usize) -> bool,
+) -> usize {
     let mut q = world.query::<(&mut Velocity, &mut MagneticField, &mut Psi)>();
     // The steps change no archetype, so the query's order is kept.
     let kept: Vec<(DVec3, DVec3, f64)> = q.iter(world).map(|(v, b, p)| (v.0, b.0, p.0)).collect();
     world.resource_mut::<SimClock>().relaxing = true;
-    for _ in 0..steps {
+    let mut done = 0;
+    while done < steps && go_on(done) {
         for (mut v, _, _) in q.iter_mut(world) {
             v.0 = DVec3::ZERO;
         }
         let dt = world.resource::<TimestepLimit>().get();
         world.resource_mut::<SimClock>().dt = dt;
         world.run_schedule(Step);
+        done += 1;
     }
     for ((mut v, mut b, mut p), kept) in q.iter_mut(world).zip(kept) {
         (v.0, b.0, p.0) = kept;
     }
     let mut clock = world.resource_mut::<SimClock>();
     (clock.t, clock.step, clock.dt, clock.relaxing) = (0.0, 0, 0.0, false);
+    done
 }

@@ -15,6 +15,8 @@ pub struct Bar {
 
 /// Resolution of the bar: thousandths of TEnd.
 const TICKS: u64 = 1000;
+/// Without a terminal, a relaxation line every this many steps (as the glass's).
+const RELAX_LINE_EVERY: usize = 50;
 
 impl Bar {
     /// A bar on stderr, or nothing under `--quiet` or without a terminal.
@@ -36,6 +38,25 @@ impl Progress for Bar {
             b.set_style(
                 ProgressStyle::with_template("{bar:30} {percent:>3}% {msg} ETA {eta}")
                     .expect("valid template"),
+            );
+        }
+    }
+
+    fn relaxing(&mut self, done: usize, of: usize) {
+        if let Some(b) = &self.bar {
+            if done == 0 {
+                b.set_style(
+                    ProgressStyle::with_template("{bar:30} {msg}").expect("valid template"),
+                );
+            }
+            b.set_position((done * TICKS as usize / of.max(1)) as u64);
+            b.set_message(format!(
+                "relaxing the initial positions: step {done} of {of}"
+            ));
+        } else if self.lines && done % RELAX_LINE_EVERY == 0 {
+            eprintln!(
+                "progress: relaxing the initial positions before t = 0: step {done} of {of} \
+                 (Mode.RelaxationSteps)"
             );
         }
     }

@@ -730,3 +730,37 @@ fn sigint_while_a_run_makes_its_glass_is_an_interruption() {
         .count();
     assert_eq!(cached, 0, "nothing is cached");
 }
+
+#[test]
+fn a_relaxation_before_t0_reports_progress_and_stops_on_sigint() {
+    let dir = scratch();
+    let run = dir.join("run");
+    let set = format!("IO.OutDir={}", run.display());
+    // stderr is a pipe, as in a batch job: the relaxation's first line comes
+    // before any step of the run.
+    let (line, rest, status) = interrupt_after_first_line(
+        &[
+            "--problem",
+            "mhd_kh",
+            "--set",
+            "Mode.NParticles=32",
+            "--set",
+            "Mode.RelaxationSteps=100000",
+            "--set",
+            &set,
+            "--threads",
+            "1",
+        ],
+        &dir,
+    );
+    assert_eq!(
+        line.trim_end(),
+        "progress: relaxing the initial positions before t = 0: step 0 of 100000 (Mode.RelaxationSteps)"
+    );
+    assert_eq!(status, Some(130), "{rest}");
+    assert!(
+        rest.contains("interrupted while relaxing the initial positions"),
+        "{rest}"
+    );
+    assert!(!run.join("mhd_kh.mcap").exists(), "nothing is recorded");
+}

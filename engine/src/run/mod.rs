@@ -30,6 +30,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Progress reporting, implemented by the front end (a progress bar).
 pub trait Progress {
     fn begin(&mut self, _t_end: f64) {}
+    /// Before each of the `of` quenched steps of `Mode.RelaxationSteps`
+    /// (`done` of them finished), which come before t = 0 and the first output.
+    fn relaxing(&mut self, _done: usize, _of: usize) {}
     /// After every step (a terminal's bar redraws).
     fn advance(&mut self, _step: u64, _t: f64, _dt: f64) {}
     /// Every `IO.LogInterval` s of wall time: one line on the run's state
@@ -121,6 +124,12 @@ impl Simulation {
     /// Runs the problem's setup and the first rate evaluation (a step with
     /// dt = 0), or restores a recorded state.
     pub fn initialise(&mut self) -> Result<(), RunError> {
+        self.initialise_with(&mut Silent)
+    }
+
+    /// [`Self::initialise`], telling `progress` how the relaxation goes; a
+    /// stop request (SIGINT/SIGTERM) ends the relaxation and the set-up.
+    pub fn initialise_with(&mut self, progress: &mut dyn Progress) -> Result<(), RunError> {
         self.app.finish();
         self.app.cleanup();
         let world = self.app.world_mut();
@@ -152,7 +161,16 @@ impl Simulation {
             world.run_schedule(Step);
             let relax = world.resource::<Params>().usize("Mode", "RelaxationSteps");
             if relax > 0 {
-                relax_positions(world, relax);
+                let done = relax_positions(world, relax, &mut |done| {
+                    progress.relaxing(done, relax);
+                    !stop_requested()
+                });
+                if done < relax {
+                    return Err(RunError::Setup(format!(
+                        "interrupted while relaxing the initial positions (after {done} of \
+                         Mode.RelaxationSteps = {relax}); nothing was recorded"
+                    )));
+                }
                 world.run_schedule(Step);
             }
             if let Some(StepFailure(why)) = world.remove_resource::<StepFailure>() {

@@ -49,7 +49,7 @@ impl Simulation {
         let mut guards = Guards::new(&params);
         self.world_mut()
             .insert_resource(LandingTimes(cadence.landings()));
-        self.initialise()?;
+        self.initialise_with(progress)?;
         if !self.world().resource::<EnergyReport>().is_finite() {
             let culprit = self
                 .first_unusable()
