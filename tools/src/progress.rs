@@ -53,7 +53,7 @@ impl Progress for Bar {
             b.set_message(format!(
                 "relaxing the initial positions: step {done} of {of}"
             ));
-        } else if self.lines && done % RELAX_LINE_EVERY == 0 {
+        } else if self.lines && done.is_multiple_of(RELAX_LINE_EVERY) {
             eprintln!(
                 "progress: relaxing the initial positions before t = 0: step {done} of {of} \
                  (Mode.RelaxationSteps)"
