@@ -1,6 +1,7 @@
-//! The Python reader of docs/outputs.md, run as written on a complete and on a killed
-//! recording, where Python with `mcap` and `numpy` is installed (skipped, with a
-//! note, elsewhere: the Rust reader tests cover the same layout).
+//! The Python example of docs/outputs.md (the `spmhd` package of `python/`), run
+//! as written on a complete and on a killed recording, where Python has the
+//! package (`.ci/run` installs it; skipped, with a note, elsewhere: the
+//! package's own tests are in `python/tests`).
 
 mod common;
 
@@ -14,8 +15,8 @@ fn readme_python() -> String {
     )
     .unwrap();
     let start = readme
-        .find("```python\nimport json")
-        .expect("the Python reader of docs/outputs.md")
+        .find("```python\nimport spmhd")
+        .expect("the Python example of docs/outputs.md")
         + "```python\n".len();
     let end = start + readme[start..].find("```").unwrap();
     readme[start..end].to_string()
@@ -40,8 +41,8 @@ fn frames_read(code: &str, recording: &std::path::Path) -> usize {
 
 #[test]
 fn the_readme_python_reader_reads_complete_and_killed_recordings() {
-    if !common::python_can_import("mcap, numpy") {
-        eprintln!("note: python3 with mcap and numpy not available; README reader not exercised");
+    if !common::python_can_import("spmhd") {
+        eprintln!("note: python3 with the spmhd package (pip install ./python) not available; docs/outputs.md's example not run");
         return;
     }
     let code = readme_python();
