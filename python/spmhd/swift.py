@@ -1,0 +1,207 @@
+"""Snapshots in SWIFT's HDF5 layout (one file per frame, gas as PartType0),
+so that swiftsimio (`swiftsimio.load`) and yt's SWIFT frontend (`yt.load`)
+read them, with an XDMF sidecar for ParaView and VisIt.
+
+Smoothing lengths: SWIFT's `SmoothingLengths` are h_S = 2σ, σ being the
+kernel's per-axis standard deviation (Dehnen & Aly 2012, SWIFT's kernel
+documentation), with the kernel reaching H = γ_K h_S. Ours are converted to
+that convention and the factor is written: the Gaussian exp(-r²/h²) has
+σ = h/√2 (h_S = 1.4134 h in 2-D once cut at 3h, γ_K = H/h_S = 2.12), the
+M4 cubic spline of support 2h has h_S = 1.0954 h in 3-D (γ_K = 1.8257, as
+SWIFT's). `HydroScheme` names the kernel, the conversion and `Kernel gamma`.
+
+Units: the engine's code units (M, L, T of the problem); the file's `Units`
+group says 1 code unit of each = 1 g, 1 cm, 1 s unless the problem declares
+its units, so unyt and swiftsimio report code values.
+
+This needs h5py (`pip install "./python[hdf5]"`).
+"""
+
+import numpy as np
+
+from . import snapshot as snap
+
+# Per-dataset: (SWIFT name, our field, description, exponents of (M, L, T)).
+DATASETS = [
+    ("Coordinates", "pos", "Co-moving positions of the particles", (0, 1, 0)),
+    ("Velocities", "vel", "Peculiar velocities of the particles", (0, 1, -1)),
+    ("Masses", "mass", "Masses of the particles", (1, 0, 0)),
+    ("ParticleIDs", "id", "Unique IDs of the particles", (0, 0, 0)),
+    ("SmoothingLengths", "h", "Co-moving smoothing lengths (FWHM-like h = 2 sigma, SWIFT convention)", (0, 1, 0)),
+    ("InternalEnergies", "u", "Co-moving thermal energies per unit mass of the particles", (0, 2, -2)),
+    ("Densities", "rho", "Co-moving mass densities of the particles", (1, -3, 0)),
+    ("Pressures", "P", "Co-moving pressures of the particles", (1, -1, -2)),
+    ("MagneticFluxDensities", "B", "Co-moving magnetic flux densities (B^2/2 is the magnetic pressure)", (0.5, -0.5, -1)),
+    ("DednerScalars", "psi", "Divergence-cleaning potential psi (Iwasaki & Inutsuka 2011)", (0.5, 0.5, -2)),
+    ("MagneticDivergences", "divB", "div B of the particles", (0.5, -1.5, -1)),
+    ("SoundSpeeds", "cs", "Sound speeds of the particles", (0, 1, -1)),
+]
+
+
+# Our kernels' shapes f(q), q = r/h, and supports (the engine's kernels/).
+KERNELS = {
+    "Gaussian": (lambda q: np.exp(-(q**2)), 3.0),
+    "cubic spline": (
+        lambda q: np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, 0.25 * np.clip(2 - q, 0, None) ** 3),
+        2.0,
+    ),
+    "Wendland C2": (lambda q: np.clip(1 - 0.5 * q, 0, None) ** 4 * (1 + 2 * q), 2.0),
+}
+
+
+def kernel_conversion(kernel_name, dim):
+    """(h_S / h_ours, support H / h_ours) for one of our kernels in `dim`
+    dimensions, h_S = 2σ with σ² = ∫ x² W d^d r / ∫ W d^d r along one axis
+    (computed numerically, so it holds for each kernel, cut and dimension)."""
+    if kernel_name not in KERNELS:
+        raise ValueError(f"kernel {kernel_name!r}: the SWIFT export knows {', '.join(KERNELS)}")
+    shape, support = KERNELS[kernel_name]
+    r = np.linspace(0.0, support, 300001)
+    w = shape(r)
+    shell = r ** (dim - 1)
+    sigma2 = np.trapezoid(r**2 * w * shell, r) / np.trapezoid(w * shell, r) / dim
+    return 2.0 * np.sqrt(sigma2), support
+
+
+def _dataset_attrs(description, exps, conversion):
+    m, l_, t = exps
+    return {
+        "Description": description,
+        "U_M exponent": np.array([float(m)]),
+        "U_L exponent": np.array([float(l_)]),
+        "U_t exponent": np.array([float(t)]),
+        "U_I exponent": np.array([0.0]),
+        "U_T exponent": np.array([0.0]),
+        "a-scale exponent": np.array([0.0]),
+        "h-scale exponent": np.array([0.0]),
+        "Conversion factor to CGS (not including cosmological corrections)": np.array([conversion]),
+        "Conversion factor to physical CGS (including cosmological corrections)": np.array([conversion]),
+        "Expression for physical CGS units": f"[ g^{m} cm^{l_} s^{t} ]",
+        "Lossy compression filter": "None",
+        "Value stored as physical": np.array([1], dtype=np.int32),
+        "Property can be converted to comoving": np.array([0], dtype=np.int32),
+    }
+
+
+def write(run, frame, path):
+    """Writes frame `frame` of `run` (an `spmhd.Run`) as a SWIFT-layout HDF5
+    file at `path`, and `path` with `.xmf` for the XDMF sidecar. Returns the
+    HDF5 path."""
+    import h5py
+
+    def text(v):
+        # SWIFT writes fixed-length strings, which yt's frontend decodes.
+        return np.bytes_(v) if isinstance(v, str) else v
+
+    s = run.snapshot(frame)
+    info = run.info
+    dim = int(info["dim"])
+    lo = np.array(info["box_lo"], dtype=float)
+    hi = np.array(info["box_hi"], dtype=float)
+    box = hi - lo
+    # A 2-D run's z extent is nil; SWIFT's 2-D boxes carry a z size too.
+    box = np.where(box > 0, box, 1.0)
+    periodic = all(info["periodic"][:dim])
+    h_factor, support = kernel_conversion(info["kernel"]["name"], dim)
+    n = s.n
+    with h5py.File(path, "w") as f:
+        header = f.create_group("Header")
+        for k, v in {
+            "Code": "SWIFT",
+            "RunName": run.params["IO"]["RunName"],
+            "Dimension": np.array([dim], dtype=np.int32),
+            "BoxSize": box,
+            "Time": np.array([s.time]),
+            "Redshift": np.array([0.0]),
+            "Scale-factor": np.array([1.0]),
+            "NumPart_ThisFile": np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64),
+            "NumPart_Total": np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64),
+            "NumPart_Total_HighWord": np.zeros(7, dtype=np.uint32),
+            "MassTable": np.zeros(7),
+            "NumFilesPerSnapshot": np.array([1], dtype=np.int32),
+            "ThisFile": np.array([0], dtype=np.int32),
+            "Flag_Entropy_ICs": np.array([0], dtype=np.int32),
+            "OutputType": "FullVolume",
+            "Step": np.array([s.step], dtype=np.int64),
+        }.items():
+            header.attrs[k] = text(v)
+        for group in ("Units", "InternalCodeUnits"):
+            g = f.create_group(group)
+            for k in ("Unit mass in cgs (U_M)", "Unit length in cgs (U_L)", "Unit time in cgs (U_t)",
+                      "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)"):
+                g.attrs[k] = np.array([1.0])
+        policy = f.create_group("Policy")
+        for k in ("cosmological integration", "self gravity", "hydro", "mhd"):
+            policy.attrs[k] = np.array([int(k in ("hydro", "mhd"))], dtype=np.int32)
+        f.create_group("RuntimePars").attrs["PeriodicBoundariesOn"] = np.array([int(periodic)], dtype=np.int32)
+        params = f.create_group("Parameters")
+        params.attrs["InitialConditions:periodic"] = text(str(int(periodic)))
+        for section, keys in run.params.items():
+            for key, value in keys.items():
+                params.attrs[f"{section}:{key}"] = text(str(value))
+        hydro = f.create_group("HydroScheme")
+        for k, v in {
+            "Scheme": "Godunov SPMHD (Iwasaki & Inutsuka 2011)",
+            "Kernel function": info["kernel"]["name"],
+            "Kernel gamma": np.array([support / h_factor]),
+            "Smoothing length convention": (
+                f"SmoothingLengths = 2 sigma = {h_factor:.6f} h of the engine; "
+                f"the kernel reaches {support / h_factor:.6f} SmoothingLengths"
+            ),
+            "Adiabatic index": np.array([float(info["gamma"])]),
+            "Dimension": np.array([dim], dtype=np.int32),
+            "Kernel eta": np.array([float(run.params["Hydro"]["KernelEta"])]),
+            "CFL parameter": np.array([float(run.params["Hydro"]["CFL"])]),
+        }.items():
+            hydro.attrs[k] = text(v)
+        f.create_group("SubgridScheme")
+        f.create_group("Cosmology").attrs["Cosmological run"] = np.array([0], dtype=np.int32)
+        gas = f.create_group("PartType0")
+        for name, field, description, exps in DATASETS:
+            if field not in s:
+                continue
+            data = np.asarray(s[field])
+            if field == "pos":
+                data = data - lo
+            elif field == "h":
+                data = data * h_factor
+            elif field == "id":
+                data = data.astype(np.uint64)
+            d = gas.create_dataset(name, data=data)
+            for k, v in _dataset_attrs(description, exps, 1.0).items():
+                d.attrs[k] = text(v)
+    _write_xdmf(path, n, [(name, np.asarray(s[field]).shape) for name, field, _, _ in DATASETS if field in s], s.time)
+    return path
+
+
+def _write_xdmf(path, n, datasets, time):
+    """ParaView's way into the file: the particles as a polyvertex grid with
+    every PartType0 dataset as an attribute (as SWIFT's own .xmf files)."""
+    import os
+
+    h5 = os.path.basename(path)
+    lines = [
+        '<?xml version="1.0" ?>',
+        '<Xdmf Version="3.0">',
+        " <Domain>",
+        '  <Grid Name="PartType0" GridType="Uniform">',
+        f'   <Time Value="{time!r}"/>',
+        f'   <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>',
+        '   <Geometry GeometryType="XYZ">',
+        f'    <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" Format="HDF">{h5}:/PartType0/Coordinates</DataItem>',
+        "   </Geometry>",
+    ]
+    for name, shape in datasets:
+        if name == "Coordinates":
+            continue
+        kind = "Vector" if len(shape) == 2 else "Scalar"
+        dims = " ".join(str(x) for x in shape)
+        number = "UInt" if name == "ParticleIDs" else "Float"
+        lines += [
+            f'   <Attribute Name="{name}" AttributeType="{kind}" Center="Node">',
+            f'    <DataItem Dimensions="{dims}" NumberType="{number}" Precision="8" Format="HDF">{h5}:/PartType0/{name}</DataItem>',
+            "   </Attribute>",
+        ]
+    lines += ["  </Grid>", " </Domain>", "</Xdmf>", ""]
+    with open(os.path.splitext(path)[0] + ".xmf", "w") as f:
+        f.write("\n".join(lines))

@@ -1,0 +1,113 @@
+"""SWIFT-layout HDF5 snapshots: read back by h5py, swiftsimio and yt's SWIFT
+frontend, with the XDMF sidecar naming datasets that exist."""
+
+import os
+import subprocess
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import spmhd
+from spmhd import swift
+
+h5py = pytest.importorskip("h5py")
+ENGINE = os.environ.get("SPMHD_ENGINE", os.path.join(os.path.dirname(__file__), "../../target/release/engine"))
+
+
+def run_of(out_dir, problem, *settings):
+    if not os.access(ENGINE, os.X_OK):
+        pytest.skip(f"no engine binary at {ENGINE} (set SPMHD_ENGINE)")
+    args = [ENGINE, "--problem", problem, "--quiet", "--threads", "1",
+            "--set", f"IO.OutDir={out_dir}", "--set", "IO.OutputFileNumber=1"]
+    for s in settings:
+        args += ["--set", s]
+    subprocess.run(args, check=True)
+    return spmhd.open(out_dir / f"{problem}.mcap")
+
+
+@pytest.fixture(scope="module")
+def ot2d(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ot2d")
+    run = run_of(out, "mhd_ot", "Mode.NParticles=32", "Time.TEnd=0.02")
+    return run, swift.write(run, -1, str(out / "ot_0001.hdf5"))
+
+
+@pytest.fixture(scope="module")
+def ot3d(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ot3d")
+    run = run_of(out, "mhd_ot", "Problem.Dim=3", "Mode.NParticles=24", "Time.TEnd=0.01")
+    return run, swift.write(run, -1, str(out / "ot3d_0001.hdf5"))
+
+
+def test_the_file_holds_the_snapshot_in_swift_names(ot2d):
+    run, path = ot2d
+    s = run.snapshot(-1)
+    with h5py.File(path, "r") as f:
+        assert f["Header"].attrs["Code"] == b"SWIFT"
+        assert f["Header"].attrs["Dimension"][0] == 2
+        assert f["Header"].attrs["Time"][0] == s.time
+        gas = f["PartType0"]
+        assert np.array_equal(gas["Densities"][:], s["rho"])
+        assert np.array_equal(gas["MagneticFluxDensities"][:], s["B"])
+        assert np.array_equal(gas["ParticleIDs"][:], s["id"])
+        h_s, support = swift.kernel_conversion(run.info["kernel"]["name"], 2)
+        assert np.allclose(gas["SmoothingLengths"][:], h_s * s["h"], rtol=1e-15)
+        assert f["HydroScheme"].attrs["Kernel gamma"][0] == pytest.approx(support / h_s)
+        assert f["HydroScheme"].attrs["Adiabatic index"][0] == run.info["gamma"]
+
+
+def test_kernel_conversion_is_two_sigma():
+    # A Gaussian exp(-r^2/h^2) has sigma = h/sqrt(2) per axis; the cut at 3h
+    # trims it by < 0.1%. The M4 spline in 3-D has SWIFT's gamma_K = 1.825742.
+    h_s, support = swift.kernel_conversion("Gaussian", 3)
+    assert h_s == pytest.approx(np.sqrt(2), rel=2e-3) and support == 3.0
+    h_s, support = swift.kernel_conversion("cubic spline", 3)
+    assert support / h_s == pytest.approx(1.825742, rel=1e-5)
+    h_s, support = swift.kernel_conversion("Wendland C2", 3)
+    assert support / h_s == pytest.approx(1.936492, rel=1e-5)
+    with pytest.raises(ValueError, match="knows Gaussian"):
+        swift.kernel_conversion("top hat", 3)
+
+
+def test_swiftsimio_loads_it_with_units(ot2d):
+    swiftsimio = pytest.importorskip("swiftsimio")
+    run, path = ot2d
+    s = run.snapshot(-1)
+    data = swiftsimio.load(path)
+    assert data.metadata.dimension == 2
+    assert float(data.metadata.time) == s.time
+    assert np.allclose(data.metadata.boxsize[:2].value, np.array(run.info["box_hi"][:2]))
+    assert np.array_equal(data.gas.densities.value, s["rho"])
+    assert np.array_equal(data.gas.internal_energies.value, s["u"])
+    # B^2/2 is a pressure: B in M^1/2 L^-1/2 T^-1.
+    assert (data.gas.magnetic_flux_densities.units ** 2 / data.gas.pressures.units).is_dimensionless
+
+
+def test_yt_loads_a_3d_run_with_its_box_and_time(ot3d):
+    yt = pytest.importorskip("yt")
+    run, path = ot3d
+    s = run.snapshot(-1)
+    ds = yt.load(path)
+    assert ds.dimensionality == 3
+    assert list(ds.periodicity) == [True, True, True]
+    assert float(ds.current_time) == s.time
+    assert np.allclose(ds.domain_right_edge.value, run.info["box_hi"])
+    ad = ds.all_data()
+    order = np.argsort(np.asarray(ad["PartType0", "ParticleIDs"]))
+    assert np.array_equal(np.asarray(ad["gas", "density"])[order], s["rho"][np.argsort(s["id"])])
+
+
+def test_the_xdmf_sidecar_names_datasets_that_exist(ot2d):
+    run, path = ot2d
+    tree = ET.parse(os.path.splitext(path)[0] + ".xmf")
+    items = tree.getroot().iter("DataItem")
+    with h5py.File(path, "r") as f:
+        n = 0
+        for item in items:
+            file, dataset = item.text.split(":")
+            assert file == os.path.basename(path)
+            dims = tuple(int(d) for d in item.attrib["Dimensions"].split())
+            assert f[dataset].shape == dims, dataset
+            n += 1
+        assert n == len(f["PartType0"])
