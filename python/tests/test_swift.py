@@ -18,7 +18,7 @@ ENGINE = os.environ.get("SPMHD_ENGINE", os.path.join(os.path.dirname(__file__), 
 def run_of(out_dir, problem, *settings):
     if not os.access(ENGINE, os.X_OK):
         pytest.skip(f"no engine binary at {ENGINE} (set SPMHD_ENGINE)")
-    args = [ENGINE, "--problem", problem, "--quiet", "--threads", "1",
+    args = [ENGINE, "--problem", problem, "--quiet", "--threads", "2",
             "--set", f"IO.OutDir={out_dir}", "--set", "IO.OutputFileNumber=1"]
     for s in settings:
         args += ["--set", s]
@@ -111,3 +111,24 @@ def test_the_xdmf_sidecar_names_datasets_that_exist(ot2d):
             assert f[dataset].shape == dims, dataset
             n += 1
         assert n == len(f["PartType0"])
+
+
+def test_a_yt_slice_of_the_3d_orszag_tang_density_is_our_gridded_export(tmp_path):
+    # The 3-D Orszag-Tang slab at t = 0.25 (density 0.08-0.44, rms 34% about
+    # its mean), 11 664 particles: yt's slice through the mid-plane, from the
+    # SWIFT file with its own cubic kernel on SmoothingLengths, against the
+    # engine's own mid-plane map (appendix-A interpolation with our kernel).
+    yt = pytest.importorskip("yt")
+    run = run_of(tmp_path, "mhd_ot", "Problem.Dim=3", "Mode.NParticles=24", "Time.TEnd=0.25")
+    exported = tmp_path / "rho.npz"
+    subprocess.run([ENGINE, "export", str(tmp_path / "mhd_ot.mcap"), "--grid", "48", "--fields", "rho",
+                    "--out", str(exported)], check=True, capture_output=True)
+    ours = np.load(exported)
+    ds = yt.load(swift.write(run, -1, str(tmp_path / "ot3d.hdf5")))
+    ny, nx = ours["rho"].shape
+    frb = ds.slice("z", float(ours["z"])).to_frb(ds.domain_width[0], (ny, nx), height=ds.domain_width[1],
+                                                 center=ds.domain_center)
+    theirs = np.asarray(frb["gas", "density"])
+    assert ours["rho"].std() > 0.3 * ours["rho"].mean(), "the vortex has structure by now"
+    l1 = np.abs(theirs - ours["rho"]).sum() / np.abs(ours["rho"]).sum()
+    assert l1 <= 0.02, f"yt slice against our export: L1 {l1:.4f}"
