@@ -103,6 +103,13 @@ class Run:
             table[k] = [r.get(k, missing) for r in rows]
         return table
 
+    def to_swift_hdf5(self, i, path):
+        """Frame i as a SWIFT-layout HDF5 snapshot at `path` (and its .xmf);
+        see `spmhd.swift` (needs h5py)."""
+        from . import swift
+
+        return swift.write(self, i, path)
+
     def energy_frame(self):
         """`energy()` as a pandas DataFrame (needs pandas)."""
         import pandas

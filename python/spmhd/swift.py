@@ -205,3 +205,40 @@ def _write_xdmf(path, n, datasets, time):
     lines += ["  </Grid>", " </Domain>", "</Xdmf>", ""]
     with open(os.path.splitext(path)[0] + ".xmf", "w") as f:
         f.write("\n".join(lines))
+
+
+def main(argv=None):
+    """`python -m spmhd.swift RUN.mcap [--frame N|all] --out DIR`: the frames
+    as DIR/RunName_NNNN.hdf5 (+ .xmf), as SWIFT names its snapshots."""
+    import argparse
+    import os
+
+    from .run import open as open_run
+
+    p = argparse.ArgumentParser(prog="python -m spmhd.swift", description=main.__doc__.split(":", 1)[1].strip())
+    p.add_argument("recording")
+    p.add_argument("--frame", default="last", help="a frame index, 'last' (default) or 'all'")
+    p.add_argument("--out", required=True, help="folder for the .hdf5 and .xmf files (created if missing)")
+    a = p.parse_args(argv)
+    run = open_run(a.recording)
+    if a.frame == "all":
+        frames = range(len(run.frames))
+    elif a.frame == "last":
+        frames = [len(run.frames) - 1]
+    else:
+        try:
+            frames = [run._index(int(a.frame))]
+        except ValueError:
+            p.error(f"--frame {a.frame!r}: give a frame index, 'last' or 'all'")
+        except IndexError as e:
+            p.error(str(e))
+    os.makedirs(a.out, exist_ok=True)
+    name = run.params["IO"]["RunName"]
+    for i in frames:
+        path = os.path.join(a.out, f"{name}_{i:04d}.hdf5")
+        write(run, i, path)
+        print(f"frame {i} (t = {run.frames[i].time:.6g}) -> {path}")
+
+
+if __name__ == "__main__":
+    main()

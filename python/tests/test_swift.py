@@ -3,6 +3,7 @@ frontend, with the XDMF sidecar naming datasets that exist."""
 
 import os
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -132,3 +133,17 @@ def test_a_yt_slice_of_the_3d_orszag_tang_density_is_our_gridded_export(tmp_path
     assert ours["rho"].std() > 0.3 * ours["rho"].mean(), "the vortex has structure by now"
     l1 = np.abs(theirs - ours["rho"]).sum() / np.abs(ours["rho"]).sum()
     assert l1 <= 0.02, f"yt slice against our export: L1 {l1:.4f}"
+
+
+def test_the_command_line_writes_every_frame(ot2d, tmp_path):
+    run, _ = ot2d
+    out = tmp_path / "swift"
+    r = subprocess.run([sys.executable, "-m", "spmhd.swift", run.path, "--frame", "all", "--out", str(out)],
+                       check=True, capture_output=True, text=True)
+    assert sorted(os.listdir(out)) == ["mhd_ot_0000.hdf5", "mhd_ot_0000.xmf", "mhd_ot_0001.hdf5", "mhd_ot_0001.xmf"]
+    assert "frame 1 (t = 0.02)" in r.stdout
+    with h5py.File(out / "mhd_ot_0000.hdf5", "r") as f:
+        assert f["Header"].attrs["Time"][0] == 0.0
+    bad = subprocess.run([sys.executable, "-m", "spmhd.swift", run.path, "--frame", "7", "--out", str(out)],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "frames 0..1" in bad.stderr
