@@ -110,6 +110,14 @@ class Run:
 
         return swift.write(self, i, path)
 
+    def to_sarracen(self, i, periodic_images=True):
+        """Frame i as a sarracen SarracenDataFrame with the run's kernel (a
+        periodic box padded with particle images); `sdf.render("rho")`
+        renders it. See `spmhd.sarracen_frame` (needs sarracen)."""
+        from . import sarracen_frame
+
+        return sarracen_frame.frame(self, i, periodic_images)
+
     def energy_frame(self):
         """`energy()` as a pandas DataFrame (needs pandas)."""
         import pandas

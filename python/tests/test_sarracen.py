@@ -1,0 +1,57 @@
+"""run.to_sarracen: sarracen renders our particles with our kernel, and its
+map of the Orszag–Tang density is the engine's own gridded export."""
+
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import spmhd
+
+pytest.importorskip("sarracen")
+ENGINE = os.environ.get("SPMHD_ENGINE", os.path.join(os.path.dirname(__file__), "../../target/release/engine"))
+
+
+@pytest.fixture(scope="module")
+def ot(tmp_path_factory):
+    if not os.access(ENGINE, os.X_OK):
+        pytest.skip(f"no engine binary at {ENGINE} (set SPMHD_ENGINE)")
+    out = tmp_path_factory.mktemp("ot")
+    subprocess.run([ENGINE, "--problem", "mhd_ot", "--quiet", "--threads", "2", "--set", "Mode.NParticles=64",
+                    "--set", "Time.TEnd=0.5", "--set", "IO.OutputFileNumber=1", "--set", f"IO.OutDir={out}"],
+                   check=True)
+    subprocess.run([ENGINE, "export", str(out / "mhd_ot.mcap"), "--grid", "64", "--fields", "rho",
+                    "--out", str(out / "rho.npz")], check=True, capture_output=True)
+    return spmhd.open(out / "mhd_ot.mcap"), np.load(out / "rho.npz")
+
+
+def test_our_kernels_are_normalised_in_every_dimension():
+    from spmhd.sarracen_frame import kernel
+
+    for name in ["Gaussian", "cubic spline", "Wendland C2"]:
+        k = kernel(name)
+        r = np.linspace(0, k.get_radius(), 20001)
+        for dim, surface in [(1, 2), (2, 2 * np.pi), (3, 4 * np.pi)]:
+            w = np.array([k.w(q, dim) for q in r])
+            assert surface * np.trapezoid(w * r ** (dim - 1), r) == pytest.approx(1, rel=1e-6), (name, dim)
+
+
+def test_sarracen_renders_the_orszag_tang_density_as_our_export(ot):
+    run, exported = ot
+    sdf = run.to_sarracen(-1)
+    assert sdf.params["time"] == 0.5
+    assert len(sdf) > run.frames[-1].n, "the periodic box is padded with images"
+    lo, hi = sdf.params["box_lo"], sdf.params["box_hi"]
+    ours = exported["rho"]
+    ny, nx = ours.shape
+    theirs = sdf.sph_interpolate("rho", x_pixels=nx, y_pixels=ny, xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]))
+    l1 = np.abs(theirs - ours).sum() / np.abs(ours).sum()
+    assert l1 <= 0.05, f"sarracen against our export: L1 {l1:.4f}"
+    # Without the images the box's edges lose up to half their neighbours
+    # (measured: 4.1% against 2.4% with them).
+    bare = run.to_sarracen(-1, periodic_images=False).sph_interpolate(
+        "rho", x_pixels=nx, y_pixels=ny, xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]))
+    assert np.abs(bare - ours).sum() / np.abs(ours).sum() > 1.5 * l1
+    ax = sdf.render("rho", xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]))
+    assert ax.get_images(), "render draws the map"
