@@ -61,16 +61,12 @@ class Messages:
                     elif isinstance(record, Footer):
                         return True
             except (CRCValidationError, ZstdError) as e:
-                raise CorruptRecording(
-                    f"{self.path}: the chunk after message {seen} is damaged ({e})"
-                ) from e
+                raise CorruptRecording(f"{self.path}: the chunk after message {seen} is damaged ({e})") from e
             except (EndOfFile, RecordLengthLimitExceeded, struct.error, EOFError):
                 return False
             except (McapError, ValueError) as e:
                 if seen == 0:
-                    raise CorruptRecording(
-                        f"{self.path}: not an MCAP recording of the engine ({e})"
-                    ) from e
+                    raise CorruptRecording(f"{self.path}: not an MCAP recording of the engine ({e})") from e
                 # A cut inside a chunk's compressed body: the chunks before it stand.
                 return False
         return False

@@ -40,9 +40,7 @@ class Run:
                 self._diagnostics.append(json.loads(m.data))
             else:
                 header, _ = snap.header_of(m.data)
-                self.frames.append(
-                    Frame(len(self.frames), header["time"], header["step"], header["n"])
-                )
+                self.frames.append(Frame(len(self.frames), header["time"], header["step"], header["n"]))
         if self.info is None:
             raise CorruptRecording(f"{self.path}: no /run/info message (not a recording of the engine?)")
         self.complete = messages.complete

@@ -89,8 +89,16 @@ def frame(run, i, periodic_images=True):
     for k, a in enumerate("xyz"):
         columns["v" + a] = s["vel"][:, k]
         columns["B" + a] = s["B"][:, k]
-    columns.update(m=s["mass"], h=s["h"], rho=s["rho"], P=s["P"], u=s["u"], psi=s["psi"],
-                   divB=s["divB"], id=s["id"].astype(np.int64))
+    columns.update(
+        m=s["mass"],
+        h=s["h"],
+        rho=s["rho"],
+        P=s["P"],
+        u=s["u"],
+        psi=s["psi"],
+        divB=s["divB"],
+        id=s["id"].astype(np.int64),
+    )
     df = pd.DataFrame(columns)
     lo = np.array(info["box_lo"][:dim])
     hi = np.array(info["box_hi"][:dim])

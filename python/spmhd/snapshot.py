@@ -59,9 +59,7 @@ class Snapshot:
         try:
             return self._arrays[name]
         except KeyError:
-            raise KeyError(
-                f"no field {name!r} in this snapshot; it has {', '.join(self._arrays)}"
-            ) from None
+            raise KeyError(f"no field {name!r} in this snapshot; it has {', '.join(self._arrays)}") from None
 
     def __contains__(self, name):
         return name in self._arrays

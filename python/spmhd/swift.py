@@ -19,7 +19,6 @@ This needs h5py (`pip install "./python[hdf5]"`).
 
 import numpy as np
 
-from . import snapshot as snap
 
 # Per-dataset: (SWIFT name, our field, description, exponents of (M, L, T)).
 DATASETS = [
@@ -27,11 +26,21 @@ DATASETS = [
     ("Velocities", "vel", "Peculiar velocities of the particles", (0, 1, -1)),
     ("Masses", "mass", "Masses of the particles", (1, 0, 0)),
     ("ParticleIDs", "id", "Unique IDs of the particles", (0, 0, 0)),
-    ("SmoothingLengths", "h", "Co-moving smoothing lengths (FWHM-like h = 2 sigma, SWIFT convention)", (0, 1, 0)),
+    (
+        "SmoothingLengths",
+        "h",
+        "Co-moving smoothing lengths (FWHM-like h = 2 sigma, SWIFT convention)",
+        (0, 1, 0),
+    ),
     ("InternalEnergies", "u", "Co-moving thermal energies per unit mass of the particles", (0, 2, -2)),
     ("Densities", "rho", "Co-moving mass densities of the particles", (1, -3, 0)),
     ("Pressures", "P", "Co-moving pressures of the particles", (1, -1, -2)),
-    ("MagneticFluxDensities", "B", "Co-moving magnetic flux densities (B^2/2 is the magnetic pressure)", (0.5, -0.5, -1)),
+    (
+        "MagneticFluxDensities",
+        "B",
+        "Co-moving magnetic flux densities (B^2/2 is the magnetic pressure)",
+        (0.5, -0.5, -1),
+    ),
     ("DednerScalars", "psi", "Divergence-cleaning potential psi (Iwasaki & Inutsuka 2011)", (0.5, 0.5, -2)),
     ("MagneticDivergences", "divB", "div B of the particles", (0.5, -1.5, -1)),
     ("SoundSpeeds", "cs", "Sound speeds of the particles", (0, 1, -1)),
@@ -127,13 +136,20 @@ def write(run, frame, path):
             header.attrs[k] = text(v)
         for group in ("Units", "InternalCodeUnits"):
             g = f.create_group(group)
-            for k in ("Unit mass in cgs (U_M)", "Unit length in cgs (U_L)", "Unit time in cgs (U_t)",
-                      "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)"):
+            for k in (
+                "Unit mass in cgs (U_M)",
+                "Unit length in cgs (U_L)",
+                "Unit time in cgs (U_t)",
+                "Unit current in cgs (U_I)",
+                "Unit temperature in cgs (U_T)",
+            ):
                 g.attrs[k] = np.array([1.0])
         policy = f.create_group("Policy")
         for k in ("cosmological integration", "self gravity", "hydro", "mhd"):
             policy.attrs[k] = np.array([int(k in ("hydro", "mhd"))], dtype=np.int32)
-        f.create_group("RuntimePars").attrs["PeriodicBoundariesOn"] = np.array([int(periodic)], dtype=np.int32)
+        f.create_group("RuntimePars").attrs["PeriodicBoundariesOn"] = np.array(
+            [int(periodic)], dtype=np.int32
+        )
         params = f.create_group("Parameters")
         params.attrs["InitialConditions:periodic"] = text(str(int(periodic)))
         for section, keys in run.params.items():
@@ -170,7 +186,9 @@ def write(run, frame, path):
             d = gas.create_dataset(name, data=data)
             for k, v in _dataset_attrs(description, exps, 1.0).items():
                 d.attrs[k] = text(v)
-    _write_xdmf(path, n, [(name, np.asarray(s[field]).shape) for name, field, _, _ in DATASETS if field in s], s.time)
+    _write_xdmf(
+        path, n, [(name, np.asarray(s[field]).shape) for name, field, _, _ in DATASETS if field in s], s.time
+    )
     return path
 
 
@@ -215,7 +233,9 @@ def main(argv=None):
 
     from .run import open as open_run
 
-    p = argparse.ArgumentParser(prog="python -m spmhd.swift", description=main.__doc__.split(":", 1)[1].strip())
+    p = argparse.ArgumentParser(
+        prog="python -m spmhd.swift", description=main.__doc__.split(":", 1)[1].strip()
+    )
     p.add_argument("recording")
     p.add_argument("--frame", default="last", help="a frame index, 'last' (default) or 'all'")
     p.add_argument("--out", required=True, help="folder for the .hdf5 and .xmf files (created if missing)")

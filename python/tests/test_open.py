@@ -2,47 +2,51 @@
 with SIGKILL, a damaged file and files that are not recordings."""
 
 import json
-import os
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import spmhd
+from engine_runs import ENGINE, engine_or_skip
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-REPO = Path(__file__).resolve().parents[2]
-ENGINE = os.environ.get("SPMHD_ENGINE", str(REPO / "target" / "release" / "engine"))
-
 
 def engine_args(out_dir, t_end, outputs):
     return [
-        ENGINE, "--problem", "mhd_alfven", "--quiet", "--threads", "1",
-        "--set", "Mode.NParticles=12",
-        "--set", f"Time.TEnd={t_end}",
-        "--set", f"IO.OutputFileNumber={outputs}",
-        "--set", f"IO.OutDir={out_dir}",
+        ENGINE,
+        "--problem",
+        "mhd_alfven",
+        "--quiet",
+        "--threads",
+        "1",
+        "--set",
+        "Mode.NParticles=12",
+        "--set",
+        f"Time.TEnd={t_end}",
+        "--set",
+        f"IO.OutputFileNumber={outputs}",
+        "--set",
+        f"IO.OutDir={out_dir}",
     ]
 
 
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
-    if not os.access(ENGINE, os.X_OK):
-        pytest.skip(f"no engine binary at {ENGINE} (set SPMHD_ENGINE)")
+    engine_or_skip()
     out = tmp_path_factory.mktemp("finished")
     subprocess.run(engine_args(out, 0.1, 4), check=True)
     return out
 
 
 def energy_dat(path):
-    header = [l for l in path.read_text().splitlines() if l.startswith("# [1]")][0]
+    header = [line for line in path.read_text().splitlines() if line.startswith("# [1]")][0]
     names = [c.split("]", 1)[1] for c in header[2:].split()]
     return names, np.loadtxt(path)
 
@@ -91,8 +95,7 @@ def test_the_parameters_are_the_effective_ones(finished):
 
 
 def test_a_killed_run_is_read_up_to_its_last_whole_snapshot(tmp_path):
-    if not os.access(ENGINE, os.X_OK):
-        pytest.skip(f"no engine binary at {ENGINE}")
+    engine_or_skip()
     child = subprocess.Popen(engine_args(tmp_path, 100, 5000), stderr=subprocess.DEVNULL)
     rec = tmp_path / "mhd_alfven.mcap"
     t0 = time.time()

@@ -1,29 +1,19 @@
 """run.to_sarracen: sarracen renders our particles with our kernel, and its
 map of the Orszag–Tang density is the engine's own gridded export."""
 
-import os
-import subprocess
-
 import numpy as np
 import pytest
 
-import spmhd
+from engine_runs import export, record
 
 pytest.importorskip("sarracen")
-ENGINE = os.environ.get("SPMHD_ENGINE", os.path.join(os.path.dirname(__file__), "../../target/release/engine"))
 
 
 @pytest.fixture(scope="module")
 def ot(tmp_path_factory):
-    if not os.access(ENGINE, os.X_OK):
-        pytest.skip(f"no engine binary at {ENGINE} (set SPMHD_ENGINE)")
     out = tmp_path_factory.mktemp("ot")
-    subprocess.run([ENGINE, "--problem", "mhd_ot", "--quiet", "--threads", "2", "--set", "Mode.NParticles=64",
-                    "--set", "Time.TEnd=0.5", "--set", "IO.OutputFileNumber=1", "--set", f"IO.OutDir={out}"],
-                   check=True)
-    subprocess.run([ENGINE, "export", str(out / "mhd_ot.mcap"), "--grid", "64", "--fields", "rho",
-                    "--out", str(out / "rho.npz")], check=True, capture_output=True)
-    return spmhd.open(out / "mhd_ot.mcap"), np.load(out / "rho.npz")
+    run = record(out, "mhd_ot", "Mode.NParticles=64", "Time.TEnd=0.5")
+    return run, export(run, out / "rho.npz", 64)
 
 
 def test_our_kernels_are_normalised_in_every_dimension():
@@ -51,7 +41,8 @@ def test_sarracen_renders_the_orszag_tang_density_as_our_export(ot):
     # Without the images the box's edges lose up to half their neighbours
     # (measured: 4.1% against 2.4% with them).
     bare = run.to_sarracen(-1, periodic_images=False).sph_interpolate(
-        "rho", x_pixels=nx, y_pixels=ny, xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]))
+        "rho", x_pixels=nx, y_pixels=ny, xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1])
+    )
     assert np.abs(bare - ours).sum() / np.abs(ours).sum() > 1.5 * l1
     ax = sdf.render("rho", xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]))
     assert ax.get_images(), "render draws the map"

@@ -9,35 +9,23 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-import spmhd
+from engine_runs import export, record
 from spmhd import swift
 
 h5py = pytest.importorskip("h5py")
-ENGINE = os.environ.get("SPMHD_ENGINE", os.path.join(os.path.dirname(__file__), "../../target/release/engine"))
-
-
-def run_of(out_dir, problem, *settings):
-    if not os.access(ENGINE, os.X_OK):
-        pytest.skip(f"no engine binary at {ENGINE} (set SPMHD_ENGINE)")
-    args = [ENGINE, "--problem", problem, "--quiet", "--threads", "2",
-            "--set", f"IO.OutDir={out_dir}", "--set", "IO.OutputFileNumber=1"]
-    for s in settings:
-        args += ["--set", s]
-    subprocess.run(args, check=True)
-    return spmhd.open(out_dir / f"{problem}.mcap")
 
 
 @pytest.fixture(scope="module")
 def ot2d(tmp_path_factory):
     out = tmp_path_factory.mktemp("ot2d")
-    run = run_of(out, "mhd_ot", "Mode.NParticles=32", "Time.TEnd=0.02")
+    run = record(out, "mhd_ot", "Mode.NParticles=32", "Time.TEnd=0.02")
     return run, swift.write(run, -1, str(out / "ot_0001.hdf5"))
 
 
 @pytest.fixture(scope="module")
 def ot3d(tmp_path_factory):
     out = tmp_path_factory.mktemp("ot3d")
-    run = run_of(out, "mhd_ot", "Problem.Dim=3", "Mode.NParticles=24", "Time.TEnd=0.01")
+    run = record(out, "mhd_ot", "Problem.Dim=3", "Mode.NParticles=24", "Time.TEnd=0.01")
     return run, swift.write(run, -1, str(out / "ot3d_0001.hdf5"))
 
 
@@ -82,7 +70,7 @@ def test_swiftsimio_loads_it_with_units(ot2d):
     assert np.array_equal(data.gas.densities.value, s["rho"])
     assert np.array_equal(data.gas.internal_energies.value, s["u"])
     # B^2/2 is a pressure: B in M^1/2 L^-1/2 T^-1.
-    assert (data.gas.magnetic_flux_densities.units ** 2 / data.gas.pressures.units).is_dimensionless
+    assert (data.gas.magnetic_flux_densities.units**2 / data.gas.pressures.units).is_dimensionless
 
 
 def test_yt_loads_a_3d_run_with_its_box_and_time(ot3d):
@@ -120,15 +108,13 @@ def test_a_yt_slice_of_the_3d_orszag_tang_density_is_our_gridded_export(tmp_path
     # SWIFT file with its own cubic kernel on SmoothingLengths, against the
     # engine's own mid-plane map (appendix-A interpolation with our kernel).
     yt = pytest.importorskip("yt")
-    run = run_of(tmp_path, "mhd_ot", "Problem.Dim=3", "Mode.NParticles=24", "Time.TEnd=0.25")
-    exported = tmp_path / "rho.npz"
-    subprocess.run([ENGINE, "export", str(tmp_path / "mhd_ot.mcap"), "--grid", "48", "--fields", "rho",
-                    "--out", str(exported)], check=True, capture_output=True)
-    ours = np.load(exported)
+    run = record(tmp_path, "mhd_ot", "Problem.Dim=3", "Mode.NParticles=24", "Time.TEnd=0.25")
+    ours = export(run, tmp_path / "rho.npz", 48)
     ds = yt.load(swift.write(run, -1, str(tmp_path / "ot3d.hdf5")))
     ny, nx = ours["rho"].shape
-    frb = ds.slice("z", float(ours["z"])).to_frb(ds.domain_width[0], (ny, nx), height=ds.domain_width[1],
-                                                 center=ds.domain_center)
+    frb = ds.slice("z", float(ours["z"])).to_frb(
+        ds.domain_width[0], (ny, nx), height=ds.domain_width[1], center=ds.domain_center
+    )
     theirs = np.asarray(frb["gas", "density"])
     assert ours["rho"].std() > 0.3 * ours["rho"].mean(), "the vortex has structure by now"
     l1 = np.abs(theirs - ours["rho"]).sum() / np.abs(ours["rho"]).sum()
@@ -138,12 +124,24 @@ def test_a_yt_slice_of_the_3d_orszag_tang_density_is_our_gridded_export(tmp_path
 def test_the_command_line_writes_every_frame(ot2d, tmp_path):
     run, _ = ot2d
     out = tmp_path / "swift"
-    r = subprocess.run([sys.executable, "-m", "spmhd.swift", run.path, "--frame", "all", "--out", str(out)],
-                       check=True, capture_output=True, text=True)
-    assert sorted(os.listdir(out)) == ["mhd_ot_0000.hdf5", "mhd_ot_0000.xmf", "mhd_ot_0001.hdf5", "mhd_ot_0001.xmf"]
+    r = subprocess.run(
+        [sys.executable, "-m", "spmhd.swift", run.path, "--frame", "all", "--out", str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    assert sorted(os.listdir(out)) == [
+        "mhd_ot_0000.hdf5",
+        "mhd_ot_0000.xmf",
+        "mhd_ot_0001.hdf5",
+        "mhd_ot_0001.xmf",
+    ]
     assert "frame 1 (t = 0.02)" in r.stdout
     with h5py.File(out / "mhd_ot_0000.hdf5", "r") as f:
         assert f["Header"].attrs["Time"][0] == 0.0
-    bad = subprocess.run([sys.executable, "-m", "spmhd.swift", run.path, "--frame", "7", "--out", str(out)],
-                         capture_output=True, text=True)
+    bad = subprocess.run(
+        [sys.executable, "-m", "spmhd.swift", run.path, "--frame", "7", "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2 and "frames 0..1" in bad.stderr
