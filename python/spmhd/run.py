@@ -51,6 +51,13 @@ class Run:
         return self.info["problem"]
 
     @property
+    def units(self):
+        """One code unit of mass, length and time in cgs, with their names:
+        the problem's physical units where it declares them (the collapse:
+        `physical_units` of `/run/info`), else code units (1 each, named so)."""
+        return units_of(self.info)
+
+    @property
     def params(self):
         """The run's effective parameters, by section and key (as `effective_param.toml`)."""
         return self.info["params"]
@@ -121,6 +128,26 @@ class Run:
         import pandas
 
         return pandas.DataFrame(self.energy())
+
+
+# cgs values of the names the collapse's `physical_units` use (the engine's
+# problems/src/collapse_units.rs).
+M_SUN_G = 1.989e33
+AU_CM = 1.496e13
+YEAR_S = 3.156e7
+
+
+def units_of(info):
+    """`Run.units` from a `/run/info` document."""
+    u = info.get("physical_units")
+    if not u:
+        return {"mass_g": 1.0, "length_cm": 1.0, "time_s": 1.0, "system": "code units (dimensionless)"}
+    return {
+        "mass_g": u["mass_msun"] * M_SUN_G,
+        "length_cm": u["length_au"] * AU_CM,
+        "time_s": u["time_yr"] * YEAR_S,
+        "system": "cgs (the problem's physical units)",
+    }
 
 
 def open(path):  # noqa: A001 (the package's entry point reads as spmhd.open)

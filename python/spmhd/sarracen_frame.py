@@ -114,7 +114,7 @@ def frame(run, i, periodic_images=True):
             near_lo[a] += width
             near_hi[a] -= width
             df = pd.concat([df, near_lo, near_hi], ignore_index=True)
-    params = {"time": s.time, "gamma": info["gamma"], "box_lo": lo, "box_hi": hi, "problem": run.problem}
+    params = {"time": s.time, "gamma": info.get("gamma"), "box_lo": lo, "box_hi": hi, "problem": run.problem}
     sdf = SarracenDataFrame(df, params=params)
     sdf.kernel = k
     return sdf

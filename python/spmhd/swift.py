@@ -10,17 +10,22 @@ that convention and the factor is written: the Gaussian exp(-r²/h²) has
 M4 cubic spline of support 2h has h_S = 1.0954 h in 3-D (γ_K = 1.8257, as
 SWIFT's). `HydroScheme` names the kernel, the conversion and `Kernel gamma`.
 
-Units: the engine's code units (M, L, T of the problem); the file's `Units`
-group says 1 code unit of each = 1 g, 1 cm, 1 s unless the problem declares
-its units, so unyt and swiftsimio report code values.
+Units: the `Units` group holds one code unit of mass, length and time in
+cgs (`Run.units`: the collapse's cloud units; 1 g, 1 cm, 1 s for the
+dimensionless problems, so unyt reports their code values). The field is
+written in Gaussian units, B_G = √(4π) B (the code's B has the √(4π)
+divided out: B²/2 is its magnetic pressure), so that with those base units
+swiftsimio and yt give it in gauss; ψ and ∇·B carry the same factor.
 
-This needs h5py (`pip install "./python[hdf5]"`).
+This needs h5py (`pip install "./python[swift]"`).
 """
 
 import numpy as np
 
 
 # Per-dataset: (SWIFT name, our field, description, exponents of (M, L, T)).
+# The fields scaled by √(4π) to Gaussian units.
+GAUSSIAN = {"B", "psi", "divB"}
 DATASETS = [
     ("Coordinates", "pos", "Co-moving positions of the particles", (0, 1, 0)),
     ("Velocities", "vel", "Peculiar velocities of the particles", (0, 1, -1)),
@@ -38,11 +43,16 @@ DATASETS = [
     (
         "MagneticFluxDensities",
         "B",
-        "Co-moving magnetic flux densities (B^2/2 is the magnetic pressure)",
+        "Magnetic flux densities in Gaussian units (B^2/(8 pi) is the magnetic pressure)",
         (0.5, -0.5, -1),
     ),
-    ("DednerScalars", "psi", "Divergence-cleaning potential psi (Iwasaki & Inutsuka 2011)", (0.5, 0.5, -2)),
-    ("MagneticDivergences", "divB", "div B of the particles", (0.5, -1.5, -1)),
+    (
+        "DednerScalars",
+        "psi",
+        "Divergence-cleaning potential psi (Iwasaki & Inutsuka 2011), Gaussian units",
+        (0.5, 0.5, -2),
+    ),
+    ("MagneticDivergences", "divB", "div B of the particles, Gaussian units", (0.5, -1.5, -1)),
     ("SoundSpeeds", "cs", "Sound speeds of the particles", (0, 1, -1)),
 ]
 
@@ -134,6 +144,12 @@ def write(run, frame, path):
             "Step": np.array([s.step], dtype=np.int64),
         }.items():
             header.attrs[k] = text(v)
+        u = run.units
+        base = {
+            "Unit mass in cgs (U_M)": u["mass_g"],
+            "Unit length in cgs (U_L)": u["length_cm"],
+            "Unit time in cgs (U_t)": u["time_s"],
+        }
         for group in ("Units", "InternalCodeUnits"):
             g = f.create_group(group)
             for k in (
@@ -143,7 +159,7 @@ def write(run, frame, path):
                 "Unit current in cgs (U_I)",
                 "Unit temperature in cgs (U_T)",
             ):
-                g.attrs[k] = np.array([1.0])
+                g.attrs[k] = np.array([base.get(k, 1.0)])
         policy = f.create_group("Policy")
         for k in ("cosmological integration", "self gravity", "hydro", "mhd"):
             policy.attrs[k] = np.array([int(k in ("hydro", "mhd"))], dtype=np.int32)
@@ -164,12 +180,14 @@ def write(run, frame, path):
                 f"SmoothingLengths = 2 sigma = {h_factor:.6f} h of the engine; "
                 f"the kernel reaches {support / h_factor:.6f} SmoothingLengths"
             ),
-            "Adiabatic index": np.array([float(info["gamma"])]),
+            "Equation of state": info.get("eos", "ideal"),
             "Dimension": np.array([dim], dtype=np.int32),
             "Kernel eta": np.array([float(run.params["Hydro"]["KernelEta"])]),
             "CFL parameter": np.array([float(run.params["Hydro"]["CFL"])]),
         }.items():
             hydro.attrs[k] = text(v)
+        if "gamma" in info:  # an ideal gas (the barotropic EOS has none)
+            hydro.attrs["Adiabatic index"] = np.array([float(info["gamma"])])
         f.create_group("SubgridScheme")
         f.create_group("Cosmology").attrs["Cosmological run"] = np.array([0], dtype=np.int32)
         gas = f.create_group("PartType0")
@@ -183,8 +201,12 @@ def write(run, frame, path):
                 data = data * h_factor
             elif field == "id":
                 data = data.astype(np.uint64)
+            elif field in GAUSSIAN:
+                data = data * np.sqrt(4.0 * np.pi)
             d = gas.create_dataset(name, data=data)
-            for k, v in _dataset_attrs(description, exps, 1.0).items():
+            m, l_, t = exps
+            to_cgs = u["mass_g"] ** m * u["length_cm"] ** l_ * u["time_s"] ** t
+            for k, v in _dataset_attrs(description, exps, to_cgs).items():
                 d.attrs[k] = text(v)
     _write_xdmf(
         path, n, [(name, np.asarray(s[field]).shape) for name, field, _, _ in DATASETS if field in s], s.time

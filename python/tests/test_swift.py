@@ -38,7 +38,7 @@ def test_the_file_holds_the_snapshot_in_swift_names(ot2d):
         assert f["Header"].attrs["Time"][0] == s.time
         gas = f["PartType0"]
         assert np.array_equal(gas["Densities"][:], s["rho"])
-        assert np.array_equal(gas["MagneticFluxDensities"][:], s["B"])
+        assert np.array_equal(gas["MagneticFluxDensities"][:], np.sqrt(4 * np.pi) * s["B"])
         assert np.array_equal(gas["ParticleIDs"][:], s["id"])
         h_s, support = swift.kernel_conversion(run.info["kernel"]["name"], 2)
         assert np.allclose(gas["SmoothingLengths"][:], h_s * s["h"], rtol=1e-15)
@@ -69,7 +69,7 @@ def test_swiftsimio_loads_it_with_units(ot2d):
     assert np.allclose(data.metadata.boxsize[:2].value, np.array(run.info["box_hi"][:2]))
     assert np.array_equal(data.gas.densities.value, s["rho"])
     assert np.array_equal(data.gas.internal_energies.value, s["u"])
-    # B^2/2 is a pressure: B in M^1/2 L^-1/2 T^-1.
+    # B^2/(8 pi) is a pressure (Gaussian units): B in M^1/2 L^-1/2 T^-1.
     assert (data.gas.magnetic_flux_densities.units**2 / data.gas.pressures.units).is_dimensionless
 
 
@@ -145,3 +145,33 @@ def test_the_command_line_writes_every_frame(ot2d, tmp_path):
         text=True,
     )
     assert bad.returncode == 2 and "frames 0..1" in bad.stderr
+
+
+@pytest.fixture(scope="module")
+def collapse(tmp_path_factory):
+    out = tmp_path_factory.mktemp("collapse")
+    os.environ["SPMHD_GLASS_DIR"] = str(tmp_path_factory.mktemp("glass"))
+    run = record(out, "mhd_collapse", "Mode.ICFFile=1e3_sphere.bin", "Time.TEnd=0.01")
+    return run, swift.write(run, -1, str(out / "collapse_0001.hdf5"))
+
+
+def test_the_collapse_is_in_physical_units_for_swiftsimio_and_yt(collapse):
+    swiftsimio = pytest.importorskip("swiftsimio")
+    yt = pytest.importorskip("yt")
+    run, path = collapse
+    s = run.snapshot(-1)
+    cloud = run.info["physical_units"]
+    data = swiftsimio.load(path)
+    rho = data.gas.densities.to("g/cm**3").value
+    assert np.allclose(rho, s["rho"] * cloud["density_g_cm3"], rtol=1e-3)
+    b_ug = np.linalg.norm(data.gas.magnetic_flux_densities.to("uG").value, axis=1)
+    assert np.allclose(b_ug, np.linalg.norm(s["B"], axis=1) * cloud["field_microgauss"], rtol=1e-3)
+    r_au = data.gas.coordinates.to("AU").value
+    lo = np.array(run.info["box_lo"])
+    assert np.allclose(r_au, (s["pos"] - lo) * cloud["length_au"], rtol=1e-3)
+    assert float(data.metadata.time.to("yr").value) == pytest.approx(s.time * cloud["time_yr"], rel=1e-3)
+    ds = yt.load(path)
+    assert list(ds.periodicity) == [False, False, False]
+    assert float(ds.length_unit.to("AU")) == pytest.approx(cloud["length_au"], rel=1e-3)
+    ad = ds.all_data()
+    assert float(ad["gas", "density"].to("g/cm**3").max()) == pytest.approx(rho.max(), rel=1e-6)
