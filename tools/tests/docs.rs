@@ -218,8 +218,19 @@ fn every_command_block_of_the_readme_and_the_docs_runs() {
                     .filter_map(|r| r.strip_prefix("run, writes "))
                     .flat_map(|w| w.split_whitespace().map(String::from))
                     .collect();
-                if !python {
-                    eprintln!("note: no python3 with numpy: {page}'s example not run");
+                // `run, needs A B` names the modules the block imports
+                // beyond numpy (the spmhd package and its extras).
+                let needs: Vec<&str> = b
+                    .rules
+                    .iter()
+                    .filter_map(|r| r.strip_prefix("run, needs "))
+                    .flat_map(|m| m.split_whitespace())
+                    .collect();
+                if !python || !needs.iter().all(|m| common::python_can_import(m)) {
+                    eprintln!(
+                        "note: no python3 with numpy {}: {page}'s example not run",
+                        needs.join(" ")
+                    );
                     missing.extend(writes);
                     continue;
                 }

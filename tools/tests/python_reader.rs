@@ -42,7 +42,9 @@ fn frames_read(code: &str, recording: &std::path::Path) -> usize {
 #[test]
 fn the_readme_python_reader_reads_complete_and_killed_recordings() {
     if !common::python_can_import("spmhd") {
-        eprintln!("note: python3 with the spmhd package (pip install ./python) not available; docs/outputs.md's example not run");
+        eprintln!(
+            "note: python3 with the spmhd package (pip install ./python) not available; docs/outputs.md's example not run"
+        );
         return;
     }
     let code = readme_python();
