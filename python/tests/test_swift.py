@@ -73,10 +73,14 @@ def test_swiftsimio_loads_it_with_units(ot2d):
     assert (data.gas.magnetic_flux_densities.units**2 / data.gas.pressures.units).is_dimensionless
 
 
-def test_yt_loads_a_3d_run_with_its_box_and_time(ot3d):
+def test_yt_and_swiftsimio_load_a_3d_run_with_its_box_and_time(ot3d):
     yt = pytest.importorskip("yt")
+    swiftsimio = pytest.importorskip("swiftsimio")
     run, path = ot3d
     s = run.snapshot(-1)
+    data = swiftsimio.load(path)
+    assert data.metadata.dimension == 3 and float(data.metadata.time) == s.time
+    assert np.array_equal(data.gas.velocities.value, s["vel"])
     ds = yt.load(path)
     assert ds.dimensionality == 3
     assert list(ds.periodicity) == [True, True, True]
