@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .swift import KERNELS
+from .swift import KERNELS, trapezoid
 
 
 def _norms(kernel_name):
@@ -22,7 +22,7 @@ def _norms(kernel_name):
     q = np.linspace(0.0, support, 200001)
     f = shape(q)
     surface = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}
-    return tuple(1.0 / (surface[d] * np.trapezoid(f * q ** (d - 1), q)) for d in (1, 2, 3))
+    return tuple(1.0 / (surface[d] * trapezoid(f * q ** (d - 1), q)) for d in (1, 2, 3))
 
 
 def kernel(kernel_name):

@@ -22,6 +22,9 @@ This needs h5py (`pip install "./python[swift]"`).
 
 import numpy as np
 
+# numpy < 2 names it trapz.
+trapezoid = getattr(np, "trapezoid", None) or np.trapz
+
 
 # Per-dataset: (SWIFT name, our field, description, exponents of (M, L, T)).
 # The fields scaled by √(4π) to Gaussian units.
@@ -78,7 +81,7 @@ def kernel_conversion(kernel_name, dim):
     r = np.linspace(0.0, support, 300001)
     w = shape(r)
     shell = r ** (dim - 1)
-    sigma2 = np.trapezoid(r**2 * w * shell, r) / np.trapezoid(w * shell, r) / dim
+    sigma2 = trapezoid(r**2 * w * shell, r) / trapezoid(w * shell, r) / dim
     return 2.0 * np.sqrt(sigma2), support
 
 
