@@ -117,8 +117,9 @@ class Run:
 
     def to_sarracen(self, i, periodic_images=True):
         """Frame i as a sarracen SarracenDataFrame with the run's kernel (a
-        periodic box padded with particle images); `sdf.render("rho")`
-        renders it. See `spmhd.sarracen_frame` (needs sarracen)."""
+        periodic box padded with particle images: True, False or the axes,
+        e.g. "xz" for a projection along y); `sdf.render("rho")` renders it.
+        See `spmhd.sarracen_frame` (needs sarracen)."""
         from . import sarracen_frame
 
         return sarracen_frame.frame(self, i, periodic_images)

@@ -31,12 +31,14 @@ def kernel(kernel_name):
     from sarracen.kernels import BaseKernel
 
     n1, n2, n3 = _norms(kernel_name)
+    # sarracen calls w with a number and, integrating the column kernel,
+    # with arrays: the shapes are written with masks, as its own kernels are.
     if kernel_name == "Gaussian":
 
         @njit(fastmath=True)
         def w(q, ndim):
             norm = n1 if ndim == 1 else n2 if ndim == 2 else n3
-            return norm * math.exp(-q * q) if 0.0 <= q < 3.0 else 0.0
+            return norm * np.exp(-q * q) * (q < 3.0) * (0.0 <= q)
 
         radius = 3.0
     elif kernel_name == "cubic spline":
@@ -44,11 +46,9 @@ def kernel(kernel_name):
         @njit(fastmath=True)
         def w(q, ndim):
             norm = n1 if ndim == 1 else n2 if ndim == 2 else n3
-            if q < 1.0:
-                return norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-            if q < 2.0:
-                return norm * 0.25 * (2.0 - q) ** 3
-            return 0.0
+            inner = (1.0 - 1.5 * q * q + 0.75 * q * q * q) * (q < 1.0)
+            outer = 0.25 * (2.0 - q) ** 3 * (1.0 <= q) * (q < 2.0)
+            return norm * (inner + outer) * (0.0 <= q)
 
         radius = 2.0
     elif kernel_name == "Wendland C2":
@@ -56,7 +56,7 @@ def kernel(kernel_name):
         @njit(fastmath=True)
         def w(q, ndim):
             norm = n1 if ndim == 1 else n2 if ndim == 2 else n3
-            return norm * (1.0 - 0.5 * q) ** 4 * (1.0 + 2.0 * q) if q < 2.0 else 0.0
+            return norm * (1.0 - 0.5 * q) ** 4 * (1.0 + 2.0 * q) * (q < 2.0) * (0.0 <= q)
 
         radius = 2.0
     else:
@@ -75,7 +75,11 @@ def kernel(kernel_name):
 
 def frame(run, i, periodic_images=True):
     """Frame i of `run` as a SarracenDataFrame (columns x, y[, z], vx, vy,
-    vz, m, h, rho, P, u, Bx, By, Bz, psi, divB, id; params time, gamma, box)."""
+    vz, m, h, rho, P, u, Bx, By, Bz, psi, divB, id; params time, gamma, box).
+
+    `periodic_images`: True pads every periodic axis with images, False none,
+    a string ("xz") only those axes; a projection along y wants "xz", or
+    the column would count the images beyond the box along the sight line."""
     import pandas as pd
     from sarracen import SarracenDataFrame
 
@@ -103,10 +107,13 @@ def frame(run, i, periodic_images=True):
     lo = np.array(info["box_lo"][:dim])
     hi = np.array(info["box_hi"][:dim])
     k = kernel(info["kernel"]["name"])
-    if periodic_images:
+    padded = axes if periodic_images is True else (periodic_images or "")
+    if set(padded) - set(axes):
+        raise ValueError(f"periodic_images={periodic_images!r}: this run's axes are {axes!r}")
+    if padded:
         reach = k.get_radius() * float(df["h"].max())
         for d, a in enumerate(axes):
-            if not info["periodic"][d]:
+            if not info["periodic"][d] or a not in padded:
                 continue
             width = hi[d] - lo[d]
             near_lo = df[df[a] < lo[d] + reach].copy()

@@ -46,3 +46,19 @@ def test_sarracen_renders_the_orszag_tang_density_as_our_export(ot):
     assert np.abs(bare - ours).sum() / np.abs(ours).sum() > 1.5 * l1
     ax = sdf.render("rho", xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]))
     assert ax.get_images(), "render draws the map"
+
+
+def test_a_column_projection_of_a_3d_box_holds_its_mass(tmp_path):
+    from sarracen.interpolate import interpolate_3d_proj
+
+    run = record(tmp_path, "mhd_ot", "Problem.Dim=3", "Mode.NParticles=12", "Time.TEnd=0.01")
+    lo, hi = np.array(run.info["box_lo"]), np.array(run.info["box_hi"])
+    sdf = run.to_sarracen(-1, periodic_images="xz")
+    column = interpolate_3d_proj(
+        sdf, "rho", x="x", y="z", x_pixels=48, y_pixels=30, xlim=(lo[0], hi[0]), ylim=(lo[2], hi[2])
+    )
+    # The mean column over the x-z face is the mass per unit area.
+    mass = run.snapshot(-1)["mass"].sum()
+    assert column.mean() == pytest.approx(mass / ((hi[0] - lo[0]) * (hi[2] - lo[2])), rel=5e-3)
+    with pytest.raises(ValueError, match="axes are 'xyz'"):
+        run.to_sarracen(-1, periodic_images="xw")
