@@ -23,6 +23,9 @@ pub(super) struct Status {
 pub(super) struct ProgressLines {
     every: Duration,
     began: Instant,
+    /// When stepping began: the ETA leaves out the set-up (a glass, a
+    /// relaxation) that came before it.
+    stepping: Instant,
     last: Instant,
     /// The run's span in t, from its first time (a resumed run's frame).
     t_start: f64,
@@ -34,6 +37,7 @@ impl ProgressLines {
         ProgressLines {
             every: Duration::from_secs_f64(every_seconds),
             began,
+            stepping: Instant::now(),
             last: Instant::now(),
             t_start,
             t_end,
@@ -54,7 +58,8 @@ impl ProgressLines {
         let done = (s.t - self.t_start) / (self.t_end - self.t_start);
         let wall = self.began.elapsed().as_secs_f64();
         let eta = if done > 0.0 {
-            format!("{:.1} s", wall * (1.0 / done - 1.0))
+            let stepped = self.stepping.elapsed().as_secs_f64();
+            format!("{:.1} s", stepped * (1.0 / done - 1.0))
         } else {
             "unknown".to_string()
         };
