@@ -105,115 +105,128 @@ def _dataset_attrs(description, exps, conversion):
     }
 
 
+def _text(v):
+    """SWIFT writes fixed-length strings, which yt's frontend decodes."""
+    return np.bytes_(v) if isinstance(v, str) else v
+
+
+def _set_attrs(group, attrs):
+    for k, v in attrs.items():
+        group.attrs[k] = _text(v)
+
+
+def _header(s, run, box):
+    n = s.n
+    return {
+        "Code": "SWIFT",
+        "RunName": run.params["IO"]["RunName"],
+        "Dimension": np.array([int(run.info["dim"])], dtype=np.int32),
+        "BoxSize": box,
+        "Time": np.array([s.time]),
+        "Redshift": np.array([0.0]),
+        "Scale-factor": np.array([1.0]),
+        "NumPart_ThisFile": np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64),
+        "NumPart_Total": np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64),
+        "NumPart_Total_HighWord": np.zeros(7, dtype=np.uint32),
+        "MassTable": np.zeros(7),
+        "NumFilesPerSnapshot": np.array([1], dtype=np.int32),
+        "ThisFile": np.array([0], dtype=np.int32),
+        "Flag_Entropy_ICs": np.array([0], dtype=np.int32),
+        "OutputType": "FullVolume",
+        "Step": np.array([s.step], dtype=np.int64),
+    }
+
+
+def _units(u):
+    """The `Units` group: one code unit in cgs (current and temperature: 1)."""
+    return {
+        "Unit mass in cgs (U_M)": np.array([u["mass_g"]]),
+        "Unit length in cgs (U_L)": np.array([u["length_cm"]]),
+        "Unit time in cgs (U_t)": np.array([u["time_s"]]),
+        "Unit current in cgs (U_I)": np.array([1.0]),
+        "Unit temperature in cgs (U_T)": np.array([1.0]),
+    }
+
+
+def _hydro_scheme(run, h_factor, support):
+    info = run.info
+    attrs = {
+        "Scheme": "Godunov SPMHD (Iwasaki & Inutsuka 2011)",
+        "Kernel function": info["kernel"]["name"],
+        "Kernel gamma": np.array([support / h_factor]),
+        "Smoothing length convention": (
+            f"SmoothingLengths = 2 sigma = {h_factor:.6f} h of the engine; "
+            f"the kernel reaches {support / h_factor:.6f} SmoothingLengths"
+        ),
+        "Equation of state": info.get("eos", "ideal"),
+        "Dimension": np.array([int(info["dim"])], dtype=np.int32),
+        "Kernel eta": np.array([float(run.params["Hydro"]["KernelEta"])]),
+        "CFL parameter": np.array([float(run.params["Hydro"]["CFL"])]),
+    }
+    if "gamma" in info:  # an ideal gas (the barotropic EOS has none)
+        attrs["Adiabatic index"] = np.array([float(info["gamma"])])
+    return attrs
+
+
+def _particles(gas, s, lo, h_factor, u):
+    """PartType0: our fields under SWIFT's names, converted where the
+    conventions differ, each with its unit exponents and CGS factor."""
+    for name, field, description, exps in DATASETS:
+        if field not in s:
+            continue
+        data = np.asarray(s[field])
+        if field == "pos":
+            data = data - lo
+        elif field == "h":
+            data = data * h_factor
+        elif field == "id":
+            data = data.astype(np.uint64)
+        elif field in GAUSSIAN:
+            data = data * np.sqrt(4.0 * np.pi)
+        m, l_, t = exps
+        to_cgs = u["mass_g"] ** m * u["length_cm"] ** l_ * u["time_s"] ** t
+        _set_attrs(gas.create_dataset(name, data=data), _dataset_attrs(description, exps, to_cgs))
+
+
 def write(run, frame, path):
     """Writes frame `frame` of `run` (an `spmhd.Run`) as a SWIFT-layout HDF5
     file at `path`, and `path` with `.xmf` for the XDMF sidecar. Returns the
     HDF5 path."""
     import h5py
 
-    def text(v):
-        # SWIFT writes fixed-length strings, which yt's frontend decodes.
-        return np.bytes_(v) if isinstance(v, str) else v
-
     s = run.snapshot(frame)
     info = run.info
     dim = int(info["dim"])
     lo = np.array(info["box_lo"], dtype=float)
-    hi = np.array(info["box_hi"], dtype=float)
-    box = hi - lo
     # A 2-D run's z extent is nil; SWIFT's 2-D boxes carry a z size too.
+    box = np.array(info["box_hi"], dtype=float) - lo
     box = np.where(box > 0, box, 1.0)
-    periodic = all(info["periodic"][:dim])
+    # SWIFT is periodic in every direction or in none.
+    periodic = int(all(info["periodic"][:dim]))
     h_factor, support = kernel_conversion(info["kernel"]["name"], dim)
-    n = s.n
     with h5py.File(path, "w") as f:
-        header = f.create_group("Header")
-        for k, v in {
-            "Code": "SWIFT",
-            "RunName": run.params["IO"]["RunName"],
-            "Dimension": np.array([dim], dtype=np.int32),
-            "BoxSize": box,
-            "Time": np.array([s.time]),
-            "Redshift": np.array([0.0]),
-            "Scale-factor": np.array([1.0]),
-            "NumPart_ThisFile": np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64),
-            "NumPart_Total": np.array([n, 0, 0, 0, 0, 0, 0], dtype=np.uint64),
-            "NumPart_Total_HighWord": np.zeros(7, dtype=np.uint32),
-            "MassTable": np.zeros(7),
-            "NumFilesPerSnapshot": np.array([1], dtype=np.int32),
-            "ThisFile": np.array([0], dtype=np.int32),
-            "Flag_Entropy_ICs": np.array([0], dtype=np.int32),
-            "OutputType": "FullVolume",
-            "Step": np.array([s.step], dtype=np.int64),
-        }.items():
-            header.attrs[k] = text(v)
-        u = run.units
-        base = {
-            "Unit mass in cgs (U_M)": u["mass_g"],
-            "Unit length in cgs (U_L)": u["length_cm"],
-            "Unit time in cgs (U_t)": u["time_s"],
-        }
+        _set_attrs(f.create_group("Header"), _header(s, run, box))
         for group in ("Units", "InternalCodeUnits"):
-            g = f.create_group(group)
-            for k in (
-                "Unit mass in cgs (U_M)",
-                "Unit length in cgs (U_L)",
-                "Unit time in cgs (U_t)",
-                "Unit current in cgs (U_I)",
-                "Unit temperature in cgs (U_T)",
-            ):
-                g.attrs[k] = np.array([base.get(k, 1.0)])
-        policy = f.create_group("Policy")
-        for k in ("cosmological integration", "self gravity", "hydro", "mhd"):
-            policy.attrs[k] = np.array([int(k in ("hydro", "mhd"))], dtype=np.int32)
-        f.create_group("RuntimePars").attrs["PeriodicBoundariesOn"] = np.array(
-            [int(periodic)], dtype=np.int32
+            _set_attrs(f.create_group(group), _units(run.units))
+        _set_attrs(
+            f.create_group("Policy"),
+            {
+                k: np.array([int(k in ("hydro", "mhd"))], dtype=np.int32)
+                for k in ("cosmological integration", "self gravity", "hydro", "mhd")
+            },
         )
-        params = f.create_group("Parameters")
-        params.attrs["InitialConditions:periodic"] = text(str(int(periodic)))
-        for section, keys in run.params.items():
-            for key, value in keys.items():
-                params.attrs[f"{section}:{key}"] = text(str(value))
-        hydro = f.create_group("HydroScheme")
-        for k, v in {
-            "Scheme": "Godunov SPMHD (Iwasaki & Inutsuka 2011)",
-            "Kernel function": info["kernel"]["name"],
-            "Kernel gamma": np.array([support / h_factor]),
-            "Smoothing length convention": (
-                f"SmoothingLengths = 2 sigma = {h_factor:.6f} h of the engine; "
-                f"the kernel reaches {support / h_factor:.6f} SmoothingLengths"
-            ),
-            "Equation of state": info.get("eos", "ideal"),
-            "Dimension": np.array([dim], dtype=np.int32),
-            "Kernel eta": np.array([float(run.params["Hydro"]["KernelEta"])]),
-            "CFL parameter": np.array([float(run.params["Hydro"]["CFL"])]),
-        }.items():
-            hydro.attrs[k] = text(v)
-        if "gamma" in info:  # an ideal gas (the barotropic EOS has none)
-            hydro.attrs["Adiabatic index"] = np.array([float(info["gamma"])])
+        _set_attrs(
+            f.create_group("RuntimePars"), {"PeriodicBoundariesOn": np.array([periodic], dtype=np.int32)}
+        )
+        params = {"InitialConditions:periodic": str(periodic)}
+        params.update({f"{sec}:{k}": str(v) for sec, keys in run.params.items() for k, v in keys.items()})
+        _set_attrs(f.create_group("Parameters"), params)
+        _set_attrs(f.create_group("HydroScheme"), _hydro_scheme(run, h_factor, support))
         f.create_group("SubgridScheme")
-        f.create_group("Cosmology").attrs["Cosmological run"] = np.array([0], dtype=np.int32)
-        gas = f.create_group("PartType0")
-        for name, field, description, exps in DATASETS:
-            if field not in s:
-                continue
-            data = np.asarray(s[field])
-            if field == "pos":
-                data = data - lo
-            elif field == "h":
-                data = data * h_factor
-            elif field == "id":
-                data = data.astype(np.uint64)
-            elif field in GAUSSIAN:
-                data = data * np.sqrt(4.0 * np.pi)
-            d = gas.create_dataset(name, data=data)
-            m, l_, t = exps
-            to_cgs = u["mass_g"] ** m * u["length_cm"] ** l_ * u["time_s"] ** t
-            for k, v in _dataset_attrs(description, exps, to_cgs).items():
-                d.attrs[k] = text(v)
-    _write_xdmf(
-        path, n, [(name, np.asarray(s[field]).shape) for name, field, _, _ in DATASETS if field in s], s.time
-    )
+        _set_attrs(f.create_group("Cosmology"), {"Cosmological run": np.array([0], dtype=np.int32)})
+        _particles(f.create_group("PartType0"), s, lo, h_factor, run.units)
+    fields = [(name, np.asarray(s[field]).shape) for name, field, _, _ in DATASETS if field in s]
+    _write_xdmf(path, s.n, fields, s.time)
     return path
 
 
