@@ -24,6 +24,7 @@ pub mod schedule;
 pub mod step_timing;
 pub mod store;
 pub mod time;
+pub mod units;
 
 pub use bevy_app;
 pub use bevy_ecs;
@@ -48,6 +49,7 @@ pub mod prelude {
     pub use crate::store::plugin_columns::Persistence;
     pub use crate::store::{AddParticleColumn, ParticleColumn, PluginColumns, Sorted};
     pub use crate::time::{LandingTimes, SimClock, TimestepLimit, WorkCounters};
+    pub use crate::units::{CodeUnits, declare_units};
     pub use crate::with_kernel;
     pub use bevy_app::{App, Plugin};
     pub use bevy_ecs::prelude::*;

@@ -110,6 +110,11 @@ impl Plugin for CorePlugin {
             "kernel".into(),
             serde_json::json!({"number": kernel.number(), "name": kernel.name()}),
         );
+        // A problem in physical units replaces this (crate::units::declare_units).
+        meta.0.insert(
+            "units".into(),
+            crate::units::CodeUnits::dimensionless().to_json(),
+        );
     }
 }
 

@@ -9,6 +9,7 @@
 //! and B0 = 15 μG at α = 0.3, Γ = 0.001.
 
 use serde_json::json;
+use spmhd_engine::units::CodeUnits;
 use std::f64::consts::PI;
 
 /// Gravitational constant (cgs).
@@ -66,6 +67,19 @@ impl PhysicalUnits {
 
     pub fn field_microgauss(&self) -> f64 {
         self.field_gauss * 1e6
+    }
+
+    /// The run's unit system (`/run/info`'s `units`): the base units of
+    /// G = c_s = ρ0 = 1.
+    pub fn code_units(&self) -> CodeUnits {
+        CodeUnits::physical(
+            [
+                "L_u = c_s/sqrt(G rho0)",
+                "M_u = rho0 L_u^3",
+                "t_u = 1/sqrt(G rho0)",
+            ],
+            [self.length_cm, self.mass_g, self.time_s],
+        )
     }
 
     /// The units as recorded in `/run/info` (`physical_units`) for plots.

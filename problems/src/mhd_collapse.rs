@@ -198,6 +198,7 @@ impl Plugin for CollapsePlugin {
             .resource_mut::<RunMetadata>()
             .0
             .insert("physical_units".into(), cloud.units.to_json());
+        declare_units(app, &cloud.units.code_units());
         app.insert_resource(cloud)
             .add_systems(Setup, spawn.in_set(SetupSet::Spawn))
             .add_systems(Measure, measure_collapse.in_set(MeasureSet::Problem))

@@ -132,23 +132,34 @@ class Run:
 
 
 # cgs values of the names the collapse's `physical_units` use (the engine's
-# problems/src/collapse_units.rs).
+# problems/src/collapse_units.rs), for recordings made before `units`.
 M_SUN_G = 1.989e33
 AU_CM = 1.496e13
 YEAR_S = 3.156e7
 
 
 def units_of(info):
-    """`Run.units` from a `/run/info` document."""
-    u = info.get("physical_units")
-    if not u:
-        return {"mass_g": 1.0, "length_cm": 1.0, "time_s": 1.0, "system": "code units (dimensionless)"}
-    return {
-        "mass_g": u["mass_msun"] * M_SUN_G,
-        "length_cm": u["length_au"] * AU_CM,
-        "time_s": u["time_yr"] * YEAR_S,
-        "system": "cgs (the problem's physical units)",
-    }
+    """`Run.units` from a `/run/info` document: the problem's declared unit
+    system (`units`), else the collapse's older `physical_units`, else code
+    units."""
+    u = info.get("units")
+    if u and u.get("system") == "cgs":
+        return {
+            "mass_g": u["mass"]["cgs"],
+            "length_cm": u["length"]["cgs"],
+            "time_s": u["time"]["cgs"],
+            "system": "cgs (the problem's physical units)",
+            "names": {k: u[k]["name"] for k in ("length", "mass", "time")},
+        }
+    p = info.get("physical_units")
+    if p:
+        return {
+            "mass_g": p["mass_msun"] * M_SUN_G,
+            "length_cm": p["length_au"] * AU_CM,
+            "time_s": p["time_yr"] * YEAR_S,
+            "system": "cgs (the problem's physical units)",
+        }
+    return {"mass_g": 1.0, "length_cm": 1.0, "time_s": 1.0, "system": "code units (dimensionless)"}
 
 
 def open(path):  # noqa: A001 (the package's entry point reads as spmhd.open)

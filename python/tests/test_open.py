@@ -92,6 +92,9 @@ def test_the_parameters_are_the_effective_ones(finished):
         effective = tomllib.load(f)
     assert run.params == effective
     assert run.params["Time"]["TEnd"] == 0.1
+    # The Alfvén wave declares no physical scale.
+    assert run.info["units"]["system"] == "dimensionless"
+    assert run.units["system"] == "code units (dimensionless)"
 
 
 def test_a_killed_run_is_read_up_to_its_last_whole_snapshot(tmp_path):

@@ -165,6 +165,9 @@ def test_the_collapse_is_in_physical_units_for_swiftsimio_and_yt(collapse):
     run, path = collapse
     s = run.snapshot(-1)
     cloud = run.info["physical_units"]
+    # The declared system names its base units: G = c_s = rho0 = 1.
+    assert run.units["names"]["length"].startswith("L_u")
+    assert run.units["mass_g"] == pytest.approx(cloud["mass_msun"] * 1.989e33, rel=1e-9)
     data = swiftsimio.load(path)
     rho = data.gas.densities.to("g/cm**3").value
     assert np.allclose(rho, s["rho"] * cloud["density_g_cm3"], rtol=1e-3)
