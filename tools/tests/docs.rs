@@ -235,7 +235,7 @@ fn every_command_block_of_the_readme_and_the_docs_runs() {
                     continue;
                 }
                 let o = std::process::Command::new("python3")
-                    .args(["-c", &b.body])
+                    .args(["-c", &rewrite(&b.rules, &b.body)])
                     .current_dir(&dir)
                     .output()
                     .unwrap();
