@@ -52,9 +52,9 @@ class Run:
 
     @property
     def units(self):
-        """One code unit of mass, length and time in cgs, with their names:
-        the problem's physical units where it declares them (the collapse:
-        `physical_units` of `/run/info`), else code units (1 each, named so)."""
+        """One code unit of mass, length and time in cgs: the unit system
+        the problem declares (`/run/info`'s `units`; the collapse's cloud
+        units), else code units (1 each, named so)."""
         return units_of(self.info)
 
     @property

@@ -89,6 +89,15 @@ fn rewrite(rules: &[String], line: &str) -> String {
     line
 }
 
+/// The words after `prefix` in the rules that start with it.
+fn rule_words(rules: &[String], prefix: &str) -> Vec<String> {
+    rules
+        .iter()
+        .filter_map(|r| r.strip_prefix(prefix))
+        .flat_map(|w| w.split_whitespace().map(String::from))
+        .collect()
+}
+
 /// The commands of a shell block: continuation lines joined, comments cut,
 /// `cargo run … --bin NAME --` as the built binary NAME; `cargo test` (what
 /// CI itself runs) left out.
@@ -212,20 +221,10 @@ fn every_command_block_of_the_readme_and_the_docs_runs() {
                 continue;
             }
             if b.lang == "python" && b.rules.iter().any(|r| r.starts_with("run")) {
-                let writes: Vec<String> = b
-                    .rules
-                    .iter()
-                    .filter_map(|r| r.strip_prefix("run, writes "))
-                    .flat_map(|w| w.split_whitespace().map(String::from))
-                    .collect();
+                let writes: Vec<String> = rule_words(&b.rules, "run, writes ");
                 // `run, needs A B` names the modules the block imports
                 // beyond numpy (the spmhd package and its extras).
-                let needs: Vec<&str> = b
-                    .rules
-                    .iter()
-                    .filter_map(|r| r.strip_prefix("run, needs "))
-                    .flat_map(|m| m.split_whitespace())
-                    .collect();
+                let needs = rule_words(&b.rules, "run, needs ");
                 if !python || !needs.iter().all(|m| common::python_can_import(m)) {
                     eprintln!(
                         "note: no python3 with numpy {}: {page}'s example not run",
