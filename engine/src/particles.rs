@@ -6,7 +6,7 @@
 use crate::components::*;
 use crate::domain::Domain;
 use crate::kernels::KernelChoice;
-use crate::neighbours::{CellGrid, NearLeaves, NeighbourTree, PairList, Search, morton_order};
+use crate::neighbours::{CellGrid, NeighbourTree, PairList, Search, morton_order};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -39,15 +39,15 @@ pub struct ParticleArrays {
     pub vsig: Vec<f64>,
     /// Boundary particles ([`Frozen`]): neighbours only.
     pub frozen: Vec<bool>,
-    /// Whether this evaluation solves the particle's density and h, builds its
-    /// pair list and gradients: all, or with individual time steps the rated
-    /// particles and their neighbours ([`mark_near`](Self::mark_near)); the
-    /// others keep h, ρ and Ω of their last solve.
+    /// Whether this evaluation builds the particle's pair list and gradients:
+    /// all, or with individual time steps the rated particles and their
+    /// neighbours (set by [`build_pair_list`]).
     pub near: Vec<bool>,
-    /// Whether this evaluation computed the particle's rates (all, unless an
-    /// integrator with individual time steps evaluates only its active
-    /// particles): `Scatter` writes rates and ∇·B back only for these, the others
-    /// keep those of their last evaluation.
+    /// Whether this evaluation solved the particle's density and computed its
+    /// rates (all, unless an integrator with individual time steps evaluates
+    /// only its active particles): `Scatter` writes h, ρ, Ω, the rates and ∇·B
+    /// back only for these, the others keep those of their last evaluation
+    /// (a density plugin may predict h and ρ from them for the step).
     pub rated: Vec<bool>,
     pub grid: CellGrid,
     /// The octree of a box with no periodic axis (None otherwise): searches
@@ -81,57 +81,6 @@ impl ParticleArrays {
     /// Whether every particle is rated (a global step).
     pub fn all_rated(&self) -> bool {
         self.rated.iter().all(|&r| r)
-    }
-
-    /// Marks as `near` the rated particles and every particle within
-    /// `radius`·max(h_i, h_j) of one (the pair-list criterion), with the current h.
-    pub fn mark_near(&mut self, radius: f64) {
-        let (pos, h, rated) = (&self.pos, &self.h, &self.rated);
-        let found: Vec<u32> = if let Some(tree) = &self.tree {
-            // Morton order: groups of sorted particles share a tree walk.
-            let group = NearLeaves::GROUP;
-            (0..self.len().div_ceil(group))
-                .into_par_iter()
-                .map_init(NearLeaves::default, |near, g| {
-                    let members = g * group..((g + 1) * group).min(pos.len());
-                    near.fill(tree, pos, h, members.clone(), rated, radius);
-                    let mut js = Vec::new();
-                    for i in members.filter(|&i| rated[i]) {
-                        near.for_each_neighbour(tree, pos, h, i, radius, |j, _| js.push(j));
-                    }
-                    js
-                })
-                .flatten_iter()
-                .collect()
-        } else {
-            let search = self.search();
-            let reach = search.cell_reach(h);
-            (0..self.len())
-                .into_par_iter()
-                .filter(|&i| rated[i])
-                .flat_map_iter(|i| {
-                    let mut js = Vec::new();
-                    search.for_each_pair_candidate(
-                        pos,
-                        pos[i],
-                        h[i],
-                        &reach,
-                        radius,
-                        |j, _, _, r2| {
-                            let r = radius * h[i].max(h[j as usize]);
-                            if r2 < r * r {
-                                js.push(j);
-                            }
-                        },
-                    );
-                    js
-                })
-                .collect()
-        };
-        self.near.clone_from(&self.rated);
-        for j in found {
-            self.near[j as usize] = true;
-        }
     }
 }
 
@@ -262,7 +211,9 @@ pub fn gather_particles(
 }
 
 /// Builds the pair list (and its kernel gradients) from the solved smoothing
-/// lengths: the lists of the [`near`](ParticleArrays::near) particles.
+/// lengths: the lists of every particle in a global step; with individual
+/// time steps those of the rated particles and of every particle in their
+/// lists, which are then the [`near`](ParticleArrays::near) ones.
 pub fn build_pair_list(
     mut arr: ResMut<ParticleArrays>,
     kernel: Res<KernelChoice>,
@@ -275,7 +226,12 @@ pub fn build_pair_list(
     }
     let search = Search::of(&a.grid, a.tree.as_ref());
     crate::with_kernel!(kernel.0, K => {
-        a.pairs.rebuild(search, &a.pos, &a.h, &a.near, &crate::kernels::KernelEval::<K>::new(domain.dim))
+        let k = crate::kernels::KernelEval::<K>::new(domain.dim);
+        if a.all_rated() {
+            a.pairs.rebuild(search, &a.pos, &a.h, &a.near, &k)
+        } else {
+            a.near = a.pairs.rebuild_around(search, &a.pos, &a.h, &a.rated, &k);
+        }
     });
 }
 
@@ -293,8 +249,8 @@ type ScatterData = (
     &'static mut DivergenceB,
 );
 
-/// Writes the rate evaluation's results back into the components (the rates
-/// only of the particles it [`rated`](ParticleArrays::rated)), one field at a
+/// Writes the rate evaluation's results back into the components (h, ρ, Ω
+/// and the rates only of the particles it [`rated`](ParticleArrays::rated)), one field at a
 /// time over each table's contiguous columns, in parallel.
 pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
     let a = &*arr;
@@ -318,12 +274,15 @@ pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
         // Each row's sorted index through the gather's entity map.
         let sorted: Vec<Option<usize>> = rows.par_iter().map(|&e| a.sorted_index(e)).collect();
         let sorted = &sorted[..];
-        put(&mut h, sorted, |s| Some(SmoothingLength(a.h[s])));
-        put(&mut rho, sorted, |s| Some(Density(a.rho[s])));
-        put(&mut omega, sorted, |s| Some(GradH(a.omega[s])));
+        let rated = |s: usize| a.rated[s];
+        // The others' h and ρ were predicted from these, not solved.
+        put(&mut h, sorted, |s| {
+            rated(s).then(|| SmoothingLength(a.h[s]))
+        });
+        put(&mut rho, sorted, |s| rated(s).then(|| Density(a.rho[s])));
+        put(&mut omega, sorted, |s| rated(s).then(|| GradH(a.omega[s])));
         put(&mut p, sorted, |s| Some(Pressure(a.pressure[s])));
         put(&mut cs, sorted, |s| Some(SoundSpeed(a.sound_speed[s])));
-        let rated = |s: usize| a.rated[s];
         put(&mut acc, sorted, |s| {
             rated(s).then(|| Acceleration(a.acc[s]))
         });

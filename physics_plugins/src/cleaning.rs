@@ -109,6 +109,8 @@ impl RateTerm for GlmCleaning {
     type Aside = f64;
     const BOOKED: Option<Booking> = Some(Booking::new("E_cleaned", "cleaning"));
     const EVALUATES_BOUNDARY: bool = true;
+    // c_h follows the steps the kicks are for.
+    const RECOMPUTED_FOR_KICKS: bool = true;
 
     fn rates<const W: usize>(
         (glm, fluxes, c_h): &SystemParamItem<CleaningParam>,

@@ -40,6 +40,8 @@ pub struct PairList {
     /// per-chunk buffers (kept for their capacity between builds).
     dist: Vec<f64>,
     scratch: Vec<ChunkScratch>,
+    /// The second search of [`rebuild_around`](Self::rebuild_around).
+    scratch_more: Vec<ChunkScratch>,
     owned_pair: Vec<u32>,
 }
 
@@ -250,67 +252,65 @@ impl PairList {
         rows: &[bool],
         kernel: &KernelEval<K>,
     ) {
-        let radius = K::RADIUS;
+        let mut scratch = std::mem::take(&mut self.scratch);
+        search_rows::<K>(&mut scratch, search, pos, h, rows);
+        self.scratch = scratch;
+        self.assemble(pos.len(), h, rows, kernel);
+    }
+
+    /// [`rebuild`](Self::rebuild) for the particles of `rated` and every
+    /// particle in their lists (all j with |x_i − x_j| < R·max(h_i, h_j) of a
+    /// rated i): the rated rows are searched first and name the others, whose
+    /// rows are searched next. Returns that mask (`rated` and their neighbours).
+    pub fn rebuild_around<K: Kernel>(
+        &mut self,
+        search: Search<'_>,
+        pos: &[DVec3],
+        h: &[f64],
+        rated: &[bool],
+        kernel: &KernelEval<K>,
+    ) -> Vec<bool> {
         let n = pos.len();
-        let reach = search.cell_reach(h);
-        let nchunks = n.div_ceil(CHUNK);
-        // Per chunk: neighbour counts, then (j, image, r) of every entry, each
-        // particle's entries sorted by (j, image) for the reverse search.
-        self.scratch.resize_with(nchunks, Default::default);
-        self.scratch[..nchunks]
+        let (mut first, mut more) = (
+            std::mem::take(&mut self.scratch),
+            std::mem::take(&mut self.scratch_more),
+        );
+        search_rows::<K>(&mut first, search, pos, h, rated);
+        let mut near = rated.to_vec();
+        for s in &first[..n.div_ceil(CHUNK)] {
+            for e in &s.entries {
+                near[e.0 as usize] = true;
+            }
+        }
+        let others: Vec<bool> = near.iter().zip(rated).map(|(&a, &r)| a && !r).collect();
+        search_rows::<K>(&mut more, search, pos, h, &others);
+        // Each row's entries come from one of the two searches.
+        first[..n.div_ceil(CHUNK)]
             .par_iter_mut()
-            .enumerate()
-            .for_each(|(c, s)| {
-                s.counts.clear();
-                s.entries.clear();
-                let rows_of = c * CHUNK..((c + 1) * CHUNK).min(n);
-                if let Search::Tree(tree) = search {
-                    // Sorted neighbours are close in space (Morton order): one
-                    // tree walk per group, then each particle's exact test.
-                    let mut near = NearLeaves::default();
-                    for group in rows_of.clone().step_by(NearLeaves::GROUP) {
-                        let members = group..(group + NearLeaves::GROUP).min(rows_of.end);
-                        near.fill(tree, pos, h, members.clone(), rows, radius);
-                        for i in members {
-                            let before = s.entries.len();
-                            if rows[i] {
-                                near.for_each_neighbour(tree, pos, h, i, radius, |j, r2| {
-                                    s.entries.push((j, CellGrid::NO_SHIFT, r2.sqrt()))
-                                });
-                                s.entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
-                            }
-                            s.counts.push((s.entries.len() - before) as u32);
-                        }
-                    }
+            .zip(&more[..n.div_ceil(CHUNK)])
+            .for_each(|(a, b)| {
+                if b.entries.is_empty() {
                     return;
                 }
-                for i in rows_of {
-                    let before = s.entries.len();
-                    if !rows[i] {
-                        s.counts.push(0);
-                        continue;
-                    }
-                    let hi = h[i];
-                    search.for_each_pair_candidate(
-                        pos,
-                        pos[i],
-                        hi,
-                        &reach,
-                        radius,
-                        |j, code, _dx, r2| {
-                            if j as usize == i && code == CellGrid::NO_SHIFT {
-                                return;
-                            }
-                            let r = radius * hi.max(h[j as usize]);
-                            if r2 < r * r {
-                                s.entries.push((j, code, r2.sqrt()));
-                            }
-                        },
-                    );
-                    s.entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
-                    s.counts.push((s.entries.len() - before) as u32);
+                let (mut ka, mut kb) = (0, 0);
+                let mut entries = Vec::with_capacity(a.entries.len() + b.entries.len());
+                for (ca, &cb) in a.counts.iter_mut().zip(&b.counts) {
+                    let (ca_n, cb_n) = (*ca as usize, cb as usize);
+                    entries.extend_from_slice(&a.entries[ka..ka + ca_n]);
+                    entries.extend_from_slice(&b.entries[kb..kb + cb_n]);
+                    (ka, kb) = (ka + ca_n, kb + cb_n);
+                    *ca += cb;
                 }
+                a.entries = entries;
             });
+        (self.scratch, self.scratch_more) = (first, more);
+        self.assemble(n, h, &near, kernel);
+        near
+    }
+
+    /// The list from the per-chunk entries of the searched rows.
+    fn assemble<K: Kernel>(&mut self, n: usize, h: &[f64], rows: &[bool], kernel: &KernelEval<K>) {
+        let nchunks = n.div_ceil(CHUNK);
         let scratch = &self.scratch[..nchunks];
         self.offsets.clear();
         self.offsets.push(0);
@@ -375,4 +375,75 @@ impl PairList {
         });
         (self.grad_i, self.grad_j) = (grad_i, grad_j);
     }
+}
+
+/// Per chunk of `CHUNK` particles: each row's neighbour count (0 for a
+/// particle not in `rows`), then (j, image, r) of every entry, each row's
+/// entries sorted by (j, image) for the reverse search.
+fn search_rows<K: Kernel>(
+    scratch: &mut Vec<ChunkScratch>,
+    search: Search<'_>,
+    pos: &[DVec3],
+    h: &[f64],
+    rows: &[bool],
+) {
+    let radius = K::RADIUS;
+    let n = pos.len();
+    let reach = search.cell_reach(h);
+    let nchunks = n.div_ceil(CHUNK);
+    scratch.resize_with(nchunks, Default::default);
+    scratch[..nchunks]
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, s)| {
+            s.counts.clear();
+            s.entries.clear();
+            let rows_of = c * CHUNK..((c + 1) * CHUNK).min(n);
+            if let Search::Tree(tree) = search {
+                // Sorted neighbours are close in space (Morton order): one
+                // tree walk per group, then each particle's exact test.
+                let mut near = NearLeaves::default();
+                for group in rows_of.clone().step_by(NearLeaves::GROUP) {
+                    let members = group..(group + NearLeaves::GROUP).min(rows_of.end);
+                    near.fill(tree, pos, h, members.clone(), rows, radius);
+                    for i in members {
+                        let before = s.entries.len();
+                        if rows[i] {
+                            near.for_each_neighbour(tree, pos, h, i, radius, |j, r2| {
+                                s.entries.push((j, CellGrid::NO_SHIFT, r2.sqrt()))
+                            });
+                            s.entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
+                        }
+                        s.counts.push((s.entries.len() - before) as u32);
+                    }
+                }
+                return;
+            }
+            for i in rows_of {
+                let before = s.entries.len();
+                if !rows[i] {
+                    s.counts.push(0);
+                    continue;
+                }
+                let hi = h[i];
+                search.for_each_pair_candidate(
+                    pos,
+                    pos[i],
+                    hi,
+                    &reach,
+                    radius,
+                    |j, code, _dx, r2| {
+                        if j as usize == i && code == CellGrid::NO_SHIFT {
+                            return;
+                        }
+                        let r = radius * hi.max(h[j as usize]);
+                        if r2 < r * r {
+                            s.entries.push((j, code, r2.sqrt()));
+                        }
+                    },
+                );
+                s.entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
+                s.counts.push((s.entries.len() - before) as u32);
+            }
+        });
 }

@@ -357,21 +357,32 @@ fn the_octree_finds_the_same_pairs_and_neighbours_as_the_grid() {
 }
 
 #[test]
-fn marking_the_neighbours_of_some_particles_agrees_between_tree_and_grid() {
+fn the_lists_around_some_particles_hold_their_neighbours_by_tree_and_grid() {
     let (grid, sp, sh) = clumpy_isolated_sorted(3000);
+    let tree = NeighbourTree::build(&sp, &sh);
+    let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(3);
     let rated: Vec<bool> = (0..sp.len()).map(|i| i % 7 == 3).collect();
-    let marked = |grid: CellGrid, tree: Option<NeighbourTree>| {
-        let mut a = crate::particles::ParticleArrays::default();
-        (a.pos, a.h, a.rated, a.grid, a.tree) = (sp.clone(), sh.clone(), rated.clone(), grid, tree);
-        a.mark_near(2.0);
-        a.near
-    };
-    let by_grid = marked(grid, None);
-    let by_tree = marked(CellGrid::default(), Some(NeighbourTree::build(&sp, &sh)));
+    // Brute force: the rated particles and all j with r < R·max(h_i, h_j).
+    let r = <crate::kernels::CubicSpline as crate::kernels::Kernel>::RADIUS;
+    let expected: Vec<bool> = (0..sp.len())
+        .map(|j| (0..sp.len()).any(|i| rated[i] && (sp[i] - sp[j]).length() < r * sh[i].max(sh[j])))
+        .collect();
     let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
     assert!(
-        count(&by_grid) > 2 * count(&rated),
+        count(&expected) > 2 * count(&rated),
         "the neighbours are marked too"
     );
-    assert_eq!(by_grid, by_tree);
+    for search in [Search::Grid(&grid), Search::Tree(&tree)] {
+        let mut around = PairList::default();
+        let near = around.rebuild_around(search, &sp, &sh, &rated, &kern);
+        assert_eq!(near, expected);
+        // The same list as one search of those rows.
+        let mut once = PairList::default();
+        once.rebuild(search, &sp, &sh, &near, &kern);
+        assert_eq!(around.offsets, once.offsets);
+        assert_eq!(around.neighbours, once.neighbours);
+        assert_eq!(around.images, once.images);
+        assert_eq!(around.reverse, once.reverse);
+        assert_eq!(around.grad_j, once.grad_j);
+    }
 }

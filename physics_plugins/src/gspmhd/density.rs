@@ -11,6 +11,8 @@
 //! lattice density is exact and the contact stays sharp (the volume-element
 //! choice of Saitoh & Makino 2013 and Hopkins 2013 with unit weights).
 
+use super::predicted_density::{self, VelocityDivergence};
+use crate::integrator::ParticleSteps;
 use rayon::prelude::*;
 use spmhd_engine::prelude::*;
 
@@ -52,26 +54,29 @@ pub fn check_kernel_eta(
 }
 
 /// Solves every particle, or with individual time steps the rated (active)
-/// ones first and then their neighbours ([`ParticleArrays::mark_near`], which
-/// needs the active particles' solved h); the others keep their last solve.
-/// A particle whose h has no solution stops the run ([`StepFailure`]).
+/// ones from their predicted h, the others keeping their predicted h and ρ
+/// ([`predicted_density`](super::predicted_density)). A particle whose h has
+/// no solution stops the run ([`StepFailure`]).
 pub fn compute_density(
-    mut arr: ResMut<ParticleArrays>,
+    mut sorted: Sorted<&VelocityDivergence>,
+    steps: ParticleSteps,
     kernel: Res<KernelChoice>,
     domain: Res<Domain>,
     eta: Res<KernelEta>,
     mut commands: Commands,
 ) {
+    if steps.individual() {
+        predicted_density::predict(&mut sorted, &steps, domain.dim);
+    }
+    let arr = sorted.arrays_mut();
     let failed = with_kernel!(kernel.0, K => {
         if arr.all_rated() {
-            solve_where::<K>(&mut arr, domain.dim, eta.0, |_, _| true)
+            solve_where::<K>(arr, domain.dim, eta.0, |_, _| true)
         } else {
-            solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.rated[i]).or_else(|| {
-                arr.mark_near(kernel.0.radius());
-                solve_where::<K>(&mut arr, domain.dim, eta.0, |a, i| a.near[i] && !a.rated[i])
-            })
+            solve_where::<K>(arr, domain.dim, eta.0, |a, i| a.rated[i])
         }
     });
+
     if let Some(why) = failed {
         commands.insert_resource(StepFailure(why));
     }

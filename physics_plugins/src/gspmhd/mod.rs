@@ -7,6 +7,7 @@ pub mod density;
 pub mod force;
 pub mod gradients;
 pub mod pair;
+pub mod predicted_density;
 pub mod reconstruction;
 pub mod riemann;
 pub mod shear_switch;
@@ -33,6 +34,7 @@ impl Plugin for GodunovSpmhdPlugin {
         let alpha_u = params.f64("Hydro", "ThermalConductivity");
         let interpolated_volume = params.bool("Hydro", "InterpolatedVolume");
         let conservative_induction = params.bool("Hydro", "ConservativeInduction");
+        let individual = params.bool("Time", "IndividualTimeSteps");
         app.insert_resource(force::RateTerms {
             xi_borve: xi,
             alpha_u,
@@ -61,5 +63,8 @@ impl Plugin for GodunovSpmhdPlugin {
             force::solve_riemann_problems.in_set(TermSet::Prepare(TermKind::Hydro)),
         )
         .add_rate_term::<force::RateTerms>(TermKind::Hydro);
+        if individual {
+            predicted_density::add_systems(app);
+        }
     }
 }

@@ -44,6 +44,18 @@ impl StateDelta {
     }
 }
 
+impl StateDelta {
+    /// This change times f.
+    pub fn scaled(self, f: f64) -> Self {
+        StateDelta {
+            v: f * self.v,
+            u: f * self.u,
+            b: f * self.b,
+            psi: f * self.psi,
+        }
+    }
+}
+
 impl std::ops::AddAssign for StateDelta {
     fn add_assign(&mut self, o: StateDelta) {
         self.v += o.v;
@@ -91,6 +103,12 @@ impl ParticleSteps<'_> {
     pub fn step_of(&self, i: usize) -> Option<f64> {
         self.set.as_ref().map(|s| s.step_of(i))
     }
+
+    /// Time since particle i's last evaluation (∞ for boundary particles, 0
+    /// when a block starts); None with a global step.
+    pub fn since(&self, i: usize) -> Option<f64> {
+        self.set.as_ref().map(|s| s.since[i])
+    }
 }
 
 impl ActiveSet {
@@ -118,6 +136,16 @@ impl ActiveSet {
             return [0.0; 2];
         }
         [0.5 * self.since[i], 0.5 * self.until[i]]
+    }
+
+    /// How much pair (i, j)'s weights fall short of active particle i's own:
+    /// [½Δ⁻, ½Δ⁺] of the pair minus i's. Zero unless j's last or next
+    /// evaluation is nearer than i's, so an active particle's kick halves are
+    /// its rates times its own weights plus these few pairs' terms.
+    #[inline(always)]
+    pub fn pair_shortfall(&self, i: usize, j: usize) -> [f64; 2] {
+        let (pair, own) = (self.pair_weights(i, j), self.own_weights(i));
+        [pair[0] - own[0], pair[1] - own[1]]
     }
 
     /// The longest of particle i's last and next step known so far (0 at the

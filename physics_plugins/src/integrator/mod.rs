@@ -11,6 +11,6 @@ pub mod timestep;
 pub use active_set::{ActiveSet, ParticleSteps, StateDelta};
 pub use leapfrog::{HalfStepState, LeapfrogPlugin};
 pub use rate_terms::{
-    AddRateTerm, Booking, HalfSteps, RateTerm, Rates, TermKind, TermSet, Weights,
+    AddRateTerm, Booking, HalfSteps, RateTerm, Rates, Shortfalls, TermKind, TermSet, Weights,
 };
 pub use step_limits::ParticleStepLimits;

@@ -11,7 +11,13 @@
 //!   kicks with them, individual steps predict with them;
 //! * with individual time steps, the two kick halves (W = 2) of every particle
 //!   the evaluation touches, with the pair weights ½(Δ⁻ + Δ⁺) of
-//!   [`ActiveSet`] (and a particle's own ½ steps for its own term).
+//!   [`ActiveSet`] (and a particle's own ½ steps for its own term). An active
+//!   particle's halves are its rates times its own ½Δ⁻ and ½Δ⁺ plus a second
+//!   sum over only the pairs whose weights are smaller than its own
+//!   ([`Shortfalls`]): the halves are linear in the weights, and most pairs
+//!   share the active particle's steps. A term whose `PrepareKicks` changes
+//!   what it sums after the rates says so ([`RateTerm::RECOMPUTED_FOR_KICKS`])
+//!   and is summed afresh with the full weights.
 //!
 //! It also books the energy the term removes from the gas ([`Booking`]: an
 //! `Energy.dat` column that counts in E_tot, integrated as the kicks integrate
@@ -100,6 +106,24 @@ impl Weights<2> for HalfSteps<'_> {
     }
 }
 
+/// How much each pair's kick halves fall short of an active particle's own
+/// ½Δ⁻ and ½Δ⁺ ([`ActiveSet::pair_shortfall`]); its own term none.
+pub struct Shortfalls<'a> {
+    pub set: &'a ActiveSet,
+    pub i: usize,
+}
+
+impl Weights<2> for Shortfalls<'_> {
+    #[inline(always)]
+    fn pair(&self, j: usize) -> [f64; 2] {
+        self.set.pair_shortfall(self.i, j)
+    }
+    #[inline(always)]
+    fn own(&self) -> [f64; 2] {
+        [0.0; 2]
+    }
+}
+
 /// Where a term's rates join the sums, in this order (it fixes every
 /// summation order): the hydrodynamic force, divergence cleaning, sources.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -175,6 +199,11 @@ pub trait RateTerm: Send + Sync + 'static {
     const EVALUATES_BOUNDARY: bool = false;
     /// Why a step is limited by [`step_limit`](Self::step_limit).
     const LIMIT_REASON: &'static str = "a rate term's step condition";
+    /// Whether a `PrepareKicks` system changes the pair or own terms between
+    /// the rates and the kicks (the cleaning speed follows the new steps).
+    /// If not, an active particle's kick halves are taken from its rates
+    /// (module documentation); if so, they are summed afresh.
+    const RECOMPUTED_FOR_KICKS: bool = false;
 
     /// Particle i's change for each of the `W` weightings, and its by-product.
     fn rates<const W: usize>(
@@ -225,7 +254,8 @@ impl AddRateTerm for App {
         configure_term_sets(self);
         self.add_systems(Step, evaluate::<T>.in_set(TermSet::Evaluate(kind)));
         if individual {
-            self.add_systems(Step, kick::<T>.in_set(TermSet::Kick(kind)))
+            self.init_resource::<KeptRates<T>>()
+                .add_systems(Step, kick::<T>.in_set(TermSet::Kick(kind)))
                 .add_systems(Step, limit_particles::<T>.in_set(TimestepSet::Propose));
         } else {
             self.add_systems(Step, limit_global::<T>.in_set(StepSet::Timestep));
@@ -310,6 +340,17 @@ impl<T: Send + Sync + 'static> Default for Opened<T> {
     }
 }
 
+/// With individual time steps: this evaluation's rates of the term for each
+/// rated particle (sorted order), from which its kicks are taken.
+#[derive(Resource)]
+struct KeptRates<T>(Vec<StateDelta>, PhantomData<fn() -> T>);
+
+impl<T> Default for KeptRates<T> {
+    fn default() -> Self {
+        KeptRates(Vec::new(), PhantomData)
+    }
+}
+
 fn evaluated<T: RateTerm>(a: &ParticleArrays, i: usize) -> bool {
     a.rated[i] && (T::EVALUATES_BOUNDARY || !a.frozen[i])
 }
@@ -319,6 +360,7 @@ fn evaluate<T: RateTerm>(
     mut arr: ResMut<ParticleArrays>,
     p: StaticSystemParam<T::Param>,
     individual: Option<Res<ActiveSet>>,
+    kept: Option<ResMut<KeptRates<T>>>,
     clock: Res<SimClock>,
     ledger: Option<ResMut<Ledger<T>>>,
 ) where
@@ -326,6 +368,11 @@ fn evaluate<T: RateTerm>(
 {
     let p = &*p;
     let a = &*arr;
+    let mut kept = kept.filter(|_| !T::RECOMPUTED_FOR_KICKS);
+    if let Some(k) = kept.as_mut() {
+        k.0.clear();
+        k.0.resize(a.len(), StateDelta::default());
+    }
     let out: Vec<Option<(StateDelta, T::Aside)>> = (0..a.len())
         .into_par_iter()
         .with_min_len(64)
@@ -341,6 +388,9 @@ fn evaluate<T: RateTerm>(
         let Some((d, aside)) = r else { continue };
         if T::BOOKED.is_some() {
             rate += T::booked(p, &arr, i, &d);
+        }
+        if let Some(k) = kept.as_mut() {
+            k.0[i] = d;
         }
         let a = &mut *arr;
         a.acc[i] += d.v;
@@ -361,6 +411,7 @@ fn kick<T: RateTerm>(
     mut sorted: Sorted<&mut Opened<T>>,
     p: StaticSystemParam<T::Param>,
     set: Res<ActiveSet>,
+    kept: Res<KeptRates<T>>,
     mut sums: ResMut<KickSums>,
     ledger: Option<ResMut<Ledger<T>>>,
 ) where
@@ -369,8 +420,21 @@ fn kick<T: RateTerm>(
     let p = &*p;
     let a = sorted.arrays();
     let s = &*set;
+    let from_rates = !T::RECOMPUTED_FOR_KICKS;
     let halves = |i: usize| {
-        (a.near[i] && !a.frozen[i]).then(|| T::rates(p, a, i, &HalfSteps { set: s, i }).0)
+        if !a.near[i] || a.frozen[i] {
+            None
+        } else if from_rates && s.active[i] {
+            // Linear in the weights: its rates at its own weights, plus
+            // the pairs whose weights are smaller.
+            let [close, open] = s.own_weights(i);
+            let [mut c, mut o] = T::rates(p, a, i, &Shortfalls { set: s, i }).0;
+            c += kept.0[i].scaled(close);
+            o += kept.0[i].scaled(open);
+            Some([c, o])
+        } else {
+            Some(T::rates(p, a, i, &HalfSteps { set: s, i }).0)
+        }
     };
     // Each particle's sums get this term's halves in place (one term at a
     // time, in the KickSet order, so the sums' order is fixed).
