@@ -163,7 +163,9 @@ impl TermKind {
 /// Sets within a term kind's step set: a plugin puts what its rates need
 /// (pair fluxes, a speed) in `Prepare`; the integrator evaluates in `Evaluate`.
 /// With individual time steps, likewise `PrepareKicks` before the integrator's
-/// `Kick` in the kind's [`KickSet`] (after the steps are assigned).
+/// `Kick` in the kind's [`KickSet`] (after the steps are assigned); a term
+/// whose `PrepareKicks` changes what its rates sum sets
+/// [`RateTerm::RECOMPUTED_FOR_KICKS`].
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TermSet {
     Prepare(TermKind),
