@@ -5,10 +5,10 @@
 //! time since. Their Ω keeps its last value. An active particle's Newton
 //! solve starts from its predicted h.
 //!
-//! The neighbours of active particles used to be solved afresh every step:
-//! with the prediction they are not, which is most of an individual step's
-//! density work (their solve starts from a stale h, and the neighbour shell
-//! is as large as the active set).
+//! The neighbours of active particles used to be solved afresh every step
+//! (a third of the solves in the 128² blast, a fifth in the 2e4 collapse), and
+//! every solve started from the h of the particle's last solve (3.3–3.9
+//! Newton iterations, against 1.8 in a global step).
 
 use super::gradients::PrimitiveField;
 use crate::integrator::ParticleSteps;
