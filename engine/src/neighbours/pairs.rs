@@ -271,13 +271,14 @@ impl PairList {
         kernel: &KernelEval<K>,
     ) -> Vec<bool> {
         let n = pos.len();
+        let nchunks = n.div_ceil(CHUNK);
         let (mut first, mut more) = (
             std::mem::take(&mut self.scratch),
             std::mem::take(&mut self.scratch_more),
         );
         search_rows::<K>(&mut first, search, pos, h, rated);
         let mut near = rated.to_vec();
-        for s in &first[..n.div_ceil(CHUNK)] {
+        for s in &first[..nchunks] {
             for e in &s.entries {
                 near[e.0 as usize] = true;
             }
@@ -285,9 +286,9 @@ impl PairList {
         let others: Vec<bool> = near.iter().zip(rated).map(|(&a, &r)| a && !r).collect();
         search_rows::<K>(&mut more, search, pos, h, &others);
         // Each row's entries come from one of the two searches.
-        first[..n.div_ceil(CHUNK)]
+        first[..nchunks]
             .par_iter_mut()
-            .zip(&more[..n.div_ceil(CHUNK)])
+            .zip(&more[..nchunks])
             .for_each(|(a, b)| {
                 if b.entries.is_empty() {
                     return;

@@ -76,7 +76,6 @@ pub fn compute_density(
             solve_where::<K>(arr, domain.dim, eta.0, |a, i| a.rated[i])
         }
     });
-
     if let Some(why) = failed {
         commands.insert_resource(StepFailure(why));
     }

@@ -42,9 +42,7 @@ impl StateDelta {
             ..Default::default()
         }
     }
-}
 
-impl StateDelta {
     /// This change times f.
     pub fn scaled(self, f: f64) -> Self {
         StateDelta {
