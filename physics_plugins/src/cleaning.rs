@@ -60,20 +60,15 @@ impl Plugin for GlmCleaningPlugin {
             .init_resource::<CleaningSpeeds>()
             .add_systems(
                 Step,
-                (
-                    cleaning_speeds.in_set(TermSet::Prepare(TermKind::Cleaning)),
-                    cleaning_speeds
-                        .in_set(TermSet::PrepareKicks(TermKind::Cleaning))
-                        .run_if(|steps: ParticleSteps| steps.individual()),
-                ),
+                cleaning_speeds.in_set(TermSet::Prepare(TermKind::Cleaning)),
             )
             .add_rate_term::<GlmCleaning>(TermKind::Cleaning)
             .add_systems(Measure, report_psi_energy.in_set(MeasureSet::Cleaning));
     }
 }
 
-/// c_h of every particle for this evaluation's rates, and again for its kicks
-/// (with individual steps the new steps change it in between).
+/// c_h of every particle for this evaluation (with individual steps, after
+/// the new steps are assigned: [`TermKind`]).
 fn cleaning_speeds(
     arr: Res<ParticleArrays>,
     fast: Res<FastSpeeds>,
@@ -109,8 +104,6 @@ impl RateTerm for GlmCleaning {
     type Aside = f64;
     const BOOKED: Option<Booking> = Some(Booking::new("E_cleaned", "cleaning"));
     const EVALUATES_BOUNDARY: bool = true;
-    // c_h follows the steps the kicks are for.
-    const RECOMPUTED_FOR_KICKS: bool = true;
 
     fn rates<const W: usize>(
         (glm, fluxes, c_h): &SystemParamItem<CleaningParam>,
@@ -155,7 +148,9 @@ fn report_psi_energy(psi: Query<(&Mass, &Density, &Psi)>, mut report: ResMut<Ene
 }
 
 /// c_h of a particle: the largest fast speed anywhere, or with individual time
-/// steps CFL · h_i/Δt_i, the speed of a signal that crosses CFL smoothing
+/// steps CFL · h_i/Δt_i (Δt_i the longer of its last and next step, known
+/// since the cleaning terms are evaluated after the steps are assigned), the
+/// speed of a signal that crosses CFL smoothing
 /// lengths in the particle's step (as v_sig does in the CFL step), capped at the
 /// global value: a global c_h would need every particle to take the global
 /// step. It is never below the fastest speed in the particle's neighbourhood

@@ -15,9 +15,10 @@
 //!   particle's halves are its rates times its own ½Δ⁻ and ½Δ⁺ plus a second
 //!   sum over only the pairs whose weights are smaller than its own
 //!   ([`Shortfalls`]): the halves are linear in the weights, and most pairs
-//!   share the active particle's steps. A term whose `PrepareKicks` changes
-//!   what it sums after the rates says so ([`RateTerm::RECOMPUTED_FOR_KICKS`])
-//!   and is summed afresh with the full weights.
+//!   share the active particle's steps. The rates of [`TermKind::Cleaning`]
+//!   depend on the steps (its c_h follows them), so with individual steps
+//!   that kind is evaluated after the new steps are assigned: its rates and
+//!   its kicks then see the same steps.
 //!
 //! It also books the energy the term removes from the gas ([`Booking`]: an
 //! `Energy.dat` column that counts in E_tot, integrated as the kicks integrate
@@ -126,6 +127,10 @@ impl Weights<2> for Shortfalls<'_> {
 
 /// Where a term's rates join the sums, in this order (it fixes every
 /// summation order): the hydrodynamic force, divergence cleaning, sources.
+/// With individual time steps the cleaning terms are evaluated after the
+/// steps are assigned, in [`KickSet::Cleaning`] (their rates may read the new
+/// steps with [`ParticleSteps`](super::ParticleSteps)); the others before,
+/// in their [`StepSet`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TermKind {
     Hydro,
@@ -144,6 +149,12 @@ impl TermKind {
         }
     }
 
+    /// Whether, with individual steps, the kind is evaluated after the steps
+    /// are assigned.
+    fn follows_steps(self) -> bool {
+        self == TermKind::Cleaning
+    }
+
     fn kick_set(self) -> KickSet {
         match self {
             TermKind::Hydro => KickSet::Hydro,
@@ -160,17 +171,14 @@ impl TermKind {
     }
 }
 
-/// Sets within a term kind's step set: a plugin puts what its rates need
-/// (pair fluxes, a speed) in `Prepare`; the integrator evaluates in `Evaluate`.
-/// With individual time steps, likewise `PrepareKicks` before the integrator's
-/// `Kick` in the kind's [`KickSet`] (after the steps are assigned); a term
-/// whose `PrepareKicks` changes what its rates sum sets
-/// [`RateTerm::RECOMPUTED_FOR_KICKS`].
+/// Sets of a term kind: a plugin puts what its rates need (pair fluxes, a
+/// speed) in `Prepare`; the integrator evaluates in `Evaluate` and, with
+/// individual time steps, sums the kicks in `Kick` (in the kind's
+/// [`KickSet`], after the steps are assigned).
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TermSet {
     Prepare(TermKind),
     Evaluate(TermKind),
-    PrepareKicks(TermKind),
     Kick(TermKind),
 }
 
@@ -201,12 +209,6 @@ pub trait RateTerm: Send + Sync + 'static {
     const EVALUATES_BOUNDARY: bool = false;
     /// Why a step is limited by [`step_limit`](Self::step_limit).
     const LIMIT_REASON: &'static str = "a rate term's step condition";
-    /// Whether a `PrepareKicks` system changes the pair or own terms between
-    /// the rates and the kicks (the cleaning speed follows the new steps).
-    /// If not, an active particle's kick halves are taken from its rates
-    /// (module documentation); if so, they are summed afresh.
-    const RECOMPUTED_FOR_KICKS: bool = false;
-
     /// Particle i's change for each of the `W` weightings, and its by-product.
     fn rates<const W: usize>(
         p: &SystemParamItem<Self::Param>,
@@ -253,7 +255,7 @@ impl AddRateTerm for App {
             .world()
             .resource::<Params>()
             .bool("Time", "IndividualTimeSteps");
-        configure_term_sets(self);
+        configure_term_sets(self, individual);
         self.add_systems(Step, evaluate::<T>.in_set(TermSet::Evaluate(kind)));
         if individual {
             self.init_resource::<KeptRates<T>>()
@@ -285,9 +287,8 @@ impl AddRateTerm for App {
     }
 }
 
-/// Orders each kind's `Prepare` before its `Evaluate` (and `PrepareKicks`
-/// before `Kick`), once.
-fn configure_term_sets(app: &mut App) {
+/// Orders each kind's `Prepare`, `Evaluate` and `Kick`, once.
+fn configure_term_sets(app: &mut App, individual: bool) {
     #[derive(Resource)]
     struct Configured;
     if app.world().contains_resource::<Configured>() {
@@ -295,18 +296,22 @@ fn configure_term_sets(app: &mut App) {
     }
     app.insert_resource(Configured);
     for k in TermKind::ALL {
+        if individual && k.follows_steps() {
+            app.configure_sets(
+                Step,
+                (TermSet::Prepare(k), TermSet::Evaluate(k), TermSet::Kick(k))
+                    .chain()
+                    .in_set(k.kick_set()),
+            );
+            continue;
+        }
         app.configure_sets(
             Step,
             (TermSet::Prepare(k), TermSet::Evaluate(k))
                 .chain()
                 .in_set(k.step_set()),
         )
-        .configure_sets(
-            Step,
-            (TermSet::PrepareKicks(k), TermSet::Kick(k))
-                .chain()
-                .in_set(k.kick_set()),
-        );
+        .configure_sets(Step, TermSet::Kick(k).in_set(k.kick_set()));
     }
 }
 
@@ -370,7 +375,7 @@ fn evaluate<T: RateTerm>(
 {
     let p = &*p;
     let a = &*arr;
-    let mut kept = kept.filter(|_| !T::RECOMPUTED_FOR_KICKS);
+    let mut kept = kept;
     if let Some(k) = kept.as_mut() {
         k.0.clear();
         k.0.resize(a.len(), StateDelta::default());
@@ -422,11 +427,10 @@ fn kick<T: RateTerm>(
     let p = &*p;
     let a = sorted.arrays();
     let s = &*set;
-    let from_rates = !T::RECOMPUTED_FOR_KICKS;
     let halves = |i: usize| {
         if !a.near[i] || a.frozen[i] {
             None
-        } else if from_rates && s.active[i] {
+        } else if s.active[i] {
             // Linear in the weights: its rates at its own weights, plus
             // the pairs whose weights are smaller.
             let [close, open] = s.own_weights(i);
