@@ -39,9 +39,10 @@ pub struct ParticleArrays {
     pub vsig: Vec<f64>,
     /// Boundary particles ([`Frozen`]): neighbours only.
     pub frozen: Vec<bool>,
-    /// Whether this evaluation builds the particle's pair list and gradients:
-    /// all, or with individual time steps the rated particles and their
-    /// neighbours (set by [`build_pair_list`]).
+    /// Whether the particle has a pair list this evaluation: all, or with
+    /// individual time steps the rated and boundary particles (all their
+    /// neighbours) and their neighbours (only their rated and boundary
+    /// partners); set by [`build_pair_list`].
     pub near: Vec<bool>,
     /// Whether this evaluation solved the particle's density and computed its
     /// rates (all, unless an integrator with individual time steps evaluates
@@ -212,8 +213,9 @@ pub fn gather_particles(
 
 /// Builds the pair list (and its kernel gradients) from the solved smoothing
 /// lengths: the lists of every particle in a global step; with individual
-/// time steps those of the rated particles and of every particle in their
-/// lists, which are then the [`near`](ParticleArrays::near) ones.
+/// time steps those of the rated and boundary particles, and for every
+/// particle in their lists a list of its partners among them (these are then
+/// the [`near`](ParticleArrays::near) ones).
 pub fn build_pair_list(
     mut arr: ResMut<ParticleArrays>,
     kernel: Res<KernelChoice>,
@@ -230,7 +232,10 @@ pub fn build_pair_list(
         if a.all_rated() {
             a.pairs.rebuild(search, &a.pos, &a.h, &a.near, &k)
         } else {
-            a.near = a.pairs.rebuild_around(search, &a.pos, &a.h, &a.rated, &k);
+            // Boundary particles are never rated but keep full lists: their
+            // gradients are summed afresh (they have no last evaluation).
+            let full: Vec<bool> = a.rated.iter().zip(&a.frozen).map(|(&r, &f)| r || f).collect();
+            a.near = a.pairs.rebuild_around(search, &a.pos, &a.h, &full, &k);
         }
     });
 }

@@ -258,16 +258,19 @@ impl PairList {
         self.assemble(pos.len(), h, rows, kernel);
     }
 
-    /// [`rebuild`](Self::rebuild) for the particles of `rated` and every
-    /// particle in their lists (all j with |x_i − x_j| < R·max(h_i, h_j) of a
-    /// rated i): the rated rows are searched first and name the others, whose
-    /// rows are searched next. Returns that mask (`rated` and their neighbours).
+    /// [`rebuild`](Self::rebuild) for the particles of `full`, plus a list
+    /// for every particle in theirs (all j with |x_i − x_j| < R·max(h_i, h_j)
+    /// of an i in `full`) that holds only its partners in `full`: the pair
+    /// criterion is symmetric, so those lists are the full lists seen from the
+    /// other side, and only the `full` rows are searched. Every entry then has
+    /// its reverse. Returns the mask of particles with a list (`full` and
+    /// their neighbours).
     pub fn rebuild_around<K: Kernel>(
         &mut self,
         search: Search<'_>,
         pos: &[DVec3],
         h: &[f64],
-        rated: &[bool],
+        full: &[bool],
         kernel: &KernelEval<K>,
     ) -> Vec<bool> {
         let n = pos.len();
@@ -276,16 +279,9 @@ impl PairList {
             std::mem::take(&mut self.scratch),
             std::mem::take(&mut self.scratch_more),
         );
-        search_rows::<K>(&mut first, search, pos, h, rated);
-        let mut near = rated.to_vec();
-        for s in &first[..nchunks] {
-            for e in &s.entries {
-                near[e.0 as usize] = true;
-            }
-        }
-        let others: Vec<bool> = near.iter().zip(rated).map(|(&a, &r)| a && !r).collect();
-        search_rows::<K>(&mut more, search, pos, h, &others);
-        // Each row's entries come from one of the two searches.
+        search_rows::<K>(&mut first, search, pos, h, full);
+        let near = transpose_rows(&first[..nchunks], &mut more, full, n);
+        // Each row's entries come from one of the two.
         first[..nchunks]
             .par_iter_mut()
             .zip(&more[..nchunks])
@@ -376,6 +372,52 @@ impl PairList {
         });
         (self.grad_i, self.grad_j) = (grad_i, grad_j);
     }
+}
+
+/// The rows, in `out` (per chunk, as [`search_rows`] gives them), of the
+/// particles that are not in `full` but in a row of `full_rows`: those
+/// entries seen from their side (partner, reversed image code, the same r),
+/// sorted by (partner, image). Returns the mask of `full` and named particles.
+fn transpose_rows(
+    full_rows: &[ChunkScratch],
+    out: &mut Vec<ChunkScratch>,
+    full: &[bool],
+    n: usize,
+) -> Vec<bool> {
+    let mut near = full.to_vec();
+    let mut seen: Vec<(u32, u32, u16, f64)> = Vec::new();
+    for (c, s) in full_rows.iter().enumerate() {
+        let mut k = 0;
+        for (row, &count) in s.counts.iter().enumerate() {
+            let i = (c * CHUNK + row) as u32;
+            for &(j, code, r) in &s.entries[k..k + count as usize] {
+                if !full[j as usize] {
+                    near[j as usize] = true;
+                    seen.push((j, i, CellGrid::reverse_code(code), r));
+                }
+            }
+            k += count as usize;
+        }
+    }
+    // (j, i, code) is unique: the order is fixed whatever the sort.
+    seen.par_sort_unstable_by_key(|e| (e.0, e.1, e.2));
+    let nchunks = n.div_ceil(CHUNK);
+    out.resize_with(nchunks, Default::default);
+    let mut next = 0;
+    for (c, s) in out[..nchunks].iter_mut().enumerate() {
+        s.counts.clear();
+        s.entries.clear();
+        for j in c * CHUNK..((c + 1) * CHUNK).min(n) {
+            let before = next;
+            while next < seen.len() && seen[next].0 as usize == j {
+                let (_, i, code, r) = seen[next];
+                s.entries.push((i, code, r));
+                next += 1;
+            }
+            s.counts.push((next - before) as u32);
+        }
+    }
+    near
 }
 
 /// Per chunk of `CHUNK` particles: each row's neighbour count (0 for a

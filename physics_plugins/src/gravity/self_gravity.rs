@@ -33,6 +33,13 @@ spmhd_engine::particle_column!(
     pub struct GravitationalPotential(f64) as "gravity.potential"
 );
 
+spmhd_engine::particle_column!(
+    /// ζ from the particle's last evaluation: with individual time steps an
+    /// inactive neighbour of a rated particle has no list of all its own
+    /// neighbours to sum it from (restored, so a resumed block is bitwise).
+    pub struct KeptZeta(f64) as "gravity.zeta"
+);
+
 /// The run's softening table and opening angle.
 #[derive(Resource, Clone, Debug)]
 pub struct SelfGravity {
@@ -63,6 +70,7 @@ impl Plugin for SelfGravityPlugin {
         })
         .init_resource::<GravityField>()
         .add_particle_column::<GravitationalPotential>(Persistence::Scratch)
+        .add_particle_column::<KeptZeta>(Persistence::Restored)
         .add_systems(Setup, require_isolated_3d.in_set(SetupSet::Prepare))
         .add_systems(
             Setup,
@@ -141,18 +149,20 @@ fn tree_fields(
 
 /// Builds the tree and evaluates the gravity of every rated fluid particle.
 fn evaluate_field(
-    arr: Res<ParticleArrays>,
+    mut sorted: Sorted<&mut KeptZeta>,
     gravity: Res<SelfGravity>,
     mut field: ResMut<GravityField>,
 ) {
-    let a = &*arr;
+    let a = sorted.arrays();
     let sources: Vec<usize> = (0..a.len()).filter(|&i| !a.frozen[i]).collect();
     let pick = |v: &Vec<f64>| sources.iter().map(|&i| v[i]).collect::<Vec<_>>();
     let pos: Vec<DVec3> = sources.iter().map(|&i| a.pos[i]).collect();
     let results = tree_fields(&gravity, &pos, &pick(&a.mass), &pick(&a.h), |t| {
         a.rated[sources[t]]
     });
-    let zeta = zeta(a, &gravity.softening);
+    let mut zeta = zeta(a, &gravity.softening);
+    keep_and_recall_zeta(&mut sorted, &mut zeta);
+    let a = sorted.arrays();
     field.acc.clear();
     field.acc.resize(a.len(), DVec3::ZERO);
     field.potential.clear();
@@ -165,6 +175,21 @@ fn evaluate_field(
         field.acc[i] = g;
         field.potential[i] = f.potential;
     }
+}
+
+/// Keeps the rated particles' new ζ; gives their other neighbours (which
+/// have lists of their rated partners only) their kept ones.
+fn keep_and_recall_zeta(sorted: &mut Sorted<&mut KeptZeta>, zeta: &mut [f64]) {
+    sorted.for_each_mut_where(
+        |a, s| a.near[s] && !a.frozen[s],
+        |a, s, mut kept| {
+            if a.rated[s] {
+                kept.0 = zeta[s];
+            } else {
+                zeta[s] = kept.0;
+            }
+        },
+    );
 }
 
 /// Gravity is a particle's own term: its acceleration.
@@ -182,13 +207,14 @@ impl RateTerm for GravityField {
     }
 }
 
-/// ζ_i of every fluid particle with a pair list (zero otherwise).
+/// ζ_i of every rated fluid particle (zero otherwise: only these have
+/// lists of all their neighbours).
 fn zeta(a: &ParticleArrays, soft: &Softening) -> Vec<f64> {
     (0..a.len())
         .into_par_iter()
         .with_min_len(64)
         .map(|i| {
-            if a.frozen[i] || !a.near[i] {
+            if a.frozen[i] || !a.rated[i] {
                 return 0.0;
             }
             let mut sum = 0.0;

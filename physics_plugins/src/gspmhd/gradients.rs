@@ -10,9 +10,11 @@ use rayon::prelude::*;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
-/// Per-particle primitive states and their gradients, in sorted order (the
-/// gradients only of the [`near`](ParticleArrays::near) particles, the others
-/// are zero: no pair of theirs is solved).
+/// Per-particle primitive states and their gradients, in sorted order: the
+/// gradients of the rated particles (and of boundary ones with a list) from
+/// this evaluation; with individual time steps those of their other
+/// neighbours from their last evaluation ([`kept_gradients`](super::kept_gradients)),
+/// the others' are zero (no pair of theirs is solved).
 #[derive(Resource, Default)]
 pub struct PrimitiveField {
     pub state: Vec<Primitive>,
@@ -38,7 +40,8 @@ pub fn compute_gradients(
         .into_par_iter()
         .with_min_len(64)
         .map(|i| {
-            if arr.near[i] {
+            // Only these have lists of all their neighbours.
+            if arr.rated[i] || (arr.frozen[i] && arr.near[i]) {
                 gradient_of(&arr, state, i, domain.dim)
             } else {
                 PrimitiveGradient::default()

@@ -6,6 +6,7 @@ pub mod characteristics;
 pub mod density;
 pub mod force;
 pub mod gradients;
+pub mod kept_gradients;
 pub mod pair;
 pub mod predicted_density;
 pub mod reconstruction;
@@ -65,6 +66,7 @@ impl Plugin for GodunovSpmhdPlugin {
         .add_rate_term::<force::RateTerms>(TermKind::Hydro);
         if individual {
             predicted_density::add_systems(app);
+            kept_gradients::add_systems(app);
         }
     }
 }
