@@ -384,39 +384,60 @@ fn transpose_rows(
     full: &[bool],
     n: usize,
 ) -> Vec<bool> {
-    let mut near = full.to_vec();
-    let mut seen: Vec<(u32, u32, u16, f64)> = Vec::new();
-    for (c, s) in full_rows.iter().enumerate() {
-        let mut k = 0;
-        for (row, &count) in s.counts.iter().enumerate() {
-            let i = (c * CHUNK + row) as u32;
-            for &(j, code, r) in &s.entries[k..k + count as usize] {
-                if !full[j as usize] {
-                    near[j as usize] = true;
-                    seen.push((j, i, CellGrid::reverse_code(code), r));
-                }
+    let rows = || {
+        full_rows.iter().enumerate().flat_map(|(c, s)| {
+            let mut k = 0;
+            s.counts.iter().enumerate().map(move |(row, &count)| {
+                let entries = &s.entries[k..k + count as usize];
+                k += count as usize;
+                ((c * CHUNK + row) as u32, entries)
+            })
+        })
+    };
+    // A counting sort by partner: the rows come in increasing i, so each
+    // partner's entries do too.
+    let mut start = vec![0u32; n + 1];
+    for s in full_rows {
+        for &(j, _, _) in &s.entries {
+            if !full[j as usize] {
+                start[j as usize + 1] += 1;
             }
-            k += count as usize;
         }
     }
-    // (j, i, code) is unique: the order is fixed whatever the sort.
-    seen.par_sort_unstable_by_key(|e| (e.0, e.1, e.2));
+    for j in 0..n {
+        start[j + 1] += start[j];
+    }
+    let mut near = full.to_vec();
+    let mut seen = vec![(0u32, 0u16, 0.0); start[n] as usize];
+    let mut next = start.clone();
+    for (i, entries) in rows() {
+        for &(j, code, r) in entries {
+            if !full[j as usize] {
+                near[j as usize] = true;
+                let slot = &mut next[j as usize];
+                seen[*slot as usize] = (i, CellGrid::reverse_code(code), r);
+                *slot += 1;
+            }
+        }
+    }
     let nchunks = n.div_ceil(CHUNK);
     out.resize_with(nchunks, Default::default);
-    let mut next = 0;
-    for (c, s) in out[..nchunks].iter_mut().enumerate() {
-        s.counts.clear();
-        s.entries.clear();
-        for j in c * CHUNK..((c + 1) * CHUNK).min(n) {
-            let before = next;
-            while next < seen.len() && seen[next].0 as usize == j {
-                let (_, i, code, r) = seen[next];
-                s.entries.push((i, code, r));
-                next += 1;
+    out[..nchunks]
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, s)| {
+            s.counts.clear();
+            s.entries.clear();
+            for j in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                let row = &seen[start[j] as usize..start[j + 1] as usize];
+                let at = s.entries.len();
+                s.entries.extend_from_slice(row);
+                // The periodic images of one partner: by their reversed codes
+                // (a row already in order costs one pass).
+                s.entries[at..].sort_unstable_by_key(|e| (e.0, e.1));
+                s.counts.push(row.len() as u32);
             }
-            s.counts.push((next - before) as u32);
-        }
-    }
+        });
     near
 }
 
