@@ -39,6 +39,7 @@ use crate::integrator::{
     AddRateTerm, Booking, ParticleSteps, RateTerm, StateDelta, TermKind, TermSet, Weights,
 };
 use bevy_ecs::system::SystemParamItem;
+use rayon::prelude::*;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
@@ -80,6 +81,8 @@ fn cleaning_speeds(
     speeds.0 = if steps.individual() {
         Speeds::Local(
             (0..arr.len())
+                .into_par_iter()
+                .with_min_len(1024)
                 .map(|i| match steps.step_of(i) {
                     Some(dt) if dt > 0.0 => c.min(cfl.0 * arr.h[i] / dt),
                     _ => c,

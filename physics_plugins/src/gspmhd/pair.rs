@@ -8,6 +8,7 @@ use super::reconstruction::Primitive;
 use super::riemann::{self, LagrangianState};
 use crate::eos::Gammas;
 use glam::DVec3;
+use rayon::prelude::*;
 use std::ops::{Add, Mul, Sub};
 
 /// What a pair exchanges, for the orientation e = L → R.
@@ -52,6 +53,8 @@ pub fn fast_speed_max(gamma: f64, p: f64, rho: f64, b2: f64) -> f64 {
 /// √(c_s² + v_A²) of every particle in the arrays (sorted order).
 pub fn fast_speeds(arr: &spmhd_engine::particles::ParticleArrays, gamma: Gammas) -> Vec<f64> {
     (0..arr.len())
+        .into_par_iter()
+        .with_min_len(1024)
         .map(|i| {
             fast_speed_max(
                 gamma.of(i),

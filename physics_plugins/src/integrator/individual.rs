@@ -399,23 +399,32 @@ fn assign_steps(
     }
     // Limiter (Saitoh & Makino 2009): at most 4× the neighbours' steps, repeated
     // until it holds among the active particles too (a finer step can spread).
+    // Each sweep only raises bins, from the last sweep's: the sweeps end at the
+    // least bins that satisfy it, whatever the order (so they run in parallel).
     let active: Vec<usize> = fluid().filter(|&i| set.active[i]).collect();
     loop {
-        let mut changed = false;
-        for &i in &active {
-            let mut b = raw[i];
-            for k in arr.pairs.range(i) {
-                let j = arr.pairs.neighbours[k] as usize;
-                if !arr.frozen[j] {
-                    b = b.max(raw[j].saturating_sub(LIMITER_BINS));
+        let swept: Vec<u32> = active
+            .par_iter()
+            .with_min_len(64)
+            .map(|&i| {
+                let mut b = raw[i];
+                for k in arr.pairs.range(i) {
+                    let j = arr.pairs.neighbours[k] as usize;
+                    if !arr.frozen[j] {
+                        b = b.max(raw[j].saturating_sub(LIMITER_BINS));
+                    }
                 }
-            }
-            // A step starts on a multiple of its length (a woken particle's
-            // may not), so that every step ends within the block.
-            let mut b = b.min(MAX_BIN);
-            while !tick.is_multiple_of(span(b)) {
-                b += 1;
-            }
+                // A step starts on a multiple of its length (a woken particle's
+                // may not), so that every step ends within the block.
+                let mut b = b.min(MAX_BIN);
+                while !tick.is_multiple_of(span(b)) {
+                    b += 1;
+                }
+                b
+            })
+            .collect();
+        let mut changed = false;
+        for (&i, &b) in active.iter().zip(&swept) {
             changed |= b != raw[i];
             raw[i] = b;
         }
@@ -429,24 +438,34 @@ fn assign_steps(
         bins.next[i] = tick + span(raw[i]);
     }
     // Wake inactive neighbours whose step is more than 4× an active particle's
-    // new one: they are evaluated at that particle's next step.
-    let mut woken = vec![(0u32, END); n];
-    for &i in &active {
-        for k in arr.pairs.range(i) {
-            let j = arr.pairs.neighbours[k] as usize;
-            if bins.bin[i] > bins.bin[j] + LIMITER_BINS {
-                let w = &mut woken[j];
-                *w = (w.0.max(bins.bin[i] - LIMITER_BINS), w.1.min(bins.next[i]));
+    // new one: they are evaluated at that particle's next step. Every active
+    // partner of an inactive particle is in its list (rated ones are).
+    let bins_now = &*bins;
+    let woken: Vec<Option<(u32, u64)>> = (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|j| {
+            if arr.frozen[j] || set.active[j] {
+                return None;
             }
+            let mut w = (0u32, END);
+            for k in arr.pairs.range(j) {
+                let i = arr.pairs.neighbours[k] as usize;
+                if set.active[i] && bins_now.bin[i] > bins_now.bin[j] + LIMITER_BINS {
+                    w = (
+                        w.0.max(bins_now.bin[i] - LIMITER_BINS),
+                        w.1.min(bins_now.next[i]),
+                    );
+                }
+            }
+            (w.0 > bins_now.bin[j]).then_some(w)
+        })
+        .collect();
+    for (j, w) in woken.into_iter().enumerate() {
+        if let Some((bin, next)) = w {
+            bins.bin[j] = bin;
+            bins.next[j] = bins.next[j].min(next);
         }
-    }
-    for j in fluid() {
-        let (bin, next) = woken[j];
-        if set.active[j] || bin <= bins.bin[j] {
-            continue;
-        }
-        bins.bin[j] = bin;
-        bins.next[j] = bins.next[j].min(next);
     }
     let tau = block.tau();
     let mut planned = END;
