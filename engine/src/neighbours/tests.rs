@@ -376,13 +376,30 @@ fn the_lists_around_some_particles_hold_their_neighbours_by_tree_and_grid() {
         let mut around = PairList::default();
         let near = around.rebuild_around(search, &sp, &sh, &rated, &kern);
         assert_eq!(near, expected);
-        // The same list as one search of those rows.
+        // The rated rows as one search of those rows gives them; the other
+        // rows those entries of theirs whose partner is rated.
         let mut once = PairList::default();
         once.rebuild(search, &sp, &sh, &near, &kern);
-        assert_eq!(around.offsets, once.offsets);
-        assert_eq!(around.neighbours, once.neighbours);
-        assert_eq!(around.images, once.images);
-        assert_eq!(around.reverse, once.reverse);
-        assert_eq!(around.grad_j, once.grad_j);
+        for i in 0..sp.len() {
+            let want: Vec<(u32, u16)> = once
+                .range(i)
+                .filter(|&k| rated[i] || rated[once.neighbours[k] as usize])
+                .map(|k| (once.neighbours[k], once.images[k]))
+                .collect();
+            let got: Vec<(u32, u16)> = around
+                .range(i)
+                .map(|k| (around.neighbours[k], around.images[k]))
+                .collect();
+            assert_eq!(got, want, "row {i}");
+        }
+        // Every entry has its reverse, with the same r and swapped gradients.
+        for i in 0..sp.len() {
+            for k in around.range(i) {
+                let back = around.reverse[k] as usize;
+                assert_eq!(around.neighbours[back] as usize, i);
+                assert_eq!(around.inv_r[back], around.inv_r[k]);
+                assert_eq!(around.grad_j[k], around.grad_i[back]);
+            }
+        }
     }
 }
