@@ -27,6 +27,7 @@
 //! ```
 
 use crate::particles::ParticleArrays;
+use bevy_ecs::component::Mutable;
 use bevy_ecs::prelude::*;
 use bevy_ecs::query::{IterQueryData, QueryData, QueryFilter};
 use bevy_ecs::system::SystemParam;
@@ -82,5 +83,30 @@ impl<'w, 's, D: QueryData + 'static, F: QueryFilter + 'static> Sorted<'w, 's, D,
                 f(a, s, row);
             }
         }
+    }
+}
+
+impl<'w, 's, C: Component<Mutability = Mutable>> Sorted<'w, 's, &'static mut C> {
+    /// For a per-particle value that only a list of all of a particle's
+    /// neighbours gives afresh, with individual time steps: keeps `values[s]`
+    /// of each rated fluid particle in its component (at `slot`) and gives
+    /// each other fluid particle with a list ([`near`](ParticleArrays::near))
+    /// its kept value.
+    pub fn keep_rated_recall_near<T: Copy>(
+        &mut self,
+        values: &mut [T],
+        slot: impl Fn(&mut C) -> &mut T,
+    ) {
+        self.for_each_mut_where(
+            |a, s| a.near[s] && !a.frozen[s],
+            |a, s, mut c| {
+                let kept = slot(&mut c);
+                if a.rated[s] {
+                    *kept = values[s];
+                } else {
+                    values[s] = *kept;
+                }
+            },
+        );
     }
 }

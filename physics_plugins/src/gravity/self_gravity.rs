@@ -161,7 +161,7 @@ fn evaluate_field(
         a.rated[sources[t]]
     });
     let mut zeta = zeta(a, &gravity.softening);
-    keep_and_recall_zeta(&mut sorted, &mut zeta);
+    sorted.keep_rated_recall_near(&mut zeta, |k| &mut k.0);
     let a = sorted.arrays();
     field.acc.clear();
     field.acc.resize(a.len(), DVec3::ZERO);
@@ -175,21 +175,6 @@ fn evaluate_field(
         field.acc[i] = g;
         field.potential[i] = f.potential;
     }
-}
-
-/// Keeps the rated particles' new ζ; gives their other neighbours (which
-/// have lists of their rated partners only) their kept ones.
-fn keep_and_recall_zeta(sorted: &mut Sorted<&mut KeptZeta>, zeta: &mut [f64]) {
-    sorted.for_each_mut_where(
-        |a, s| a.near[s] && !a.frozen[s],
-        |a, s, mut kept| {
-            if a.rated[s] {
-                kept.0 = zeta[s];
-            } else {
-                zeta[s] = kept.0;
-            }
-        },
-    );
 }
 
 /// Gravity is a particle's own term: its acceleration.

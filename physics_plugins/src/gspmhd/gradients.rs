@@ -11,7 +11,7 @@ use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
 
 /// Per-particle primitive states and their gradients, in sorted order: the
-/// gradients of the rated particles (and of boundary ones with a list) from
+/// gradients of the rated particles (and of boundary ones) from
 /// this evaluation; with individual time steps those of their other
 /// neighbours from their last evaluation ([`kept_gradients`](super::kept_gradients)),
 /// the others' are zero (no pair of theirs is solved).
@@ -41,7 +41,7 @@ pub fn compute_gradients(
         .with_min_len(64)
         .map(|i| {
             // Only these have lists of all their neighbours.
-            if arr.rated[i] || (arr.frozen[i] && arr.near[i]) {
+            if arr.rated[i] || arr.frozen[i] {
                 gradient_of(&arr, state, i, domain.dim)
             } else {
                 PrimitiveGradient::default()

@@ -17,54 +17,35 @@ use spmhd_engine::prelude::*;
 #[derive(Component, Clone, Copy, Debug, Default)]
 pub struct KeptGradient(PrimitiveGradient);
 
+/// One restored column per gradient vector: `restored!(app, (name, field), …)`.
+macro_rules! restored {
+    ($app:ident, $(($name:literal, $($field:tt)+)),+ $(,)?) => {
+        $(
+            $app.add_particle_field::<KeptGradient, DVec3>(
+                $name,
+                Persistence::Restored,
+                |g| g.0.$($field)+,
+                |g, v| g.0.$($field)+ = v,
+            );
+        )+
+    };
+}
+
 /// Registers the eight vectors as restored columns (an interrupted block
 /// resumes bitwise) and the system that keeps and recalls them.
 pub(super) fn add_systems(app: &mut App) {
-    use Persistence::Restored;
-    app.add_particle_field::<KeptGradient, DVec3>(
-        "gradients.rho",
-        Restored,
-        |g| g.0.rho,
-        |g, v| g.0.rho = v,
-    )
-    .add_particle_field::<KeptGradient, DVec3>("gradients.p", Restored, |g| g.0.p, |g, v| g.0.p = v)
-    .add_particle_field::<KeptGradient, DVec3>(
-        "gradients.vx",
-        Restored,
-        |g| g.0.v[0],
-        |g, v| g.0.v[0] = v,
-    )
-    .add_particle_field::<KeptGradient, DVec3>(
-        "gradients.vy",
-        Restored,
-        |g| g.0.v[1],
-        |g, v| g.0.v[1] = v,
-    )
-    .add_particle_field::<KeptGradient, DVec3>(
-        "gradients.vz",
-        Restored,
-        |g| g.0.v[2],
-        |g, v| g.0.v[2] = v,
-    )
-    .add_particle_field::<KeptGradient, DVec3>(
-        "gradients.bx",
-        Restored,
-        |g| g.0.b[0],
-        |g, v| g.0.b[0] = v,
-    )
-    .add_particle_field::<KeptGradient, DVec3>(
-        "gradients.by",
-        Restored,
-        |g| g.0.b[1],
-        |g, v| g.0.b[1] = v,
-    )
-    .add_particle_field::<KeptGradient, DVec3>(
-        "gradients.bz",
-        Restored,
-        |g| g.0.b[2],
-        |g, v| g.0.b[2] = v,
-    )
-    .add_systems(
+    restored!(
+        app,
+        ("gradients.rho", rho),
+        ("gradients.p", p),
+        ("gradients.vx", v[0]),
+        ("gradients.vy", v[1]),
+        ("gradients.vz", v[2]),
+        ("gradients.bx", b[0]),
+        ("gradients.by", b[1]),
+        ("gradients.bz", b[2]),
+    );
+    app.add_systems(
         Step,
         keep_and_recall
             .in_set(StepSet::Gradients)
@@ -75,15 +56,5 @@ pub(super) fn add_systems(app: &mut App) {
 /// Keeps the rated particles' new gradients; gives the other particles with
 /// a list (the rated ones' neighbours) their kept ones.
 fn keep_and_recall(mut sorted: Sorted<&mut KeptGradient>, mut field: ResMut<PrimitiveField>) {
-    let field = &mut *field;
-    sorted.for_each_mut_where(
-        |a, s| a.near[s] && !a.frozen[s],
-        |a, s, mut kept| {
-            if a.rated[s] {
-                kept.0 = field.grad[s];
-            } else {
-                field.grad[s] = kept.0;
-            }
-        },
-    );
+    sorted.keep_rated_recall_near(&mut field.grad, |k| &mut k.0);
 }
