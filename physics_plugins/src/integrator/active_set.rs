@@ -15,6 +15,7 @@
 //! moving-mesh and meshless finite-volume codes, Springel 2010, Hopkins 2015.)
 
 use bevy_ecs::system::SystemParam;
+use spmhd_engine::neighbours::PairList;
 use spmhd_engine::prelude::*;
 
 /// A change of the evolved variables: a kick.
@@ -73,14 +74,41 @@ pub struct ActiveSet {
     /// Time to its next evaluation (∞ for boundary particles); set by the
     /// time-step assignment, before the kicks.
     pub(super) until: Vec<f64>,
+    /// Whether an active particle has a pair whose kick weights fall short of
+    /// its own ([`pair_shortfall`](Self::pair_shortfall) not zero): only these
+    /// need the second sum over their pairs. Set with `until`.
+    pub(super) short: Vec<bool>,
 }
 
 /// The closing half (½Δ⁻ terms) and the opening half (½Δ⁺ terms) of this
-/// evaluation's kicks, summed from the rate terms in `StepSet::Kick`.
+/// evaluation's kicks, summed from the rate terms in `StepSet::Kick`, for
+/// the particles it touches only (a sub-step costs what it touches, not N).
 #[derive(Resource, Default)]
 pub(crate) struct KickSums {
+    /// The fluid particles with a list ([`near`](ParticleArrays::near)), in
+    /// sorted order: the ones kicked.
+    pub rows: Vec<u32>,
+    /// The place in `rows` of sorted particle s (stale for the others).
+    pub slot: Vec<u32>,
     pub close: Vec<StateDelta>,
     pub open: Vec<StateDelta>,
+}
+
+impl KickSums {
+    /// Empty sums for this evaluation's near fluid particles.
+    pub fn reset(&mut self, a: &ParticleArrays) {
+        self.rows.clear();
+        self.rows
+            .extend((0..a.len() as u32).filter(|&s| a.near[s as usize] && !a.frozen[s as usize]));
+        self.slot.resize(a.len(), u32::MAX);
+        for (k, &s) in self.rows.iter().enumerate() {
+            self.slot[s as usize] = k as u32;
+        }
+        for v in [&mut self.close, &mut self.open] {
+            v.clear();
+            v.resize(self.rows.len(), StateDelta::default());
+        }
+    }
 }
 
 /// The particles' own steps with individual time steps (none with a global
@@ -144,6 +172,15 @@ impl ActiveSet {
     pub fn pair_shortfall(&self, i: usize, j: usize) -> [f64; 2] {
         let (pair, own) = (self.pair_weights(i, j), self.own_weights(i));
         [pair[0] - own[0], pair[1] - own[1]]
+    }
+
+    /// Whether active particle i has a pair with a nonzero shortfall: one
+    /// whose partner's last or next evaluation is nearer than its own.
+    pub(super) fn any_shortfall(&self, pairs: &PairList, i: usize) -> bool {
+        pairs.range(i).any(|k| {
+            let j = pairs.neighbours[k] as usize;
+            self.since[j] < self.since[i] || self.until[j] < self.until[i]
+        })
     }
 
     /// The longest of particle i's last and next step known so far (0 at the

@@ -275,7 +275,6 @@ fn mark_active(
     mut sorted: Sorted<&TimeBin>,
     block: Res<Block>,
     mut set: ResMut<ActiveSet>,
-    mut sums: ResMut<KickSums>,
     mut bins: ResMut<SortedBins>,
 ) {
     let n = sorted.arrays().len();
@@ -309,11 +308,6 @@ fn mark_active(
     }
     set.until.clear();
     set.until.resize(n, f64::INFINITY);
-    let sums = &mut *sums;
-    for v in [&mut sums.close, &mut sums.open] {
-        v.clear();
-        v.resize(n, StateDelta::default());
-    }
 }
 
 /// The smallest bin whose step (block/2^bin) is at most `dt`.
@@ -339,6 +333,7 @@ fn assign_steps(
     mut bins: ResMut<SortedBins>,
     mut limit: ResMut<TimestepLimit>,
     mut limits: ResMut<ParticleStepLimits>,
+    mut sums: ResMut<KickSums>,
 ) {
     let n = arr.len();
     let set = &mut *set;
@@ -474,6 +469,14 @@ fn assign_steps(
         planned = planned.min(bins.next[i]);
     }
     block.planned = planned;
+    let set_now = &*set;
+    let short: Vec<bool> = (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| set_now.active[i] && set_now.any_shortfall(&arr.pairs, i))
+        .collect();
+    set.short = short;
+    sums.reset(&arr);
     limit.propose_exact((planned - tick) as f64 * tau, "individual time steps");
 }
 
@@ -492,11 +495,12 @@ fn apply_kicks(
         |arr, s| arr.near[s],
         |_, s, (mut hs, mut tb, mut e)| {
             let before = *hs;
-            let mut both = sums.close[s];
-            both += sums.open[s];
+            let k = sums.slot[s] as usize;
+            let mut both = sums.close[k];
+            both += sums.open[k];
             *hs = plus(&before, both, 1.0);
             if set.active[s] {
-                tb.base = plus(&before, sums.close[s], 1.0);
+                tb.base = plus(&before, sums.close[k], 1.0);
                 e.set(&tb.base);
             }
             tb.bin = bins.bin[s];

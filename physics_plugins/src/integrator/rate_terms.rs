@@ -376,23 +376,24 @@ fn evaluate<T: RateTerm>(
     let p = &*p;
     let a = &*arr;
     let mut kept = kept;
+    // Only the rated particles' entries are read (by the kicks).
     if let Some(k) = kept.as_mut() {
-        k.0.clear();
         k.0.resize(a.len(), StateDelta::default());
     }
-    let out: Vec<Option<(StateDelta, T::Aside)>> = (0..a.len())
-        .into_par_iter()
+    let rows: Vec<u32> = (0..a.len() as u32)
+        .filter(|&i| evaluated::<T>(a, i as usize))
+        .collect();
+    let out: Vec<(StateDelta, T::Aside)> = rows
+        .par_iter()
         .with_min_len(64)
-        .map(|i| {
-            evaluated::<T>(a, i).then(|| {
-                let ([d], aside) = T::rates(p, a, i, &Rates);
-                (d, aside)
-            })
+        .map(|&i| {
+            let ([d], aside) = T::rates(p, a, i as usize, &Rates);
+            (d, aside)
         })
         .collect();
     let mut rate = 0.0;
-    for (i, r) in out.into_iter().enumerate() {
-        let Some((d, aside)) = r else { continue };
+    for (&i, (d, aside)) in rows.iter().zip(out) {
+        let i = i as usize;
         if T::BOOKED.is_some() {
             rate += T::booked(p, &arr, i, &d);
         }
@@ -427,48 +428,51 @@ fn kick<T: RateTerm>(
     let p = &*p;
     let a = sorted.arrays();
     let s = &*set;
+    // Every kicked particle is near and fluid (`KickSums::rows`).
     let halves = |i: usize| {
-        if !a.near[i] || a.frozen[i] {
-            None
-        } else if s.active[i] {
+        if s.active[i] {
             // Linear in the weights: its rates at its own weights, plus
-            // the pairs whose weights are smaller.
+            // the pairs whose weights are smaller (if it has any).
             let [close, open] = s.own_weights(i);
-            let [mut c, mut o] = T::rates(p, a, i, &Shortfalls { set: s, i }).0;
+            let [mut c, mut o] = if s.short[i] {
+                T::rates(p, a, i, &Shortfalls { set: s, i }).0
+            } else {
+                [StateDelta::default(); 2]
+            };
             c += kept.0[i].scaled(close);
             o += kept.0[i].scaled(open);
-            Some([c, o])
+            [c, o]
         } else {
-            Some(T::rates(p, a, i, &HalfSteps { set: s, i }).0)
+            T::rates(p, a, i, &HalfSteps { set: s, i }).0
         }
     };
     // Each particle's sums get this term's halves in place (one term at a
     // time, in the KickSet order, so the sums' order is fixed).
-    let sums = &mut *sums;
-    let pairs = sums.close.par_iter_mut().zip(sums.open.par_iter_mut());
-    let mut booked = vec![[0.0; 2]; if ledger.is_some() { a.len() } else { 0 }];
+    let KickSums {
+        rows,
+        slot,
+        close,
+        open,
+    } = &mut *sums;
+    let pairs = close.par_iter_mut().zip(open.par_iter_mut()).zip(&*rows);
+    let mut booked = vec![[0.0; 2]; if ledger.is_some() { rows.len() } else { 0 }];
     if ledger.is_some() {
         pairs
             .zip(booked.par_iter_mut())
-            .enumerate()
             .with_min_len(64)
-            .for_each(|(i, ((close, open), b))| {
-                if let Some(h) = halves(i) {
-                    *b = h.map(|d| T::booked(p, a, i, &d));
-                    *close += h[0];
-                    *open += h[1];
-                }
+            .for_each(|(((close, open), &i), b)| {
+                let i = i as usize;
+                let h = halves(i);
+                *b = h.map(|d| T::booked(p, a, i, &d));
+                *close += h[0];
+                *open += h[1];
             });
     } else {
-        pairs
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(i, (close, open))| {
-                if let Some(h) = halves(i) {
-                    *close += h[0];
-                    *open += h[1];
-                }
-            });
+        pairs.with_min_len(64).for_each(|((close, open), &i)| {
+            let h = halves(i as usize);
+            *close += h[0];
+            *open += h[1];
+        });
     }
     let Some(mut ledger) = ledger else { return };
     for b in &booked {
@@ -477,7 +481,7 @@ fn kick<T: RateTerm>(
     sorted.for_each_mut_where(
         |a, i| a.near[i] && !a.frozen[i],
         |_, i, mut opened| {
-            let [close, open] = booked[i];
+            let [close, open] = booked[slot[i] as usize];
             // An active particle's state now holds all but this opening half.
             opened.0 = if set.active[i] {
                 open
