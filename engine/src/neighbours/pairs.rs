@@ -82,53 +82,75 @@ impl PairList {
         i < j || (i == j && code > CellGrid::NO_SHIFT)
     }
 
-    /// The entry of the pair (j → i) for every entry (i → j), in one sequential
-    /// sweep: each particle's neighbours are sorted by (index, image code), so
-    /// taking i in increasing order, the entries of j's list that point back to
-    /// i come next in j's list (all lower indices have been matched already).
-    fn find_reverse(&mut self, all_rows: bool) {
+    /// The entry of the pair (j → i) for every entry (i → j). Each particle's
+    /// neighbours are sorted by (index, image code), so taking i in increasing
+    /// order, the entries of j's list that point back to i come next in j's
+    /// list: one sweep with a cursor per row. The rows are cut into one
+    /// contiguous part per thread, each sweeping with its own cursors, which
+    /// start by bisection where the part first meets a row (an entry's reverse
+    /// is unique, so the parts give the same list on any number of threads).
+    /// An entry whose j has no list (with a row mask) has none.
+    fn find_reverse(&mut self) {
         let n = self.offsets.len() - 1;
-        let mut cursor: Vec<u32> = self.offsets[..n].to_vec();
         let mut reverse = std::mem::take(&mut self.reverse);
         reverse.resize(self.neighbours.len(), 0);
-        for i in 0..n {
-            let r = self.range(i);
-            let mut k = r.start;
-            while k < r.end {
-                let j = self.neighbours[k] as usize;
-                // The entries i → j (one per periodic image; usually one).
-                let group = (k..r.end)
-                    .take_while(|&q| self.neighbours[q] as usize == j)
-                    .count();
-                // With a row mask (checked only then: these are extra random
-                // loads, measured 1% of a box3d step): j may have no list, and
-                // j's list may hold lower particles without lists, never matched.
-                if !all_rows {
-                    if self.offsets[j] == self.offsets[j + 1] {
-                        reverse[k..k + group].fill(Self::NONE);
+        let total = self.neighbours.len();
+        let parts = rayon::current_num_threads().clamp(1, n.max(1));
+        let mut bounds: Vec<usize> = (0..=parts)
+            .map(|p| self.offsets[..n].partition_point(|&o| (o as usize) < total * p / parts))
+            .collect();
+        bounds[parts] = n;
+        let mut rest = &mut reverse[..];
+        let mut work = Vec::with_capacity(parts);
+        for w in bounds.windows(2) {
+            let len = (self.offsets[w[1]] - self.offsets[w[0]]) as usize;
+            let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            work.push((w[0]..w[1], mine));
+            rest = tail;
+        }
+        let list = &*self;
+        work.into_par_iter().for_each(|(rows, out)| {
+            let base = list.offsets[rows.start] as usize;
+            let mut cursor = vec![u32::MAX; n];
+            for i in rows {
+                let r = list.range(i);
+                let mut k = r.start;
+                while k < r.end {
+                    let j = list.neighbours[k] as usize;
+                    // The entries i → j (one per periodic image; usually one).
+                    let group = (k..r.end)
+                        .take_while(|&q| list.neighbours[q] as usize == j)
+                        .count();
+                    let theirs = list.range(j);
+                    if theirs.is_empty() {
+                        out[k - base..k - base + group].fill(Self::NONE);
                         k += group;
                         continue;
                     }
-                    while (self.neighbours[cursor[j] as usize] as usize) < i {
-                        cursor[j] += 1;
+                    let c = &mut cursor[j];
+                    if *c == u32::MAX {
+                        let first =
+                            list.neighbours[theirs.clone()].partition_point(|&q| (q as usize) < i);
+                        *c = (theirs.start + first) as u32;
                     }
+                    // j's list may hold lower particles without lists, never matched.
+                    while (list.neighbours[*c as usize] as usize) < i {
+                        *c += 1;
+                    }
+                    let back = *c as usize;
+                    for q in k..k + group {
+                        let want = CellGrid::reverse_code(list.images[q]);
+                        let found = (back..back + group)
+                            .find(|&b| list.images[b] == want)
+                            .expect("the pair list is symmetric");
+                        debug_assert_eq!(list.neighbours[found] as usize, i);
+                        out[q - base] = found as u32;
+                    }
+                    *c += group as u32;
+                    k += group;
                 }
-                let back = cursor[j] as usize;
-                for (rev, &code) in reverse[k..k + group]
-                    .iter_mut()
-                    .zip(&self.images[k..k + group])
-                {
-                    let want = CellGrid::reverse_code(code);
-                    let found = (back..back + group)
-                        .find(|&b| self.images[b] == want)
-                        .expect("the pair list is symmetric");
-                    debug_assert_eq!(self.neighbours[found] as usize, i);
-                    *rev = found as u32;
-                }
-                cursor[j] += group as u32;
-                k += group;
             }
-        }
+        });
         self.reverse = reverse;
     }
 
@@ -255,7 +277,7 @@ impl PairList {
         let mut scratch = std::mem::take(&mut self.scratch);
         search_rows::<K>(&mut scratch, search, pos, h, rows);
         self.scratch = scratch;
-        self.assemble(pos.len(), h, rows, kernel);
+        self.assemble(pos.len(), h, kernel);
     }
 
     /// [`rebuild`](Self::rebuild) for the particles of `full`, plus a list
@@ -301,12 +323,12 @@ impl PairList {
                 a.entries = entries;
             });
         (self.scratch, self.scratch_more) = (first, more);
-        self.assemble(n, h, &near, kernel);
+        self.assemble(n, h, kernel);
         near
     }
 
     /// The list from the per-chunk entries of the searched rows.
-    fn assemble<K: Kernel>(&mut self, n: usize, h: &[f64], rows: &[bool], kernel: &KernelEval<K>) {
+    fn assemble<K: Kernel>(&mut self, n: usize, h: &[f64], kernel: &KernelEval<K>) {
         let nchunks = n.div_ceil(CHUNK);
         let scratch = &self.scratch[..nchunks];
         self.offsets.clear();
@@ -347,7 +369,7 @@ impl PairList {
                 }
             });
         }
-        self.find_reverse(rows.iter().all(|&r| r));
+        self.find_reverse();
         self.number_pairs();
         self.fill_gradients(h, kernel);
     }

@@ -320,9 +320,12 @@ fn solve_pairs<L: LimiterRule>(
     let n = a.len();
     let pairs = &a.pairs;
     let PairJumps { low_mach, shear } = jumps;
-    // The flux buffer is reused between steps (it holds ~10⁷ pairs in 3-D);
+    // The flux buffer is reused between steps (it holds ~10⁷ pairs in 3-D)
+    // and only grows (with individual steps the count changes every step);
     // each chunk of particles writes the slice of the pairs it owns.
-    out.flux.resize(pairs.pair_count(), PairFlux::ZERO);
+    if out.flux.len() < pairs.pair_count() {
+        out.flux.resize(pairs.pair_count(), PairFlux::ZERO);
+    }
     let mut rest = &mut out.flux[..];
     let mut parts = Vec::with_capacity(n.div_ceil(CHUNK));
     for c in 0..n.div_ceil(CHUNK) {
