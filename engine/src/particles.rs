@@ -255,8 +255,9 @@ type ScatterData = (
 );
 
 /// Writes the rate evaluation's results back into the components (h, ρ, Ω
-/// and the rates only of the particles it [`rated`](ParticleArrays::rated)), one field at a
-/// time over each table's contiguous columns, in parallel.
+/// and the rates only of the particles it [`rated`](ParticleArrays::rated)):
+/// in a global step one field at a time over each table's contiguous
+/// columns, in parallel; with individual steps row by row for the rated ones.
 pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
     let a = &*arr;
     let tables = q
@@ -279,28 +280,39 @@ pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
         // Each row's sorted index through the gather's entity map.
         let sorted: Vec<Option<usize>> = rows.par_iter().map(|&e| a.sorted_index(e)).collect();
         let sorted = &sorted[..];
-        let rated = |s: usize| a.rated[s];
-        // The others' h and ρ were predicted from these, not solved.
-        put(&mut h, sorted, |s| {
-            rated(s).then(|| SmoothingLength(a.h[s]))
-        });
-        put(&mut rho, sorted, |s| rated(s).then(|| Density(a.rho[s])));
-        put(&mut omega, sorted, |s| rated(s).then(|| GradH(a.omega[s])));
         put(&mut p, sorted, |s| Some(Pressure(a.pressure[s])));
         put(&mut cs, sorted, |s| Some(SoundSpeed(a.sound_speed[s])));
-        put(&mut acc, sorted, |s| {
-            rated(s).then(|| Acceleration(a.acc[s]))
-        });
-        put(&mut du, sorted, |s| rated(s).then(|| EnergyRate(a.dudt[s])));
-        put(&mut db, sorted, |s| {
-            rated(s).then(|| InductionRate(a.dbdt[s]))
-        });
-        put(&mut dpsi, sorted, |s| {
-            rated(s).then(|| PsiRate(a.dpsidt[s]))
-        });
-        put(&mut divb, sorted, |s| {
-            rated(s).then(|| DivergenceB(a.divb[s]))
-        });
+        if a.all_rated() {
+            put(&mut h, sorted, |s| Some(SmoothingLength(a.h[s])));
+            put(&mut rho, sorted, |s| Some(Density(a.rho[s])));
+            put(&mut omega, sorted, |s| Some(GradH(a.omega[s])));
+            put(&mut acc, sorted, |s| Some(Acceleration(a.acc[s])));
+            put(&mut du, sorted, |s| Some(EnergyRate(a.dudt[s])));
+            put(&mut db, sorted, |s| Some(InductionRate(a.dbdt[s])));
+            put(&mut dpsi, sorted, |s| Some(PsiRate(a.dpsidt[s])));
+            put(&mut divb, sorted, |s| Some(DivergenceB(a.divb[s])));
+            continue;
+        }
+        // Only the rated ones (with individual steps a few): the others' h
+        // and ρ were predicted from these, not solved, and their rates kept.
+        let rated: Vec<(usize, usize)> = sorted
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| s.filter(|&s| a.rated[s]).map(|s| (k, s)))
+            .collect();
+        // One slice each: every deref of a column marks all its rows changed.
+        let (h, rho, omega, acc) = (&mut *h, &mut *rho, &mut *omega, &mut *acc);
+        let (du, db, dpsi, divb) = (&mut *du, &mut *db, &mut *dpsi, &mut *divb);
+        for (k, s) in rated {
+            h[k] = SmoothingLength(a.h[s]);
+            rho[k] = Density(a.rho[s]);
+            omega[k] = GradH(a.omega[s]);
+            acc[k] = Acceleration(a.acc[s]);
+            du[k] = EnergyRate(a.dudt[s]);
+            db[k] = InductionRate(a.dbdt[s]);
+            dpsi[k] = PsiRate(a.dpsidt[s]);
+            divb[k] = DivergenceB(a.divb[s]);
+        }
     }
 }
 

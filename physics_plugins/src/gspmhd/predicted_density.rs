@@ -12,6 +12,7 @@
 
 use super::gradients::PrimitiveField;
 use crate::integrator::ParticleSteps;
+use rayon::prelude::*;
 use spmhd_engine::prelude::*;
 
 spmhd_engine::particle_column!(
@@ -32,18 +33,28 @@ pub(super) fn predict(sorted: &mut Sorted<&VelocityDivergence>, steps: &Particle
     let n = sorted.arrays().len();
     let mut divv = vec![0.0; n];
     sorted.for_each_mut(|_, s, d| divv[s] = d.0);
-    let a = sorted.arrays_mut();
-    for (s, &divv) in divv.iter().enumerate() {
-        let Some(dt) = steps.since(s) else { continue };
-        if a.frozen[s] || dt == 0.0 || !dt.is_finite() || divv == 0.0 {
-            continue;
-        }
-        let x = divv * dt;
-        a.h[s] *= (x / dim as f64).exp();
-        if !a.rated[s] {
-            a.rho[s] *= (-x).exp();
-        }
-    }
+    let ParticleArrays {
+        h,
+        rho,
+        frozen,
+        rated,
+        ..
+    } = sorted.arrays_mut();
+    h.par_iter_mut()
+        .zip(rho.par_iter_mut())
+        .enumerate()
+        .with_min_len(1024)
+        .for_each(|(s, (h, rho))| {
+            let Some(dt) = steps.since(s) else { return };
+            if frozen[s] || dt == 0.0 || !dt.is_finite() || divv[s] == 0.0 {
+                return;
+            }
+            let x = divv[s] * dt;
+            *h *= (x / dim as f64).exp();
+            if !rated[s] {
+                *rho *= (-x).exp();
+            }
+        });
 }
 
 /// Keeps ∇·v of every evaluated particle.
