@@ -72,6 +72,8 @@ pub struct RunArgs {
 pub enum Command {
     /// Run a resolution series and tabulate the error against the exact solution.
     Convergence(commands::convergence::ConvergenceArgs),
+    /// Run Alfvén, Brio–Wu and KH at several resolutions: error against CPU seconds.
+    Frontier(commands::frontier::FrontierArgs),
     /// Measure particle-updates per CPU- and wall-second on fixed cases.
     Bench(commands::bench::BenchArgs),
     /// Map a recorded snapshot to a grid and write it as .npz.
@@ -104,6 +106,7 @@ pub fn main() -> ExitCode {
     let stoppable = matches!(
         cli.command,
         None | Some(Command::Convergence(_))
+            | Some(Command::Frontier(_))
             | Some(Command::Bench(_))
             | Some(Command::Scan(_))
             | Some(Command::Glass(_))
@@ -118,6 +121,7 @@ pub fn main() -> ExitCode {
     }
     let result = match cli.command {
         Some(Command::Convergence(a)) => commands::convergence::run(&a),
+        Some(Command::Frontier(a)) => commands::frontier::run(&a),
         Some(Command::Bench(a)) => commands::bench::run(&a),
         Some(Command::Export(a)) => commands::export::run(&a),
         Some(Command::Plot(a)) => crate::plot::run(&a),

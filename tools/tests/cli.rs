@@ -617,3 +617,69 @@ fn growth_reads_a_run_folder_kept_without_its_recording() {
     assert!(err.contains("no .mcap recording"), "{err}");
     assert!(err.contains("effective_param.toml"), "{err}");
 }
+
+/// Rows (case, N, measure) → value of a `frontier.csv`.
+fn frontier_values(csv: &Path) -> Vec<(String, usize, String, f64)> {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("case,NParticles,particles,cpu_seconds,measure,value,reference")
+    );
+    lines
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (
+                c[0].to_string(),
+                c[1].parse().unwrap(),
+                c[4].to_string(),
+                c[5].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn the_frontier_tabulates_errors_that_fall_with_resolution() {
+    let dir = scratch().join("frontier");
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/reference/athena");
+    engine_ok(&[
+        "frontier",
+        "--cases",
+        "alfven,brio_wu",
+        "--alfven-n",
+        "8,16",
+        "--brio-wu-n",
+        "100,200",
+        "--reference",
+        &reference.display().to_string(),
+        "--out",
+        &dir.display().to_string(),
+        "--quiet",
+    ]);
+    let rows = frontier_values(&dir.join("frontier.csv"));
+    let value = |case: &str, n: usize, measure: &str| {
+        rows.iter()
+            .find(|r| r.0 == case && r.1 == n && r.2 == measure)
+            .unwrap_or_else(|| panic!("no row {case} {n} {measure}: {rows:?}"))
+            .3
+    };
+    // The Alfvén wave converges at about second order: 8 → 16 more than halves it.
+    let (coarse, fine) = (
+        value("alfven", 8, "l1_error_bz"),
+        value("alfven", 16, "l1_error_bz"),
+    );
+    assert!(fine > 0.0 && fine < 0.5 * coarse, "ε_Bz {coarse} → {fine}");
+    // Brio–Wu against the grid code: small, and smaller at twice the particles.
+    for field in ["rho", "P", "By"] {
+        let key = format!("L1_{field}");
+        let (coarse, fine) = (value("brio_wu", 100, &key), value("brio_wu", 200, &key));
+        assert!(
+            fine > 0.0 && fine < coarse && coarse < 0.2,
+            "{key} {coarse} → {fine}"
+        );
+    }
+    let vx = value("brio_wu", 200, "plateau_vx");
+    assert!((-0.35..-0.2).contains(&vx), "plateau v_x {vx}");
+    std::fs::remove_dir_all(dir).ok();
+}

@@ -14,7 +14,7 @@ use crate::progress::Bar;
 use clap::Args;
 use spmhd_engine::params::ParamValue;
 use spmhd_engine::run::Output;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct ConvergenceArgs {
@@ -81,6 +81,27 @@ impl Row {
             self.updates_per_cpu_second
         )
     }
+}
+
+/// Writes a CSV table (its folder made if need be) and says where.
+pub fn write_csv(
+    path: &Path,
+    header: &str,
+    rows: impl Iterator<Item = String>,
+) -> Result<(), Failure> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::run(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    let text: String = std::iter::once(header.to_string())
+        .chain(rows)
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    std::fs::write(path, text)
+        .map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;
+    println!("# table written to {}", path.display());
+    Ok(())
 }
 
 pub fn run(a: &ConvergenceArgs) -> Result<(), Failure> {
@@ -158,17 +179,11 @@ pub fn run(a: &ConvergenceArgs) -> Result<(), Failure> {
         );
         rows.push(row);
     }
-    std::fs::create_dir_all(&out)
-        .map_err(|e| Failure::run(format!("cannot create {}: {e}", out.display())))?;
-    let csv = out.join("convergence.csv");
-    let text: String = std::iter::once(HEADER.to_string())
-        .chain(rows.iter().map(Row::csv))
-        .collect::<Vec<_>>()
-        .join("\n")
-        + "\n";
-    std::fs::write(&csv, text)
-        .map_err(|e| Failure::run(format!("cannot write {}: {e}", csv.display())))?;
-    println!("# table written to {}", csv.display());
+    write_csv(
+        &out.join("convergence.csv"),
+        HEADER,
+        rows.iter().map(Row::csv),
+    )?;
     let mut series = vec![cost_error::Series {
         label: format!("this engine ({})", a.problem),
         points: rows.iter().map(|r| (r.cpu_seconds, r.error, r.n)).collect(),

@@ -2,6 +2,7 @@ pub mod bench;
 pub mod convergence;
 pub mod cost_error;
 pub mod export;
+pub mod frontier;
 pub mod glass;
 pub mod growth;
 pub mod history;

@@ -58,7 +58,7 @@ pub struct ScanArgs {
 }
 
 /// "0.0", "0.05", "0.1": how the reference files name B0.
-fn b0_label(b0: f64) -> String {
+pub fn b0_label(b0: f64) -> String {
     let s = format!("{b0}");
     if s.contains('.') { s } else { format!("{s}.0") }
 }
