@@ -406,40 +406,22 @@ fn transpose_rows(
     full: &[bool],
     n: usize,
 ) -> Vec<bool> {
-    let rows = || {
-        full_rows.iter().enumerate().flat_map(|(c, s)| {
-            let mut k = 0;
-            s.counts.iter().enumerate().map(move |(row, &count)| {
-                let entries = &s.entries[k..k + count as usize];
-                k += count as usize;
-                ((c * CHUNK + row) as u32, entries)
-            })
+    // The chunks of rows cut into one contiguous part per thread; each part
+    // sorts its entries by partner with a counting sort (its rows come in
+    // increasing i, so each partner's entries do too), and each partner's
+    // row is its entries from the parts in order: increasing i again.
+    let parts = rayon::current_num_threads().clamp(1, full_rows.len().max(1));
+    let sorted: Vec<PartnerSort> = (0..parts)
+        .into_par_iter()
+        .map(|p| {
+            let chunks = full_rows.len() * p / parts..full_rows.len() * (p + 1) / parts;
+            PartnerSort::of(&full_rows[chunks.clone()], chunks.start * CHUNK, full, n)
         })
-    };
-    // A counting sort by partner: the rows come in increasing i, so each
-    // partner's entries do too.
-    let mut start = vec![0u32; n + 1];
-    for s in full_rows {
-        for &(j, _, _) in &s.entries {
-            if !full[j as usize] {
-                start[j as usize + 1] += 1;
-            }
-        }
-    }
-    for j in 0..n {
-        start[j + 1] += start[j];
-    }
+        .collect();
     let mut near = full.to_vec();
-    let mut seen = vec![(0u32, 0u16, 0.0); start[n] as usize];
-    let mut next = start.clone();
-    for (i, entries) in rows() {
-        for &(j, code, r) in entries {
-            if !full[j as usize] {
-                near[j as usize] = true;
-                let slot = &mut next[j as usize];
-                seen[*slot as usize] = (i, CellGrid::reverse_code(code), r);
-                *slot += 1;
-            }
+    for s in &sorted {
+        for (j, w) in s.start.windows(2).enumerate() {
+            near[j] |= w[1] > w[0];
         }
     }
     let nchunks = n.div_ceil(CHUNK);
@@ -451,16 +433,62 @@ fn transpose_rows(
             s.counts.clear();
             s.entries.clear();
             for j in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                let row = &seen[start[j] as usize..start[j + 1] as usize];
                 let at = s.entries.len();
-                s.entries.extend_from_slice(row);
+                for part in &sorted {
+                    s.entries.extend_from_slice(part.row(j));
+                }
                 // The periodic images of one partner: by their reversed codes
                 // (a row already in order costs one pass).
                 s.entries[at..].sort_unstable_by_key(|e| (e.0, e.1));
-                s.counts.push(row.len() as u32);
+                s.counts.push((s.entries.len() - at) as u32);
             }
         });
     near
+}
+
+/// One part's entries to partners outside `full`, seen from the partner's
+/// side and sorted by partner: partner j's are `seen[start[j]..start[j + 1]]`.
+struct PartnerSort {
+    start: Vec<u32>,
+    seen: Vec<(u32, u16, f64)>,
+}
+
+impl PartnerSort {
+    /// From the chunks of rows `rows`, whose first row is particle `first`.
+    fn of(rows: &[ChunkScratch], first: usize, full: &[bool], n: usize) -> PartnerSort {
+        let mut start = vec![0u32; n + 1];
+        for s in rows {
+            for &(j, _, _) in &s.entries {
+                if !full[j as usize] {
+                    start[j as usize + 1] += 1;
+                }
+            }
+        }
+        for j in 0..n {
+            start[j + 1] += start[j];
+        }
+        let mut seen = vec![(0u32, 0u16, 0.0); start[n] as usize];
+        let mut next = start.clone();
+        for (c, s) in rows.iter().enumerate() {
+            let mut k = 0;
+            for (row, &count) in s.counts.iter().enumerate() {
+                let i = (first + c * CHUNK + row) as u32;
+                for &(j, code, r) in &s.entries[k..k + count as usize] {
+                    if !full[j as usize] {
+                        let slot = &mut next[j as usize];
+                        seen[*slot as usize] = (i, CellGrid::reverse_code(code), r);
+                        *slot += 1;
+                    }
+                }
+                k += count as usize;
+            }
+        }
+        PartnerSort { start, seen }
+    }
+
+    fn row(&self, j: usize) -> &[(u32, u16, f64)] {
+        &self.seen[self.start[j] as usize..self.start[j + 1] as usize]
+    }
 }
 
 /// Per chunk of `CHUNK` particles: each row's neighbour count (0 for a
