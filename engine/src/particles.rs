@@ -48,7 +48,9 @@ pub struct ParticleArrays {
     /// rates (all, unless an integrator with individual time steps evaluates
     /// only its active particles): `Scatter` writes h, ρ, Ω, the rates and ∇·B
     /// back only for these, the others keep those of their last evaluation
-    /// (a density plugin may predict h and ρ from them for the step).
+    /// (a density plugin may predict h and ρ from them for the step). Boundary
+    /// particles are never rated then, but their density is solved every
+    /// evaluation and `Scatter` writes their h, ρ and Ω.
     pub rated: Vec<bool>,
     pub grid: CellGrid,
     /// The octree of a box with no periodic axis (None otherwise): searches
@@ -255,7 +257,8 @@ type ScatterData = (
 );
 
 /// Writes the rate evaluation's results back into the components (h, ρ, Ω
-/// and the rates only of the particles it [`rated`](ParticleArrays::rated)):
+/// and the rates only of the particles it [`rated`](ParticleArrays::rated), and
+/// h, ρ, Ω of the boundary particles, which a density system solves every time):
 /// in a global step one field at a time over each table's contiguous
 /// columns, in parallel; with individual steps row by row for the rated ones.
 pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
@@ -295,18 +298,22 @@ pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
         }
         // Only the rated ones (with individual steps a few): the others' h
         // and ρ were predicted from these, not solved, and their rates kept.
-        let rated: Vec<(usize, usize)> = sorted
+        // Boundary particles are solved every evaluation: their h, ρ, Ω too.
+        let solved: Vec<(usize, usize)> = sorted
             .iter()
             .enumerate()
-            .filter_map(|(k, s)| s.filter(|&s| a.rated[s]).map(|s| (k, s)))
+            .filter_map(|(k, s)| s.filter(|&s| a.rated[s] || a.frozen[s]).map(|s| (k, s)))
             .collect();
         // One slice each: every deref of a column marks all its rows changed.
         let (h, rho, omega, acc) = (&mut *h, &mut *rho, &mut *omega, &mut *acc);
         let (du, db, dpsi, divb) = (&mut *du, &mut *db, &mut *dpsi, &mut *divb);
-        for (k, s) in rated {
+        for (k, s) in solved {
             h[k] = SmoothingLength(a.h[s]);
             rho[k] = Density(a.rho[s]);
             omega[k] = GradH(a.omega[s]);
+            if !a.rated[s] {
+                continue;
+            }
             acc[k] = Acceleration(a.acc[s]);
             du[k] = EnergyRate(a.dudt[s]);
             db[k] = InductionRate(a.dbdt[s]);

@@ -123,3 +123,41 @@ fn individual_steps_do_not_depend_on_the_thread_count() {
     assert!(a.json["steps"].as_u64().unwrap() > 20);
     assert_eq!(a.json["final_state_hash"], b.json["final_state_hash"]);
 }
+
+/// Σ ½ m v_y² of the fluid.
+fn kinetic_energy_y(sim: &mut Simulation) -> f64 {
+    let world = sim.world_mut();
+    let mut q = world.query_filtered::<(&Mass, &Velocity), Without<Frozen>>();
+    q.iter(world).map(|(m, v)| 0.5 * m.0 * v.0.y * v.0.y).sum()
+}
+
+/// Walls (boundary particles) with individual steps: they take no steps, but
+/// their density is solved at every evaluation, so the fluid next to them
+/// feels their pressure from the first one (their ρ was never solved before,
+/// and the run stopped at its first evaluation).
+#[test]
+fn individual_steps_run_between_walls_and_agree_with_the_global_step() {
+    let rt = |individual: &str| {
+        run_keeping_state(
+            "mhd_rt",
+            &[
+                "Mode.NParticles=32",
+                "Time.TEnd=0.5",
+                &format!("Time.IndividualTimeSteps={individual}"),
+            ],
+        )
+    };
+    let (mut global, g) = rt("false");
+    let (mut indiv, s) = rt("true");
+    let e = s.f64("energy_rel_error").unwrap();
+    assert!(e.abs() < 1e-3, "energy error {e:.3e}");
+    let (kg, ki) = (kinetic_energy_y(&mut global), kinetic_energy_y(&mut indiv));
+    eprintln!(
+        "E_kin_y global {kg:.6e}, individual {ki:.6e}; energy error {e:.3e} against {:.3e}",
+        g.f64("energy_rel_error").unwrap()
+    );
+    assert!(
+        kg > 0.0 && (ki / kg - 1.0).abs() < 0.01,
+        "E_kin_y {kg:.6e} against {ki:.6e}"
+    );
+}

@@ -54,7 +54,7 @@ pub fn check_kernel_eta(
 }
 
 /// Solves every particle, or with individual time steps the rated (active)
-/// ones from their predicted h, the others keeping their predicted h and ρ
+/// ones from their predicted h and the boundary ones, the others keeping their predicted h and ρ
 /// ([`predicted_density`](super::predicted_density)). A particle whose h has
 /// no solution stops the run ([`StepFailure`]).
 pub fn compute_density(
@@ -73,7 +73,10 @@ pub fn compute_density(
         if arr.all_rated() {
             solve_where::<K>(arr, domain.dim, eta.0, |_, _| true)
         } else {
-            solve_where::<K>(arr, domain.dim, eta.0, |a, i| a.rated[i])
+            // Boundary particles are never rated (they take no steps) but
+            // are solved every evaluation, as in a global step: the walls'
+            // ρ and P push on the fluid next to them.
+            solve_where::<K>(arr, domain.dim, eta.0, |a, i| a.rated[i] || a.frozen[i])
         }
     });
     if let Some(why) = failed {
