@@ -261,14 +261,39 @@ fn drift_and_predict(
     if clock.dt == 0.0 {
         return;
     }
-    let tau = block.tau();
-    for (s, tb, mut x, mut e) in &mut q {
-        x.0 = domain.displace(x.0, clock.dt * s.v);
-        let elapsed = (block.tick - tb.last) as f64 * tau;
-        let predicted = e.kicked(&tb.base, elapsed);
-        e.set(&predicted);
+    let (tau, tick, dt) = (block.tau(), block.tick, clock.dt);
+    let domain = &*domain;
+    // Every sub-step moves all N particles: over each table's columns, in parallel.
+    let tables = q
+        .contiguous_iter_mut()
+        .expect("the particle components are stored in tables");
+    for (hs, tb, mut x, mut e) in tables {
+        let (x, v, u, b, psi) = (&mut *x, &mut *e.v, &mut *e.u, &mut *e.b, &mut *e.psi);
+        let (a, du, db, dpsi) = (e.a, e.du, e.db, e.dpsi);
+        x.par_chunks_mut(DRIFT_CHUNK)
+            .zip(v.par_chunks_mut(DRIFT_CHUNK))
+            .zip(u.par_chunks_mut(DRIFT_CHUNK))
+            .zip(b.par_chunks_mut(DRIFT_CHUNK))
+            .zip(psi.par_chunks_mut(DRIFT_CHUNK))
+            .enumerate()
+            .for_each(|(c, ((((x, v), u), b), psi))| {
+                for k in 0..x.len() {
+                    let g = c * DRIFT_CHUNK + k;
+                    x[k].0 = domain.displace(x[k].0, dt * hs[g].v);
+                    // Its state at its last evaluation, kicked by its rates since.
+                    let elapsed = (tick - tb[g].last) as f64 * tau;
+                    let base = &tb[g].base;
+                    v[k].0 = base.v + elapsed * a[g].0;
+                    u[k].0 = base.u + elapsed * du[g].0;
+                    b[k].0 = base.b + elapsed * db[g].0;
+                    psi[k].0 = base.psi + elapsed * dpsi[g].0;
+                }
+            });
     }
 }
+
+/// Particles per parallel work item of the drift.
+const DRIFT_CHUNK: usize = 4096;
 
 /// Which sorted particles are active, and the time since their last evaluation.
 fn mark_active(

@@ -49,16 +49,16 @@ pub(crate) fn attach<C: Component + Default>(
 
 /// A particle's evolved variables and their rates, as the kicks read and write them.
 #[derive(QueryData)]
-#[query_data(mutable)]
+#[query_data(mutable, contiguous(mutable))]
 pub(super) struct Evolved {
-    v: &'static mut Velocity,
-    u: &'static mut InternalEnergy,
-    b: &'static mut MagneticField,
-    psi: &'static mut Psi,
-    a: &'static Acceleration,
-    du: &'static EnergyRate,
-    db: &'static InductionRate,
-    dpsi: &'static PsiRate,
+    pub(super) v: &'static mut Velocity,
+    pub(super) u: &'static mut InternalEnergy,
+    pub(super) b: &'static mut MagneticField,
+    pub(super) psi: &'static mut Psi,
+    pub(super) a: &'static Acceleration,
+    pub(super) du: &'static EnergyRate,
+    pub(super) db: &'static InductionRate,
+    pub(super) dpsi: &'static PsiRate,
 }
 
 impl EvolvedItem<'_, '_> {
