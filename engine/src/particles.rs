@@ -81,6 +81,13 @@ impl ParticleArrays {
         (self.entity.get(s) == Some(&e)).then_some(s)
     }
 
+    /// Whether this evaluation solves particle s's density: the rated ones
+    /// and the boundary ones (never rated with individual steps, but solved
+    /// every time).
+    pub fn density_solved(&self, s: usize) -> bool {
+        self.rated[s] || self.frozen[s]
+    }
+
     /// Whether every particle is rated (a global step).
     pub fn all_rated(&self) -> bool {
         self.rated.iter().all(|&r| r)
@@ -302,7 +309,7 @@ pub fn scatter_particles(mut q: Query<ScatterData>, arr: Res<ParticleArrays>) {
         let solved: Vec<(usize, usize)> = sorted
             .iter()
             .enumerate()
-            .filter_map(|(k, s)| s.filter(|&s| a.rated[s] || a.frozen[s]).map(|s| (k, s)))
+            .filter_map(|(k, s)| s.filter(|&s| a.density_solved(s)).map(|s| (k, s)))
             .collect();
         // One slice each: every deref of a column marks all its rows changed.
         let (h, rho, omega, acc) = (&mut *h, &mut *rho, &mut *omega, &mut *acc);

@@ -76,7 +76,7 @@ pub fn compute_density(
             // Boundary particles are never rated (they take no steps) but
             // are solved every evaluation, as in a global step: the walls'
             // ρ and P push on the fluid next to them.
-            solve_where::<K>(arr, domain.dim, eta.0, |a, i| a.rated[i] || a.frozen[i])
+            solve_where::<K>(arr, domain.dim, eta.0, |a, i| a.density_solved(i))
         }
     });
     if let Some(why) = failed {

@@ -282,11 +282,14 @@ fn drift_and_predict(
                     x[k].0 = domain.displace(x[k].0, dt * hs[g].v);
                     // Its state at its last evaluation, kicked by its rates since.
                     let elapsed = (tick - tb[g].last) as f64 * tau;
-                    let base = &tb[g].base;
-                    v[k].0 = base.v + elapsed * a[g].0;
-                    u[k].0 = base.u + elapsed * du[g].0;
-                    b[k].0 = base.b + elapsed * db[g].0;
-                    psi[k].0 = base.psi + elapsed * dpsi[g].0;
+                    let rates = StateDelta {
+                        v: a[g].0,
+                        u: du[g].0,
+                        b: db[g].0,
+                        psi: dpsi[g].0,
+                    };
+                    let p = plus(&tb[g].base, rates, elapsed);
+                    (v[k].0, u[k].0, b[k].0, psi[k].0) = (p.v, p.u, p.b, p.psi);
                 }
             });
     }
