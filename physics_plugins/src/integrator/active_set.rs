@@ -69,6 +69,9 @@ impl std::ops::AddAssign for StateDelta {
 pub struct ActiveSet {
     /// Evaluated at this time: its own step ends now.
     pub active: Vec<bool>,
+    /// The active particles' sorted indices, in order (what a sub-step's
+    /// loops over its active particles walk, instead of all N).
+    pub(super) rows: Vec<u32>,
     /// Time since the particle's last evaluation (∞ for boundary particles).
     pub(super) since: Vec<f64>,
     /// Time to its next evaluation (∞ for boundary particles); set by the

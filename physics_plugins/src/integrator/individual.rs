@@ -320,6 +320,7 @@ fn mark_active(
     });
     set.active.clear();
     set.since.clear();
+    set.rows.clear();
     let arr = sorted.arrays_mut();
     for s in 0..n {
         let frozen = arr.frozen[s];
@@ -332,6 +333,9 @@ fn mark_active(
         } else {
             0.0
         });
+        if active {
+            set.rows.push(s as u32);
+        }
         arr.rated[s] = active;
     }
     set.until.clear();
@@ -367,25 +371,21 @@ fn assign_steps(
     let set = &mut *set;
     let bins = &mut *bins;
     let limits_now = &*limits;
-    let wanted: Vec<f64> = (0..n)
-        .into_par_iter()
-        .with_min_len(1024)
-        .map(|i| {
-            if set.active[i] {
-                particle_timestep(&arr, i, cfl.0).min(limits_now.get(i))
-            } else {
-                f64::INFINITY
-            }
-        })
+    // The active particles (all fluid ones at a block's end), with their wanted steps.
+    let active: Vec<usize> = set.rows.iter().map(|&i| i as usize).collect();
+    let wanted: Vec<f64> = active
+        .par_iter()
+        .with_min_len(256)
+        .map(|&i| particle_timestep(&arr, i, cfl.0).min(limits_now.get(i)))
         .collect();
     limits.clear();
-    let fluid = || (0..n).filter(|&i| !arr.frozen[i]);
-    let sync = fluid().all(|i| set.active[i]);
+    let n_fluid = arr.frozen.iter().filter(|&&f| !f).count();
+    let sync = active.len() == n_fluid;
     if sync {
         // A new block from now on.
         let t_now = clock.t + clock.dt;
-        let longest = fluid().map(|i| wanted[i]).fold(0.0, f64::max);
-        let shortest = fluid().map(|i| wanted[i]).fold(f64::INFINITY, f64::min);
+        let longest = wanted.iter().copied().fold(0.0, f64::max);
+        let shortest = wanted.iter().copied().fold(f64::INFINITY, f64::min);
         // The largest power-of-two multiple of the shortest step up to the
         // longest: the shortest takes its own step exactly (with nearly equal
         // steps the block is the global step).
@@ -408,8 +408,8 @@ fn assign_steps(
     let tick = block.tick;
     // Raw new bins of the active particles: finer at once, coarser only where aligned.
     let mut raw = bins.bin.clone();
-    for i in fluid().filter(|&i| set.active[i]) {
-        let want = bin_for(wanted[i], block.dt);
+    for (&i, &wanted) in active.iter().zip(&wanted) {
+        let want = bin_for(wanted, block.dt);
         raw[i] = if sync || want >= bins.bin[i] {
             want
         } else {
@@ -424,7 +424,6 @@ fn assign_steps(
     // until it holds among the active particles too (a finer step can spread).
     // Each sweep only raises bins, from the last sweep's: the sweeps end at the
     // least bins that satisfy it, whatever the order (so they run in parallel).
-    let active: Vec<usize> = fluid().filter(|&i| set.active[i]).collect();
     loop {
         let swept: Vec<u32> = active
             .par_iter()
@@ -464,10 +463,10 @@ fn assign_steps(
     // new one: they are evaluated at that particle's next step. Every active
     // partner of an inactive particle is in its list (rated ones are).
     let bins_now = &*bins;
-    let woken: Vec<Option<(u32, u64)>> = (0..n)
+    let woken: Vec<(usize, u32, u64)> = (0..n)
         .into_par_iter()
         .with_min_len(1024)
-        .map(|j| {
+        .filter_map(|j| {
             if arr.frozen[j] || set.active[j] {
                 return None;
             }
@@ -481,18 +480,16 @@ fn assign_steps(
                     );
                 }
             }
-            (w.0 > bins_now.bin[j]).then_some(w)
+            (w.0 > bins_now.bin[j]).then_some((j, w.0, w.1))
         })
         .collect();
-    for (j, w) in woken.into_iter().enumerate() {
-        if let Some((bin, next)) = w {
-            bins.bin[j] = bin;
-            bins.next[j] = bins.next[j].min(next);
-        }
+    for (j, bin, next) in woken {
+        bins.bin[j] = bin;
+        bins.next[j] = bins.next[j].min(next);
     }
     let tau = block.tau();
     let mut planned = END;
-    for i in fluid() {
+    for i in (0..n).filter(|&i| !arr.frozen[i]) {
         set.until[i] = (bins.next[i] - tick) as f64 * tau;
         planned = planned.min(bins.next[i]);
     }

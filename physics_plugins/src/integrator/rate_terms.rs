@@ -512,7 +512,7 @@ fn limit_particles<T: RateTerm>(
     set: Res<ActiveSet>,
     mut limits: ResMut<ParticleStepLimits>,
 ) {
-    for i in (0..arr.len()).filter(|&i| set.active[i] && !arr.frozen[i]) {
+    for i in set.rows.iter().map(|&i| i as usize) {
         let dt = T::step_limit(&p, &arr, i);
         if dt.is_finite() {
             limits.propose(i, dt);
