@@ -155,51 +155,62 @@ impl PairList {
     }
 
     /// `pair_of` and `owned_offsets`: owners number their pairs in entry
-    /// order (parallel per chunk), the other entry of each pair copies it.
+    /// order. Each chunk of particles numbers its owned entries from 0 in one
+    /// pass (in parallel), the chunks' counts give each chunk's first number,
+    /// and `pair_of` adds it: for an owned entry its own chunk's, for the
+    /// other entry of a pair the owner's (that of its reverse entry's row).
     fn number_pairs(&mut self) {
         let n = self.offsets.len() - 1;
-        let owned: Vec<u32> = (0..n)
-            .into_par_iter()
-            .with_min_len(CHUNK)
-            .map(|i| {
-                self.range(i)
-                    .filter(|&k| PairList::owns(i, self.neighbours[k] as usize, self.images[k]))
-                    .count() as u32
-            })
-            .collect();
-        self.owned_offsets.clear();
-        self.owned_offsets.push(0);
-        let mut acc = 0u32;
-        for c in owned {
-            acc += c;
-            self.owned_offsets.push(acc);
-        }
         let total = self.neighbours.len();
         let mut owned_pair = std::mem::take(&mut self.owned_pair);
         owned_pair.resize(total, 0);
-        let parts = self.chunk_slices(&mut owned_pair);
-        let list = &*self;
-        parts.into_par_iter().enumerate().for_each(|(c, mine)| {
-            let base = list.offsets[c * CHUNK] as usize;
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                let mut next = list.owned_offsets[i];
-                for k in list.range(i) {
-                    if PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
-                        mine[k - base] = next;
-                        next += 1;
+        // Per row: its owned entries; per owned entry: its number in the chunk.
+        let mut row_owned = std::mem::take(&mut self.owned_offsets);
+        row_owned.clear();
+        row_owned.resize(n + 1, 0);
+        {
+            let parts = self.chunk_slices(&mut owned_pair);
+            let list = &*self;
+            parts
+                .into_par_iter()
+                .zip(row_owned[1..].par_chunks_mut(CHUNK))
+                .enumerate()
+                .for_each(|(c, (mine, counts))| {
+                    let base = list.offsets[c * CHUNK] as usize;
+                    let mut next = 0u32;
+                    for (r, i) in (c * CHUNK..((c + 1) * CHUNK).min(n)).enumerate() {
+                        let first = next;
+                        for k in list.range(i) {
+                            if PairList::owns(i, list.neighbours[k] as usize, list.images[k]) {
+                                mine[k - base] = next;
+                                next += 1;
+                            }
+                        }
+                        counts[r] = next - first;
                     }
-                }
+                });
+        }
+        // Row counts to offsets; the first number of each chunk on the way.
+        let mut chunk_first = Vec::with_capacity(n.div_ceil(CHUNK));
+        let mut acc = 0u32;
+        for (i, o) in row_owned.iter_mut().enumerate().skip(1) {
+            if (i - 1).is_multiple_of(CHUNK) {
+                chunk_first.push(acc);
             }
-        });
+            acc += *o;
+            *o = acc;
+        }
+        self.owned_offsets = row_owned;
         let mut pair_of = std::mem::take(&mut self.pair_of);
         pair_of.resize(total, 0);
         self.fill_per_entry(&mut pair_of, |i, k| {
-            if PairList::owns(i, self.neighbours[k] as usize, self.images[k]) {
-                owned_pair[k]
+            let j = self.neighbours[k] as usize;
+            if PairList::owns(i, j, self.images[k]) {
+                chunk_first[i / CHUNK] + owned_pair[k]
             } else if self.reverse[k] == Self::NONE {
                 Self::NONE
             } else {
-                owned_pair[self.reverse[k] as usize]
+                chunk_first[j / CHUNK] + owned_pair[self.reverse[k] as usize]
             }
         });
         (self.pair_of, self.owned_pair) = (pair_of, owned_pair);
