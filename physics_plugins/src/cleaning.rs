@@ -36,7 +36,7 @@
 use crate::gspmhd::force::{FastSpeeds, PairFluxes};
 use crate::integrator::timestep::Cfl;
 use crate::integrator::{
-    AddRateTerm, Booking, ParticleSteps, RateTerm, StateDelta, TermKind, TermSet, Weights,
+    AddRateTerm, Booking, ParticleSteps, RateTerm, StateDelta, TermKind, TermSet, Weights, part_of,
 };
 use bevy_ecs::system::SystemParamItem;
 use rayon::prelude::*;
@@ -114,16 +114,36 @@ impl RateTerm for GlmCleaning {
         i: usize,
         w: &impl Weights<W>,
     ) -> ([StateDelta; W], f64) {
-        let r = cleaning_rates(a, fluxes, &c_h.0, glm.sigma, i, |j| w.pair(j), w.own());
+        let r = cleaning_rates(a, fluxes, &c_h.0, i, |j| w.pair(j), |_, _| {});
         let divb = r[0].divb;
-        (
-            r.map(|r| StateDelta {
-                b: r.db,
-                psi: r.dpsi,
-                ..Default::default()
-            }),
-            divb,
-        )
+        (finish(a, &c_h.0, glm.sigma, i, r, w.own()), divb)
+    }
+
+    const PART_LEN: usize = CleaningPart::LEN;
+
+    fn rates_keeping(
+        (glm, fluxes, c_h): &SystemParamItem<CleaningParam>,
+        a: &ParticleArrays,
+        i: usize,
+        parts: &mut [f64],
+    ) -> (StateDelta, f64) {
+        let start = a.pairs.range(i).start;
+        let keep =
+            |kk, part: &CleaningPart| part.write(part_of(parts, start, kk, CleaningPart::LEN));
+        let r = cleaning_rates(a, fluxes, &c_h.0, i, |_| [1.0], keep);
+        let [d] = finish(a, &c_h.0, glm.sigma, i, r, [1.0]);
+        (d, r[0].divb)
+    }
+
+    fn from_parts<const W: usize>(
+        (glm, _, c_h): &SystemParamItem<CleaningParam>,
+        a: &ParticleArrays,
+        i: usize,
+        parts: &[f64],
+        w: &impl Weights<W>,
+    ) -> [StateDelta; W] {
+        let sums = sums_from_parts(a, i, parts, |j| w.pair(j));
+        finish(a, &c_h.0, glm.sigma, i, sums, w.own())
     }
 
     fn keep_aside(a: &mut ParticleArrays, i: usize, divb: f64) {
@@ -185,32 +205,131 @@ impl Speeds {
     }
 }
 
-/// ∇·B, the cleaning part of dB/dt and dψ̃/dt of particle i.
+/// What pair (i, j) adds to particle i's sums, unweighted (and those sums).
 #[derive(Clone, Copy, Default)]
-struct CleaningRates {
+struct CleaningPart {
     divb: f64,
-    db: DVec3,
-    dpsi: f64,
+    divv: f64,
+    /// The symmetric part of ∇(c_h ψ̃), with the jump term.
+    grad_psi: DVec3,
 }
 
-/// The cleaning rates of particle i, once for each of the `W` weights:
-/// `weights(j)` of pair (i, j) (pairs with all weights zero are skipped) and
-/// `own` of the damping term.
+impl CleaningPart {
+    /// Doubles in a kept part ([`RateTerm::PART_LEN`]).
+    const LEN: usize = 5;
+
+    fn write(&self, out: &mut [f64]) {
+        let [x, y, z] = self.grad_psi.to_array();
+        out.copy_from_slice(&[self.divb, self.divv, x, y, z]);
+    }
+
+    fn read(p: &[f64]) -> CleaningPart {
+        CleaningPart {
+            divb: p[0],
+            divv: p[1],
+            grad_psi: DVec3::new(p[2], p[3], p[4]),
+        }
+    }
+}
+
+/// A particle's `W` weighted sums of its pairs' parts.
+trait AddWeighted<const W: usize> {
+    fn add(&mut self, w: [f64; W], part: &CleaningPart);
+    fn norm(self, a: &ParticleArrays, i: usize) -> [CleaningSums; W];
+}
+
+impl<const W: usize> AddWeighted<W> for [CleaningPart; W] {
+    #[inline(always)]
+    fn add(&mut self, w: [f64; W], part: &CleaningPart) {
+        for (s, w) in self.iter_mut().zip(w) {
+            s.divb += w * part.divb;
+            s.divv += w * part.divv;
+            s.grad_psi += w * part.grad_psi;
+        }
+    }
+
+    /// ∇·B (the sum over Ω_i ρ_i), and the other sums.
+    fn norm(self, a: &ParticleArrays, i: usize) -> [CleaningSums; W] {
+        let norm = 1.0 / (a.omega[i] * a.rho[i]);
+        self.map(|s| CleaningSums {
+            divb: s.divb * norm,
+            divv: s.divv,
+            norm,
+            grad_psi: s.grad_psi,
+        })
+    }
+}
+
+/// Particle i's ∇·B, Ω_i ρ_i ∇·v (and 1/(Ω_i ρ_i)) and ψ̃ gradient for one
+/// weighting.
+#[derive(Clone, Copy, Default)]
+struct CleaningSums {
+    divb: f64,
+    divv: f64,
+    norm: f64,
+    grad_psi: DVec3,
+}
+
+/// The cleaning parts of dB/dt and dψ̃/dt from the sums, with `own` the
+/// damping term's weights.
+fn finish<const W: usize>(
+    a: &ParticleArrays,
+    c_h: &Speeds,
+    sigma: f64,
+    i: usize,
+    sums: [CleaningSums; W],
+    own: [f64; W],
+) -> [StateDelta; W] {
+    let (psii, rhoi, hi) = (a.psi[i], a.rho[i], a.h[i]);
+    let ch_i = c_h.at(i);
+    std::array::from_fn(|k| {
+        let s = sums[k];
+        StateDelta {
+            b: -rhoi * s.grad_psi,
+            psi: -ch_i * s.divb
+                - own[k] * (sigma * ch_i * psii / hi)
+                - 0.5 * psii * s.divv * s.norm,
+            ..Default::default()
+        }
+    })
+}
+
+/// The cleaning sums of particle i from the `parts` kept from an evaluation
+/// of its pairs (one per entry of its list), weighted: the same as
+/// [`cleaning_rates`] with those weights.
+fn sums_from_parts<const W: usize>(
+    a: &ParticleArrays,
+    i: usize,
+    parts: &[f64],
+    weights: impl Fn(usize) -> [f64; W],
+) -> [CleaningSums; W] {
+    let mut sums = [CleaningPart::default(); W];
+    let kept = parts.chunks_exact(CleaningPart::LEN);
+    for (kk, part) in a.pairs.range(i).zip(kept) {
+        let w = weights(a.pairs.neighbours[kk] as usize);
+        if w == [0.0; W] {
+            continue;
+        }
+        sums.add(w, &CleaningPart::read(part));
+    }
+    sums.norm(a, i)
+}
+
+/// The cleaning sums of particle i, once for each of the `W` weights:
+/// `weights(j)` of pair (i, j) (pairs with all weights zero are skipped);
+/// `keep` is given each entry's part.
 fn cleaning_rates<const W: usize>(
     a: &ParticleArrays,
     fluxes: &PairFluxes,
     c_h: &Speeds,
-    sigma: f64,
     i: usize,
     weights: impl Fn(usize) -> [f64; W],
-    own: [f64; W],
-) -> [CleaningRates; W] {
-    let (xi, bi, vi, psii, rhoi, hi) = (a.pos[i], a.b[i], a.vel[i], a.psi[i], a.rho[i], a.h[i]);
+    mut keep: impl FnMut(usize, &CleaningPart),
+) -> [CleaningSums; W] {
+    let (xi, bi, vi, psii, rhoi) = (a.pos[i], a.b[i], a.vel[i], a.psi[i], a.rho[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let ch_i = c_h.at(i);
-    let mut divb = [0.0; W];
-    let mut divv = [0.0; W];
-    let mut grad_psi_sym = [DVec3::ZERO; W];
+    let mut sums = [CleaningPart::default(); W];
     for kk in a.pairs.range(i) {
         let j = a.pairs.neighbours[kk] as usize;
         let w = weights(j);
@@ -222,81 +341,37 @@ fn cleaning_rates<const W: usize>(
         let e = dx * -a.pairs.inv_r[kk];
         // Volume-weighted as in the force: m_i a_i and (m_j²/m_i) a_j.
         let mi = a.mass[i];
-        let d_divb = mi * (a.b[j] - bi).dot(e) * wi;
-        let d_divv = mi * (a.vel[j] - vi).dot(e) * wi;
         let ci = mi * wi * fac_i;
         let cj = a.mass[j] * (a.mass[j] / mi) * wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         // Interface (c_h ψ̃)*: the symmetric part and the jump term −(c_h/2)[B·e].
         let ch_j = c_h.at(j);
         let jump = 0.5 * ch_i.max(ch_j) * fluxes.of_entry(&a.pairs, kk).bn_jump * (ci + cj);
-        let d_sym = (ch_i * psii * ci + ch_j * a.psi[j] * cj - jump) * e;
-        for k in 0..W {
-            divb[k] += w[k] * d_divb;
-            divv[k] += w[k] * d_divv;
-            grad_psi_sym[k] += w[k] * d_sym;
-        }
+        let part = CleaningPart {
+            divb: mi * (a.b[j] - bi).dot(e) * wi,
+            divv: mi * (a.vel[j] - vi).dot(e) * wi,
+            grad_psi: (ch_i * psii * ci + ch_j * a.psi[j] * cj - jump) * e,
+        };
+        keep(kk, &part);
+        sums.add(w, &part);
     }
-    let norm = 1.0 / (a.omega[i] * rhoi);
-    std::array::from_fn(|k| {
-        let divb = divb[k] * norm;
-        CleaningRates {
-            divb,
-            db: -rhoi * grad_psi_sym[k],
-            dpsi: -ch_i * divb - own[k] * (sigma * ch_i * psii / hi) - 0.5 * psii * divv[k] * norm,
-        }
-    })
+    sums.norm(a, i)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use spmhd_engine::kernels::CubicSpline;
-    use spmhd_engine::neighbours::{CellGrid, PairList, Search};
-
-    /// A deterministic pseudo-random number in [0, 1).
-    fn uniform(k: u64) -> f64 {
-        let x = k
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((x >> 11) as f64) / (1u64 << 53) as f64
-    }
-
-    /// 300 particles of unequal masses and densities in a periodic 2-D box, at
-    /// rest, with random B and ψ̃; fluxes zero (no jump term).
-    fn particles() -> ParticleArrays {
-        let domain = Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE);
-        let n: u64 = 300;
-        let pos: Vec<DVec3> = (0..n)
-            .map(|i| DVec3::new(uniform(3 * i), uniform(3 * i + 1), 0.0))
-            .collect();
-        let (grid, perm) = CellGrid::build(&domain, &pos, 0.2);
-        let mut a = ParticleArrays::default();
-        a.pos = perm.iter().map(|&p| pos[p as usize]).collect();
-        a.h = (0..n).map(|i| 0.07 + 0.02 * uniform(7 * i)).collect();
-        let kernel = KernelEval::<CubicSpline>::new(2);
-        a.pairs = PairList::build(Search::Grid(&grid), &a.pos, &a.h, &kernel);
-        a.grid = grid;
-        let r = |k: u64| uniform(k) - 0.5;
-        for i in 0..n {
-            a.mass.push((1.0 + r(11 * i)) / n as f64);
-            a.rho.push(1.0 + r(13 * i));
-            a.omega.push(1.0 + 0.2 * r(17 * i));
-            a.vel.push(DVec3::ZERO);
-            a.b.push(DVec3::new(r(19 * i), r(23 * i), r(29 * i)));
-            a.psi.push(0.1 * r(31 * i));
-        }
-        a
-    }
+    use crate::test_particles::{particles, set_moving, uniform, weights};
 
     /// dE/dt of the cleaning terms: Σ m B·dB/ρ (E_mag) and Σ m ψ̃ dψ̃/ρ (E_ψ).
     fn energy_rates(a: &ParticleArrays, c_h: &Speeds, sigma: f64) -> (f64, f64, f64) {
         let fluxes = PairFluxes::zeros(a.pairs.pair_count());
         let (mut mag, mut psi, mut scale) = (0.0, 0.0, 0.0);
         for i in 0..a.len() {
-            let r = cleaning_rates(a, &fluxes, c_h, sigma, i, |_| [1.0], [1.0])[0];
+            let sums = cleaning_rates(a, &fluxes, c_h, i, |_| [1.0], |_, _| {});
+            let [d] = finish(a, c_h, sigma, i, sums, [1.0]);
             let (dm, dp) = (
-                a.mass[i] * a.b[i].dot(r.db) / a.rho[i],
-                a.mass[i] * a.psi[i] * r.dpsi / a.rho[i],
+                a.mass[i] * a.b[i].dot(d.b) / a.rho[i],
+                a.mass[i] * a.psi[i] * d.psi / a.rho[i],
             );
             mag += dm;
             psi += dp;
@@ -326,5 +401,38 @@ mod tests {
         // The damping only removes energy.
         let (mag, psi, _) = energy_rates(&a, &c_h, 0.5);
         assert!(mag + psi < -1e-3 * scale, "with damping: {:.3e}", mag + psi);
+    }
+    /// The sums from kept parts are those of evaluating the pairs again, to the bit.
+    #[test]
+    fn kept_parts_give_the_same_sums() {
+        let mut a = particles();
+        set_moving(&mut a);
+        let c_h = Speeds::Local((0..a.len() as u64).map(|i| 1.0 + uniform(71 * i)).collect());
+        let fluxes = PairFluxes::random(a.pairs.pair_count());
+        let bits = |s: &CleaningSums| {
+            [
+                s.divb,
+                s.divv,
+                s.norm,
+                s.grad_psi.x,
+                s.grad_psi.y,
+                s.grad_psi.z,
+            ]
+            .map(f64::to_bits)
+        };
+        for i in 0..a.len() {
+            let start = a.pairs.range(i).start;
+            let mut parts = vec![f64::NAN; a.pairs.range(i).len() * CleaningPart::LEN];
+            let keep =
+                |kk, p: &CleaningPart| p.write(part_of(&mut parts, start, kk, CleaningPart::LEN));
+            cleaning_rates(&a, &fluxes, &c_h, i, |_| [1.0], keep);
+            let again = cleaning_rates(&a, &fluxes, &c_h, i, weights, |_, _| {});
+            let kept = sums_from_parts(&a, i, &parts, weights);
+            assert_eq!(
+                again.map(|s| bits(&s)),
+                kept.map(|s| bits(&s)),
+                "particle {i}"
+            );
+        }
     }
 }

@@ -30,6 +30,8 @@ pub mod gravity;
 pub mod gspmhd;
 pub mod integrator;
 pub mod resistivity;
+#[cfg(test)]
+mod test_particles;
 
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,

@@ -55,7 +55,7 @@ pub fn check_kernel_eta(
 
 /// Solves every particle, or with individual time steps the rated (active)
 /// ones from their predicted h and the boundary ones, the others keeping their predicted h and ρ
-/// ([`predicted_density`](super::predicted_density)). A particle whose h has
+/// ([`predicted_density`]). A particle whose h has
 /// no solution stops the run ([`StepFailure`]).
 pub fn compute_density(
     mut sorted: Sorted<&VelocityDivergence>,

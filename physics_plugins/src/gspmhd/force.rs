@@ -60,7 +60,7 @@ use super::pair::{BalsaraFloors, JumpScale, PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::{LimiterRule, SeedRule, SlopeLimiter, VanLeerRule, reconstruct};
 use super::shear_switch::balsara_factors;
 use crate::eos::{Gamma, Gammas};
-use crate::integrator::{RateTerm, StateDelta, Weights};
+use crate::integrator::{RateTerm, StateDelta, Weights, part_of};
 use bevy_ecs::system::SystemParamItem;
 use rayon::prelude::*;
 use spmhd_engine::diagnostics::PassiveInternalEnergy;
@@ -201,6 +201,40 @@ struct PairSums {
 }
 
 impl PairSums {
+    /// Doubles in a kept part ([`RateTerm::PART_LEN`]).
+    const LEN: usize = 12;
+
+    fn write(&self, out: &mut [f64]) {
+        let [a, b, c] = self.acc.to_array();
+        let [d, e, f] = self.db_main.to_array();
+        let [g, h, k] = self.db_upwind.to_array();
+        out.copy_from_slice(&[
+            a,
+            b,
+            c,
+            self.heat,
+            d,
+            e,
+            f,
+            g,
+            h,
+            k,
+            self.divb_sym,
+            self.drho,
+        ]);
+    }
+
+    fn read(p: &[f64]) -> PairSums {
+        PairSums {
+            acc: DVec3::new(p[0], p[1], p[2]),
+            heat: p[3],
+            db_main: DVec3::new(p[4], p[5], p[6]),
+            db_upwind: DVec3::new(p[7], p[8], p[9]),
+            divb_sym: p[10],
+            drho: p[11],
+        }
+    }
+
     #[inline(always)]
     fn add(&mut self, w: f64, t: &PairSums) {
         self.acc += w * t.acc;
@@ -225,6 +259,23 @@ impl PairFluxes {
     pub(crate) fn zeros(n: usize) -> PairFluxes {
         PairFluxes {
             flux: vec![PairFlux::ZERO; n],
+        }
+    }
+
+    /// `n` pairs with pseudo-random fluxes (tests of the loops that read them).
+    #[cfg(test)]
+    pub(crate) fn random(n: usize) -> PairFluxes {
+        let r = |k: usize| crate::test_particles::uniform(k as u64) - 0.5;
+        let v = |k: usize| DVec3::new(r(k), r(k + 1), r(k + 2));
+        PairFluxes {
+            flux: (0..n)
+                .map(|p| PairFlux {
+                    traction: v(10 * p),
+                    upwind: v(10 * p + 3),
+                    bn_jump: r(10 * p + 6),
+                    v_star: r(10 * p + 7),
+                })
+                .collect(),
         }
     }
 
@@ -289,8 +340,32 @@ impl RateTerm for RateTerms {
         i: usize,
         w: &impl Weights<W>,
     ) -> ([StateDelta; W], f64) {
-        let r = particle_rates(a, fluxes, &cf.0, **terms, i, |j| w.pair(j));
+        let r = particle_rates(a, fluxes, &cf.0, **terms, i, |j| w.pair(j), |_, _| {});
         (r.map(|r| r.as_kick()), r[0].vsig)
+    }
+
+    const PART_LEN: usize = PairSums::LEN;
+
+    fn rates_keeping(
+        (terms, fluxes, cf): &SystemParamItem<Self::Param>,
+        a: &ParticleArrays,
+        i: usize,
+        parts: &mut [f64],
+    ) -> (StateDelta, f64) {
+        let start = a.pairs.range(i).start;
+        let keep = |kk, part: &PairSums| part.write(part_of(parts, start, kk, PairSums::LEN));
+        let [r] = particle_rates(a, fluxes, &cf.0, **terms, i, |_| [1.0], keep);
+        (r.as_kick(), r.vsig)
+    }
+
+    fn from_parts<const W: usize>(
+        (terms, _, _): &SystemParamItem<Self::Param>,
+        a: &ParticleArrays,
+        i: usize,
+        parts: &[f64],
+        w: &impl Weights<W>,
+    ) -> [StateDelta; W] {
+        rates_from_parts(a, **terms, i, parts, |j| w.pair(j)).map(|r| r.as_kick())
     }
 
     fn keep_aside(a: &mut ParticleArrays, i: usize, vsig: f64) {
@@ -380,6 +455,7 @@ fn particle_rates<const W: usize>(
     terms: RateTerms,
     i: usize,
     weights: impl Fn(usize) -> [f64; W],
+    mut keep: impl FnMut(usize, &PairSums),
 ) -> [Rates; W] {
     let (xi, vi, bi, rhoi, mi) = (a.pos[i], a.vel[i], a.b[i], a.rho[i], a.mass[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
@@ -389,11 +465,10 @@ fn particle_rates<const W: usize>(
     let inv_omega_i = 1.0 / a.omega[i];
     let inv_rho_i = 1.0 / rhoi;
     let RateTerms {
-        xi_borve,
         alpha_u,
         interpolated_volume,
         heat_split,
-        conservative_induction,
+        ..
     } = terms;
     let hi = a.h[i];
     let mut sums = [PairSums::default(); W];
@@ -409,6 +484,7 @@ fn particle_rates<const W: usize>(
         let ai = wi * fac_i;
         let aj = wj / (a.omega[j] * a.rho[j] * a.rho[j]);
         if ai + aj == 0.0 {
+            keep(kk, &PairSums::default());
             continue;
         }
         let dx = image_dx(xi, a.pos[j], a.grid.shift(code));
@@ -478,7 +554,7 @@ fn particle_rates<const W: usize>(
                 0.5 * h_ij + (gi + gj) * p_gas * (v_mean - v_star)
             }
         };
-        let terms = PairSums {
+        let part = PairSums {
             acc: -((gi + gj) * traction),
             heat: share + conduction + compress,
             db_main: -((mi * bni * wi) * vij),
@@ -486,10 +562,53 @@ fn particle_rates<const W: usize>(
             divb_sym: bracket,
             drho: mi * vn * wi,
         };
+        keep(kk, &part);
         for (s, &w) in sums.iter_mut().zip(&w) {
-            s.add(w, &terms);
+            s.add(w, &part);
         }
     }
+    finish(a, terms, i, sums, vsig)
+}
+
+/// Particle i's rates from the parts `kept` from an evaluation of its pairs
+/// (one per entry of its list, as [`particle_rates`] gave them), each
+/// weighted: the same as evaluating the pairs again with those weights.
+fn rates_from_parts<const W: usize>(
+    a: &ParticleArrays,
+    terms: RateTerms,
+    i: usize,
+    kept: &[f64],
+    weights: impl Fn(usize) -> [f64; W],
+) -> [Rates; W] {
+    let mut sums = [PairSums::default(); W];
+    for (kk, part) in a.pairs.range(i).zip(kept.chunks_exact(PairSums::LEN)) {
+        let w = weights(a.pairs.neighbours[kk] as usize);
+        if w == [0.0; W] {
+            continue;
+        }
+        let part = PairSums::read(part);
+        for (s, &w) in sums.iter_mut().zip(&w) {
+            s.add(w, &part);
+        }
+    }
+    finish(a, terms, i, sums, 0.0)
+}
+
+/// Particle i's rates from its weighted pair sums (linear in them).
+fn finish<const W: usize>(
+    a: &ParticleArrays,
+    terms: RateTerms,
+    i: usize,
+    sums: [PairSums; W],
+    vsig: f64,
+) -> [Rates; W] {
+    let (xi_borve, interpolated_volume, conservative_induction) = (
+        terms.xi_borve,
+        terms.interpolated_volume,
+        terms.conservative_induction,
+    );
+    let (vi, bi, rhoi) = (a.vel[i], a.b[i], a.rho[i]);
+    let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     sums.map(|s| {
         let acc = s.acc - (xi_borve * s.divb_sym) * bi;
         let drho_dt = s.drho / a.omega[i];
@@ -513,7 +632,49 @@ fn particle_rates<const W: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::HeatSplit;
+    use super::*;
+    use crate::test_particles::{particles, set_moving, weights};
+
+    /// The rates from kept parts are those of evaluating the pairs again, to
+    /// the bit, with each option that changes the pair terms.
+    #[test]
+    fn kept_parts_give_the_same_rates() {
+        let mut a = particles();
+        set_moving(&mut a);
+        let fluxes = PairFluxes::random(a.pairs.pair_count());
+        let cf: Vec<f64> = a.pressure.iter().map(|p| 1.0 + p).collect();
+        let bits = |r: &Rates| {
+            let [x, y, z] = r.acc.to_array();
+            let [bx, by, bz] = r.dbdt.to_array();
+            [x, y, z, r.dudt, bx, by, bz].map(f64::to_bits)
+        };
+        for (interpolated_volume, heat_split, conservative_induction) in [
+            (false, HeatSplit::Upwind, false),
+            (true, HeatSplit::Equal, true),
+        ] {
+            let terms = RateTerms {
+                xi_borve: 0.5,
+                alpha_u: 0.1,
+                interpolated_volume,
+                heat_split,
+                conservative_induction,
+            };
+            for i in 0..a.len() {
+                let start = a.pairs.range(i).start;
+                let mut parts = vec![f64::NAN; a.pairs.range(i).len() * PairSums::LEN];
+                let keep =
+                    |kk, p: &PairSums| p.write(part_of(&mut parts, start, kk, PairSums::LEN));
+                particle_rates(&a, &fluxes, &cf, terms, i, |_| [1.0], keep);
+                let again = particle_rates(&a, &fluxes, &cf, terms, i, weights, |_, _| {});
+                let kept = rates_from_parts(&a, terms, i, &parts, weights);
+                assert_eq!(
+                    again.map(|r| bits(&r)),
+                    kept.map(|r| bits(&r)),
+                    "particle {i}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn auto_shares_equally_only_where_the_eos_ignores_u() {

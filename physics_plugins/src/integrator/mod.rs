@@ -12,5 +12,6 @@ pub use active_set::{ActiveSet, ParticleSteps, StateDelta};
 pub use leapfrog::{HalfStepState, LeapfrogPlugin};
 pub use rate_terms::{
     AddRateTerm, Booking, HalfSteps, RateTerm, Rates, Shortfalls, TermKind, TermSet, Weights,
+    part_of,
 };
 pub use step_limits::ParticleStepLimits;

@@ -15,7 +15,10 @@
 //!   particle's halves are its rates times its own ½Δ⁻ and ½Δ⁺ plus a second
 //!   sum over only the pairs whose weights are smaller than its own
 //!   ([`Shortfalls`]): the halves are linear in the weights, and most pairs
-//!   share the active particle's steps. The rates of [`TermKind::Cleaning`]
+//!   share the active particle's steps. A term that says what each pair adds
+//!   to its sums ([`RateTerm::PART_LEN`]) has those parts kept from its rates
+//!   pass, and that second sum reads them instead of evaluating the pairs
+//!   again ([`RateTerm::from_parts`]). The rates of [`TermKind::Cleaning`]
 //!   depend on the steps (its c_h follows them), so with individual steps
 //!   that kind is evaluated after the new steps are assigned: its rates and
 //!   its kicks then see the same steps.
@@ -217,6 +220,39 @@ pub trait RateTerm: Send + Sync + 'static {
         w: &impl Weights<W>,
     ) -> ([StateDelta; W], Self::Aside);
 
+    /// Doubles per entry of a particle's pair list that
+    /// [`rates_keeping`](Self::rates_keeping) keeps (0: it keeps none). With
+    /// individual steps the integrator keeps them for the active particles,
+    /// so that a kick's second sum over the pairs whose weights fall short
+    /// ([`Shortfalls`]) reads them instead of evaluating those pairs again.
+    const PART_LEN: usize = 0;
+
+    /// The rates (every weight 1) of particle i, as [`rates`](Self::rates)
+    /// gives them, with what each pair adds to its sums, unweighted, in
+    /// `parts`: `PART_LEN` doubles per entry of its pair list, in order.
+    fn rates_keeping(
+        p: &SystemParamItem<Self::Param>,
+        a: &ParticleArrays,
+        i: usize,
+        _parts: &mut [f64],
+    ) -> (StateDelta, Self::Aside) {
+        let ([d], aside) = Self::rates(p, a, i, &Rates);
+        (d, aside)
+    }
+
+    /// Particle i's change for the weights `w` from the `parts` that
+    /// [`rates_keeping`](Self::rates_keeping) kept this evaluation: the same,
+    /// to the bit, as [`rates`](Self::rates) with those weights.
+    fn from_parts<const W: usize>(
+        p: &SystemParamItem<Self::Param>,
+        a: &ParticleArrays,
+        i: usize,
+        _parts: &[f64],
+        w: &impl Weights<W>,
+    ) -> [StateDelta; W] {
+        Self::rates(p, a, i, w).0
+    }
+
     /// Keeps a by-product of the rates in the arrays.
     fn keep_aside(_a: &mut ParticleArrays, _i: usize, _aside: Self::Aside) {}
 
@@ -258,6 +294,9 @@ impl AddRateTerm for App {
         configure_term_sets(self, individual);
         self.add_systems(Step, evaluate::<T>.in_set(TermSet::Evaluate(kind)));
         if individual {
+            if T::PART_LEN > 0 {
+                self.init_resource::<KeptParts<T>>();
+            }
             self.init_resource::<KeptRates<T>>()
                 .add_systems(Step, kick::<T>.in_set(TermSet::Kick(kind)))
                 .add_systems(Step, limit_particles::<T>.in_set(TimestepSet::Propose));
@@ -362,12 +401,90 @@ fn evaluated<T: RateTerm>(a: &ParticleArrays, i: usize) -> bool {
     a.rated[i] && (T::EVALUATES_BOUNDARY || !a.frozen[i])
 }
 
+/// Where [`RateTerm::rates_keeping`] puts the part of pair-list entry `kk` of
+/// a particle whose list starts at entry `start`: `len` doubles each.
+pub fn part_of(parts: &mut [f64], start: usize, kk: usize, len: usize) -> &mut [f64] {
+    &mut parts[(kk - start) * len..(kk - start + 1) * len]
+}
+
+/// With individual time steps: the pair parts ([`RateTerm::PART_LEN`]) of
+/// this evaluation's active particles, if the term keeps any.
+#[derive(Resource)]
+struct KeptParts<T> {
+    /// Where sorted particle s's parts start in `values` (usize::MAX: not
+    /// kept); read only for this evaluation's active particles.
+    at: Vec<usize>,
+    values: Vec<f64>,
+    term: PhantomData<fn() -> T>,
+}
+
+impl<T> Default for KeptParts<T> {
+    fn default() -> Self {
+        KeptParts {
+            at: Vec::new(),
+            values: Vec::new(),
+            term: PhantomData,
+        }
+    }
+}
+
+/// At most this many doubles of parts are kept (1 GiB); beyond, the kicks
+/// evaluate the pairs again (the same bits, more time).
+const KEPT_PARTS_BUDGET: usize = 1 << 27;
+
+impl<T: RateTerm> KeptParts<T> {
+    /// Lays out the parts of `rows`' active particles, and gives each row
+    /// its slice (empty: not kept).
+    fn lay_out(&mut self, a: &ParticleArrays, set: &ActiveSet, rows: &[u32]) -> Vec<&mut [f64]> {
+        self.at.resize(a.len(), usize::MAX);
+        let mut total = 0;
+        for &i in rows {
+            let i = i as usize;
+            self.at[i] = if set.active[i] && !a.frozen[i] {
+                total += a.pairs.range(i).len() * T::PART_LEN;
+                total - a.pairs.range(i).len() * T::PART_LEN
+            } else {
+                usize::MAX
+            };
+        }
+        if total > KEPT_PARTS_BUDGET {
+            rows.iter().for_each(|&i| self.at[i as usize] = usize::MAX);
+            total = 0;
+        }
+        // Only grows: every kept slot is written before it is read.
+        if self.values.len() < total {
+            self.values.resize(total, 0.0);
+        }
+        let mut rest = &mut self.values[..total];
+        rows.iter()
+            .map(|&i| {
+                let len = if self.at[i as usize] == usize::MAX {
+                    0
+                } else {
+                    a.pairs.range(i as usize).len() * T::PART_LEN
+                };
+                let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
+                rest = tail;
+                mine
+            })
+            .collect()
+    }
+
+    /// Active particle i's kept parts, if kept.
+    fn of(&self, a: &ParticleArrays, i: usize) -> Option<&[f64]> {
+        let at = *self.at.get(i).filter(|&&at| at != usize::MAX)?;
+        Some(&self.values[at..at + a.pairs.range(i).len() * T::PART_LEN])
+    }
+}
+
 /// The term's rates of every rated particle, added to the arrays.
+#[allow(clippy::too_many_arguments)]
 fn evaluate<T: RateTerm>(
     mut arr: ResMut<ParticleArrays>,
     p: StaticSystemParam<T::Param>,
     individual: Option<Res<ActiveSet>>,
     kept: Option<ResMut<KeptRates<T>>>,
+    parts: Option<ResMut<KeptParts<T>>>,
     clock: Res<SimClock>,
     ledger: Option<ResMut<Ledger<T>>>,
 ) where
@@ -383,14 +500,27 @@ fn evaluate<T: RateTerm>(
     let rows: Vec<u32> = (0..a.len() as u32)
         .filter(|&i| evaluated::<T>(a, i as usize))
         .collect();
-    let out: Vec<(StateDelta, T::Aside)> = rows
-        .par_iter()
-        .with_min_len(64)
-        .map(|&i| {
-            let ([d], aside) = T::rates(p, a, i as usize, &Rates);
-            (d, aside)
-        })
-        .collect();
+    let rates = |i: u32| {
+        let ([d], aside) = T::rates(p, a, i as usize, &Rates);
+        (d, aside)
+    };
+    let mut parts = parts;
+    let out: Vec<(StateDelta, T::Aside)> = match (parts.as_mut(), individual.as_ref()) {
+        (Some(parts), Some(set)) => rows
+            .par_iter()
+            .zip(parts.lay_out(a, set, &rows))
+            .with_min_len(64)
+            .map(|(&i, parts)| match parts.is_empty() {
+                true => rates(i),
+                false => T::rates_keeping(p, a, i as usize, parts),
+            })
+            .collect(),
+        _ => rows
+            .par_iter()
+            .with_min_len(64)
+            .map(|&i| rates(i))
+            .collect(),
+    };
     let mut rate = 0.0;
     for (&i, (d, aside)) in rows.iter().zip(out) {
         let i = i as usize;
@@ -420,6 +550,7 @@ fn kick<T: RateTerm>(
     p: StaticSystemParam<T::Param>,
     set: Res<ActiveSet>,
     kept: Res<KeptRates<T>>,
+    parts: Option<Res<KeptParts<T>>>,
     mut sums: ResMut<KickSums>,
     ledger: Option<ResMut<Ledger<T>>>,
 ) where
@@ -434,8 +565,12 @@ fn kick<T: RateTerm>(
             // Linear in the weights: its rates at its own weights, plus
             // the pairs whose weights are smaller (if it has any).
             let [close, open] = s.own_weights(i);
+            let short = Shortfalls { set: s, i };
             let [mut c, mut o] = if s.short[i] {
-                T::rates(p, a, i, &Shortfalls { set: s, i }).0
+                match parts.as_ref().and_then(|k| k.of(a, i)) {
+                    Some(kept) => T::from_parts(p, a, i, kept, &short),
+                    None => T::rates(p, a, i, &short).0,
+                }
             } else {
                 [StateDelta::default(); 2]
             };
