@@ -4,6 +4,7 @@
 //! and no problem: those come as plugins (`spmhd_physics`, `spmhd_problems`).
 
 pub mod components;
+pub mod decomposition;
 pub mod diagnostics;
 pub mod domain;
 pub mod hash;

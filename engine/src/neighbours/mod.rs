@@ -4,7 +4,7 @@
 //! per-step pair list built from it ([`PairList`]).
 
 mod grid;
-mod morton;
+pub(crate) mod morton;
 mod pairs;
 mod tree;
 

@@ -8,10 +8,10 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 /// Bits per axis of a key (3 × 21 = 63).
-const BITS: u32 = 21;
+pub(crate) const BITS: u32 = 21;
 
 /// Spreads the low 21 bits of `v` to every third bit.
-fn spread(v: u64) -> u64 {
+pub(crate) fn spread(v: u64) -> u64 {
     let mut x = v & 0x1f_ffff;
     x = (x | x << 32) & 0x1f00000000ffff;
     x = (x | x << 16) & 0x1f0000ff0000ff;

@@ -1,0 +1,136 @@
+//! Which particles each rank must import: those of other ranks within the
+//! interaction radius of one of its own.
+//!
+//! A rank's particles are covered by boxes, one per occupied Morton cell of a
+//! chosen level, each the tight bounds of its particles with their largest h.
+//! Particle j of another rank is imported when it is nearer to such a box than
+//! R·max(h_j, h_box): every pair (i, j) with |x_i − x_j| < R·max(h_i, h_j) and
+//! i in the box then has j imported (the gather-and-scatter radius of the
+//! density and force loops), and a few more.
+
+use super::keys::cell_of;
+use super::split::Decomposition;
+use crate::domain::Domain;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// The bounds of some of one rank's particles and their largest h.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DomainBox {
+    pub lo: DVec3,
+    pub hi: DVec3,
+    pub h_max: f64,
+}
+
+impl DomainBox {
+    fn empty() -> DomainBox {
+        DomainBox {
+            lo: DVec3::splat(f64::INFINITY),
+            hi: DVec3::splat(f64::NEG_INFINITY),
+            h_max: 0.0,
+        }
+    }
+
+    fn add(&mut self, x: DVec3, h: f64) {
+        self.lo = self.lo.min(x);
+        self.hi = self.hi.max(x);
+        self.h_max = self.h_max.max(h);
+    }
+
+    fn join(&mut self, b: &DomainBox) {
+        self.lo = self.lo.min(b.lo);
+        self.hi = self.hi.max(b.hi);
+        self.h_max = self.h_max.max(b.h_max);
+    }
+
+    /// The squared distance from x to the box, over the nearest periodic image.
+    fn distance2(&self, x: DVec3, domain: &Domain) -> f64 {
+        let len = domain.size();
+        (0..domain.dim)
+            .map(|a| {
+                let gap = |v: f64| (self.lo[a] - v).max(v - self.hi[a]).max(0.0);
+                let d = if domain.periodic[a] {
+                    gap(x[a]).min(gap(x[a] - len[a])).min(gap(x[a] + len[a]))
+                } else {
+                    gap(x[a])
+                };
+                d * d
+            })
+            .sum()
+    }
+}
+
+/// Each rank's boxes: one per occupied Morton cell of `level` (2^level cells
+/// per axis), in key order.
+pub fn domain_boxes(
+    decomposition: &Decomposition,
+    keys: &[u64],
+    positions: &[DVec3],
+    h: &[f64],
+    level: u32,
+) -> Vec<Vec<DomainBox>> {
+    let mut cells: Vec<(usize, u64, u32)> = (0..keys.len() as u32)
+        .map(|i| {
+            let k = keys[i as usize];
+            (decomposition.rank_of(k), cell_of(k, level), i)
+        })
+        .collect();
+    cells.sort_unstable();
+    let mut boxes = vec![Vec::new(); decomposition.ranks()];
+    let mut last = None;
+    for (rank, cell, i) in cells {
+        if last != Some((rank, cell)) {
+            boxes[rank].push(DomainBox::empty());
+            last = Some((rank, cell));
+        }
+        let b = boxes[rank].last_mut().expect("just pushed");
+        b.add(positions[i as usize], h[i as usize]);
+    }
+    boxes
+}
+
+/// For each rank, the particles of other ranks it imports (ascending index),
+/// with `support` the kernel's radius in units of h.
+pub fn halo(
+    decomposition: &Decomposition,
+    keys: &[u64],
+    positions: &[DVec3],
+    h: &[f64],
+    support: f64,
+    domain: &Domain,
+    level: u32,
+) -> Vec<Vec<u32>> {
+    let boxes = domain_boxes(decomposition, keys, positions, h, level);
+    // Each rank's boxes joined: most particles are far from it.
+    let outer: Vec<DomainBox> = boxes
+        .iter()
+        .map(|bs| {
+            let mut all = DomainBox::empty();
+            bs.iter().for_each(|b| all.join(b));
+            all
+        })
+        .collect();
+    let near = |b: &DomainBox, x: DVec3, hj: f64| {
+        let reach = support * hj.max(b.h_max);
+        b.lo.x <= b.hi.x && b.distance2(x, domain) < reach * reach
+    };
+    let wanted_by: Vec<Vec<usize>> = (0..keys.len())
+        .into_par_iter()
+        .map(|j| {
+            let (x, hj) = (positions[j], h[j]);
+            let own = decomposition.rank_of(keys[j]);
+            (0..decomposition.ranks())
+                .filter(|&r| {
+                    r != own && near(&outer[r], x, hj) && boxes[r].iter().any(|b| near(b, x, hj))
+                })
+                .collect()
+        })
+        .collect();
+    let mut halos = vec![Vec::new(); decomposition.ranks()];
+    for (j, ranks) in wanted_by.iter().enumerate() {
+        for &r in ranks {
+            halos[r].push(j as u32);
+        }
+    }
+    halos
+}

@@ -1,0 +1,172 @@
+use super::*;
+use crate::domain::Domain;
+use glam::DVec3;
+
+/// A deterministic pseudo-random number in [0, 1).
+fn uniform(k: u64) -> f64 {
+    let x = k
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((x >> 11) as f64) / (1u64 << 53) as f64
+}
+
+/// `n` particles in the unit box: a third in a dense clump near (0.7, 0.3,
+/// 0.6) with small h, the rest spread with h ∝ their spacing.
+fn clumpy(n: usize, dim: usize) -> (Vec<DVec3>, Vec<f64>) {
+    let z = |k: u64| if dim == 3 { uniform(k) } else { 0.0 };
+    let (mut pos, mut h) = (Vec::new(), Vec::new());
+    for i in 0..n as u64 {
+        if i % 3 == 0 {
+            let c = DVec3::new(0.7, 0.3, if dim == 3 { 0.6 } else { 0.0 });
+            let d = DVec3::new(uniform(5 * i), uniform(5 * i + 1), z(5 * i + 2)) - 0.5;
+            pos.push(c + 0.1 * d);
+            h.push(0.01 + 0.01 * uniform(5 * i + 3));
+        } else {
+            pos.push(DVec3::new(uniform(5 * i), uniform(5 * i + 1), z(5 * i + 2)));
+            h.push(0.03 + 0.03 * uniform(5 * i + 3));
+        }
+    }
+    // Wrapped: the clump may reach past the box's edge.
+    (pos, h)
+}
+
+fn boxes() -> Vec<Domain> {
+    let mut isolated = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);
+    isolated.periodic = [false; 3];
+    vec![
+        Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE),
+        Domain::periodic_box(2, DVec3::ZERO, DVec3::ONE),
+        isolated,
+    ]
+}
+
+#[test]
+fn the_cuts_balance_the_work_to_one_particle() {
+    let (pos, _) = clumpy(5000, 3);
+    let domain = &boxes()[0];
+    let keys = KeyFrame::of(domain, &pos).keys(&pos);
+    // Work as with individual steps: the clump's particles cost ten times more.
+    let work: Vec<f64> = (0..pos.len())
+        .map(|i| {
+            if i % 3 == 0 {
+                10.0
+            } else {
+                1.0 + uniform(i as u64)
+            }
+        })
+        .collect();
+    let total: f64 = work.iter().sum();
+    for ranks in 1..=5 {
+        let d = Decomposition::balanced(&keys, &work, ranks);
+        assert_eq!(d.ranks(), ranks);
+        let sums = d.work_per_rank(&keys, &work);
+        assert!((sums.iter().sum::<f64>() - total).abs() < 1e-9 * total);
+        // No rank exceeds its share by more than the largest particle's work.
+        let worst = sums.iter().cloned().fold(0.0, f64::max);
+        assert!(
+            worst <= total / ranks as f64 + 10.0,
+            "{ranks} ranks: {sums:?}"
+        );
+        assert!(d.imbalance(&keys, &work) < 1.0 + 10.0 * ranks as f64 / total + 1e-12);
+        // Contiguous in key order: the rank never decreases along the curve.
+        let mut sorted = keys.clone();
+        sorted.sort_unstable();
+        assert!(
+            sorted
+                .windows(2)
+                .all(|w| d.rank_of(w[0]) <= d.rank_of(w[1]))
+        );
+    }
+}
+
+#[test]
+fn equal_keys_share_a_rank_and_spare_ranks_stay_empty() {
+    let keys = vec![5, 5, 5, 5, 9];
+    let work = vec![1.0; 5];
+    let d = Decomposition::balanced(&keys, &work, 3);
+    let ranks: Vec<usize> = keys.iter().map(|&k| d.rank_of(k)).collect();
+    assert!(ranks[..4].iter().all(|&r| r == ranks[0]), "{ranks:?}");
+    let d = Decomposition::balanced(&[1, 2], &[1.0, 1.0], 4);
+    let sums = d.work_per_rank(&[1, 2], &[1.0, 1.0]);
+    assert_eq!(sums.iter().sum::<f64>(), 2.0);
+    assert_eq!(sums.iter().filter(|&&w| w > 0.0).count(), 2);
+}
+
+/// The squared distance of two positions over the nearest periodic image.
+fn distance2(a: DVec3, b: DVec3, domain: &Domain) -> f64 {
+    let len = domain.size();
+    (0..domain.dim)
+        .map(|k| {
+            let mut d = (a[k] - b[k]).abs();
+            if domain.periodic[k] {
+                d = d.min(len[k] - d);
+            }
+            d * d
+        })
+        .sum()
+}
+
+#[test]
+fn every_partner_across_a_border_is_in_the_halo() {
+    let support = 2.0;
+    for domain in boxes() {
+        let (pos, h) = clumpy(1500, domain.dim);
+        let pos: Vec<DVec3> = pos.iter().map(|&x| domain.wrap(x)).collect();
+        let keys = KeyFrame::of(&domain, &pos).keys(&pos);
+        let work: Vec<f64> = (0..pos.len())
+            .map(|i| 1.0 + (i % 3 == 0) as u8 as f64)
+            .collect();
+        for ranks in [2, 3, 4] {
+            let d = Decomposition::balanced(&keys, &work, ranks);
+            for level in [2, 4] {
+                let halos = halo(&d, &keys, &pos, &h, support, &domain, level);
+                let rank = |i: usize| d.rank_of(keys[i]);
+                for (r, list) in halos.iter().enumerate() {
+                    assert!(list.windows(2).all(|w| w[0] < w[1]));
+                    assert!(
+                        list.iter().all(|&j| rank(j as usize) != r),
+                        "own particle imported"
+                    );
+                    // A halo, not everything: the far side of the box stays out.
+                    let others = (0..pos.len()).filter(|&j| rank(j) != r).count();
+                    assert!(list.len() < others, "rank {r} imports all {others}");
+                }
+                for i in 0..pos.len() {
+                    for j in 0..pos.len() {
+                        let reach = support * h[i].max(h[j]);
+                        if rank(i) != rank(j) && distance2(pos[i], pos[j], &domain) < reach * reach
+                        {
+                            assert!(
+                                halos[rank(i)].binary_search(&(j as u32)).is_ok(),
+                                "{}-D, {ranks} ranks, level {level}: {j} missing for {i}",
+                                domain.dim
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_same_for_any_number_of_threads() {
+    let domain = &boxes()[0];
+    let (pos, h) = clumpy(3000, 3);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a thread pool");
+        pool.install(|| {
+            let keys = KeyFrame::of(domain, &pos).keys(&pos);
+            let work: Vec<f64> = (0..pos.len())
+                .map(|i| 1.0 + uniform(7 * i as u64))
+                .collect();
+            let d = Decomposition::balanced(&keys, &work, 3);
+            let halos = halo(&d, &keys, &pos, &h, 2.0, domain, 3);
+            (d, halos)
+        })
+    };
+    assert_eq!(run(1), run(3));
+}
