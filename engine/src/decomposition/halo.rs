@@ -89,8 +89,77 @@ pub fn domain_boxes(
     boxes
 }
 
+/// Every rank's boxes, and each rank's boxes joined (most particles are far
+/// from a rank, and one test of its outer box says so).
+pub struct RankBoxes {
+    boxes: Vec<Vec<DomainBox>>,
+    outer: Vec<DomainBox>,
+}
+
+impl RankBoxes {
+    /// From each rank's boxes, in rank order.
+    pub fn new(boxes: Vec<Vec<DomainBox>>) -> RankBoxes {
+        let outer = boxes
+            .iter()
+            .map(|bs| {
+                let mut all = DomainBox::empty();
+                bs.iter().for_each(|b| all.join(b));
+                all
+            })
+            .collect();
+        RankBoxes { boxes, outer }
+    }
+
+    pub fn ranks(&self) -> usize {
+        self.boxes.len()
+    }
+
+    /// The ranks other than `own` that need a particle at `x` with
+    /// smoothing length `h` (`support`: the kernel's radius in units of h).
+    pub fn wanted_by(
+        &self,
+        own: usize,
+        x: DVec3,
+        h: f64,
+        support: f64,
+        domain: &Domain,
+    ) -> Vec<usize> {
+        let near = |b: &DomainBox| {
+            let reach = support * h.max(b.h_max);
+            b.lo.x <= b.hi.x && b.distance2(x, domain) < reach * reach
+        };
+        (0..self.ranks())
+            .filter(|&r| r != own && near(&self.outer[r]) && self.boxes[r].iter().any(near))
+            .collect()
+    }
+
+    /// Which of `positions` (with `h`, held by rank `own`) each rank needs:
+    /// per rank, ascending indices into `positions` (none for `own`).
+    pub fn exports(
+        &self,
+        own: &[usize],
+        positions: &[DVec3],
+        h: &[f64],
+        support: f64,
+        domain: &Domain,
+    ) -> Vec<Vec<u32>> {
+        let wanted_by: Vec<Vec<usize>> = (0..positions.len())
+            .into_par_iter()
+            .map(|j| self.wanted_by(own[j], positions[j], h[j], support, domain))
+            .collect();
+        let mut lists = vec![Vec::new(); self.ranks()];
+        for (j, ranks) in wanted_by.iter().enumerate() {
+            for &r in ranks {
+                lists[r].push(j as u32);
+            }
+        }
+        lists
+    }
+}
+
 /// For each rank, the particles of other ranks it imports (ascending index),
-/// with `support` the kernel's radius in units of h.
+/// with `support` the kernel's radius in units of h: all particles in one
+/// place (the distributed form is [`RankBoxes::exports`] of each rank's own).
 pub fn halo(
     decomposition: &Decomposition,
     keys: &[u64],
@@ -100,37 +169,7 @@ pub fn halo(
     domain: &Domain,
     level: u32,
 ) -> Vec<Vec<u32>> {
-    let boxes = domain_boxes(decomposition, keys, positions, h, level);
-    // Each rank's boxes joined: most particles are far from it.
-    let outer: Vec<DomainBox> = boxes
-        .iter()
-        .map(|bs| {
-            let mut all = DomainBox::empty();
-            bs.iter().for_each(|b| all.join(b));
-            all
-        })
-        .collect();
-    let near = |b: &DomainBox, x: DVec3, hj: f64| {
-        let reach = support * hj.max(b.h_max);
-        b.lo.x <= b.hi.x && b.distance2(x, domain) < reach * reach
-    };
-    let wanted_by: Vec<Vec<usize>> = (0..keys.len())
-        .into_par_iter()
-        .map(|j| {
-            let (x, hj) = (positions[j], h[j]);
-            let own = decomposition.rank_of(keys[j]);
-            (0..decomposition.ranks())
-                .filter(|&r| {
-                    r != own && near(&outer[r], x, hj) && boxes[r].iter().any(|b| near(b, x, hj))
-                })
-                .collect()
-        })
-        .collect();
-    let mut halos = vec![Vec::new(); decomposition.ranks()];
-    for (j, ranks) in wanted_by.iter().enumerate() {
-        for &r in ranks {
-            halos[r].push(j as u32);
-        }
-    }
-    halos
+    let boxes = RankBoxes::new(domain_boxes(decomposition, keys, positions, h, level));
+    let own: Vec<usize> = keys.iter().map(|&k| decomposition.rank_of(k)).collect();
+    boxes.exports(&own, positions, h, support, domain)
 }

@@ -8,11 +8,13 @@
 //! the same way on every rank and for any number of threads: sums run in key
 //! order, ties break by particle index.
 
+#[cfg(feature = "mpi")]
+pub mod collective;
 pub mod halo;
 pub mod keys;
 pub mod split;
 
-pub use halo::{DomainBox, domain_boxes, halo};
+pub use halo::{DomainBox, RankBoxes, domain_boxes, halo};
 pub use keys::KeyFrame;
 pub use split::Decomposition;
 

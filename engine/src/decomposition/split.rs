@@ -11,10 +11,12 @@ impl Decomposition {
     /// `work` (per particle, e.g. its pair count times whether it is active):
     /// rank r starts at the first particle, in key order, whose preceding work
     /// reaches r/ranks of the total. Particles with equal keys stay together.
+    /// The result does not depend on the order of the particles given (so
+    /// not on which rank held which, when they were gathered from ranks).
     pub fn balanced(keys: &[u64], work: &[f64], ranks: usize) -> Decomposition {
         assert_eq!(keys.len(), work.len(), "one work figure per key");
         let ranks = ranks.max(1);
-        let order = key_order(keys);
+        let order = key_order(keys, work);
         let total: f64 = order.iter().map(|&i| work[i as usize]).sum();
         let mut cuts = vec![0u64; ranks + 1];
         cuts[ranks] = u64::MAX;
@@ -47,7 +49,7 @@ impl Decomposition {
     /// Each rank's summed work, in key order.
     pub fn work_per_rank(&self, keys: &[u64], work: &[f64]) -> Vec<f64> {
         let mut sums = vec![0.0; self.ranks()];
-        for i in key_order(keys) {
+        for i in key_order(keys, work) {
             sums[self.rank_of(keys[i as usize])] += work[i as usize];
         }
         sums
@@ -65,9 +67,11 @@ impl Decomposition {
     }
 }
 
-/// Particle indices in key order (ties by index).
-fn key_order(keys: &[u64]) -> Vec<u32> {
+/// Particle indices in key order. Ties break by work, so that a sum over
+/// this order is the same whatever order the particles came in (tied ones
+/// with equal work add the same numbers in any order).
+fn key_order(keys: &[u64], work: &[f64]) -> Vec<u32> {
     let mut order: Vec<u32> = (0..keys.len() as u32).collect();
-    order.sort_by_key(|&i| (keys[i as usize], i));
+    order.sort_by_key(|&i| (keys[i as usize], work[i as usize].to_bits(), i));
     order
 }

@@ -170,3 +170,23 @@ fn the_same_for_any_number_of_threads() {
     };
     assert_eq!(run(1), run(3));
 }
+
+#[test]
+fn the_cuts_do_not_depend_on_the_order_of_the_particles() {
+    // Many equal keys with unequal work: the running sum meets them in an order
+    // fixed by the keys and the work alone.
+    let keys: Vec<u64> = (0..4000u64).map(|i| (i * 7919) % 97).collect();
+    let work: Vec<f64> = (0..4000u64).map(|i| 0.1 + uniform(3 * i)).collect();
+    let d = Decomposition::balanced(&keys, &work, 4);
+    let mut order: Vec<usize> = (0..keys.len()).collect();
+    order.sort_by_key(|&i| (uniform(11 * i as u64) * 1e9) as u64);
+    let shuffled = |v: &[f64]| order.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let keys2: Vec<u64> = order.iter().map(|&i| keys[i]).collect();
+    let work2 = shuffled(&work);
+    assert_eq!(d, Decomposition::balanced(&keys2, &work2, 4));
+    let bits = |v: Vec<f64>| v.into_iter().map(f64::to_bits).collect::<Vec<u64>>();
+    assert_eq!(
+        bits(d.work_per_rank(&keys, &work)),
+        bits(d.work_per_rank(&keys2, &work2))
+    );
+}

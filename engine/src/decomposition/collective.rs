@@ -1,0 +1,86 @@
+//! The decomposition computed together by the ranks of an MPI communicator
+//! (feature `mpi`): each rank gives what it holds and every rank gets the
+//! same result as one process holding everything would.
+
+use super::halo::{DomainBox, RankBoxes};
+use super::split::Decomposition;
+use glam::DVec3;
+use mpi::datatype::PartitionMut;
+use mpi::traits::*;
+
+/// Makes a panic on any rank end every rank (MPI_Abort), instead of leaving
+/// the others waiting in a collective call for ever.
+pub fn abort_on_panic() {
+    let report = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        report(info);
+        // SAFETY: MPI is initialised (the hook is set after `mpi::initialize`),
+        // and MPI_Abort may be called from any thread.
+        unsafe {
+            mpi::ffi::MPI_Abort(mpi::ffi::RSMPI_COMM_WORLD, 101);
+        }
+    }));
+}
+
+/// Every rank's `local` items, concatenated in rank order, on every rank.
+fn all_gather<C: Communicator, T: Equivalence + Copy + Default>(comm: &C, local: &[T]) -> Vec<T> {
+    let size = comm.size() as usize;
+    let mut counts = vec![0i32; size];
+    comm.all_gather_into(&(local.len() as i32), &mut counts[..]);
+    let displs: Vec<i32> = counts
+        .iter()
+        .scan(0, |at, &c| {
+            let d = *at;
+            *at += c;
+            Some(d)
+        })
+        .collect();
+    let total = counts.iter().map(|&c| c as usize).sum();
+    let mut all = vec![T::default(); total];
+    let mut parts = PartitionMut::new(&mut all[..], &counts[..], &displs[..]);
+    comm.all_gather_varcount_into(local, &mut parts);
+    all
+}
+
+/// [`Decomposition::balanced`] over the particles of all ranks, one key range
+/// per rank of `comm`, from each rank's own `keys` and `work`.
+pub fn decompose<C: Communicator>(comm: &C, keys: &[u64], work: &[f64]) -> Decomposition {
+    let keys = all_gather(comm, keys);
+    let work = all_gather(comm, work);
+    Decomposition::balanced(&keys, &work, comm.size() as usize)
+}
+
+/// Every rank's boxes, from each rank's own.
+pub fn rank_boxes<C: Communicator>(comm: &C, own: &[DomainBox]) -> RankBoxes {
+    let flat: Vec<[f64; 7]> = own
+        .iter()
+        .map(|b| [b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z, b.h_max])
+        .collect();
+    let counts = all_gather(comm, &[flat.len() as u64]);
+    let values: Vec<f64> = all_gather(comm, flat.as_flattened());
+    let mut rest = &values[..];
+    let boxes = counts
+        .iter()
+        .map(|&n| {
+            let (mine, tail) = rest.split_at(7 * n as usize);
+            rest = tail;
+            mine.chunks_exact(7)
+                .map(|v| DomainBox {
+                    lo: DVec3::new(v[0], v[1], v[2]),
+                    hi: DVec3::new(v[3], v[4], v[5]),
+                    h_max: v[6],
+                })
+                .collect()
+        })
+        .collect();
+    RankBoxes::new(boxes)
+}
+
+/// Each rank's `local` items on every rank, in rank order (e.g. what each
+/// rank sends to one other, gathered to check it).
+pub fn gather_all<C: Communicator, T: Equivalence + Copy + Default>(
+    comm: &C,
+    local: &[T],
+) -> Vec<T> {
+    all_gather(comm, local)
+}

@@ -1,0 +1,87 @@
+//! Run under `mpiexec -n R` (feature `mpi`): the decomposition and the halo
+//! lists that the ranks compute together are those of one process holding
+//! every particle, however the particles start out spread over the ranks.
+
+use spmhd_engine::decomposition::{Decomposition, KeyFrame, collective, domain_boxes, halo};
+use spmhd_engine::domain::Domain;
+use spmhd_engine::prelude::DVec3;
+
+const SUPPORT: f64 = 2.0;
+const LEVEL: u32 = 3;
+
+/// A deterministic pseudo-random number in [0, 1).
+fn uniform(k: u64) -> f64 {
+    let x = k
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((x >> 11) as f64) / (1u64 << 53) as f64
+}
+
+fn main() {
+    let universe = mpi::initialize().expect("MPI is initialised once");
+    collective::abort_on_panic();
+    let world = universe.world();
+    use mpi::traits::Communicator;
+    let (rank, size) = (world.rank() as usize, world.size() as usize);
+
+    // 3000 particles in a periodic box, a third in a clump with small h.
+    let domain = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);
+    let n = 3000u64;
+    let pos: Vec<DVec3> = (0..n)
+        .map(|i| {
+            let x = DVec3::new(uniform(5 * i), uniform(5 * i + 1), uniform(5 * i + 2));
+            let c = DVec3::new(0.7, 0.3, 0.6);
+            domain.wrap(if i % 3 == 0 { c + 0.1 * (x - 0.5) } else { x })
+        })
+        .collect();
+    let h: Vec<f64> = (0..n)
+        .map(|i| (if i % 3 == 0 { 0.01 } else { 0.04 }) * (1.0 + uniform(5 * i + 3)))
+        .collect();
+    let work: Vec<f64> = (0..n)
+        .map(|i| 1.0 + (i % 3 == 0) as u8 as f64 * 9.0)
+        .collect();
+    let keys = KeyFrame::of(&domain, &pos).keys(&pos);
+
+    // What one process holding everything computes.
+    let serial = Decomposition::balanced(&keys, &work, size);
+    let serial_halo = halo(&serial, &keys, &pos, &h, SUPPORT, &domain, LEVEL);
+
+    // Each rank starts with every size-th particle, unrelated to space.
+    let start: Vec<usize> = (rank..n as usize).step_by(size).collect();
+    let pick = |v: &[u64], from: &[usize]| from.iter().map(|&i| v[i]).collect::<Vec<u64>>();
+    let pick_f = |v: &[f64], from: &[usize]| from.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let d = collective::decompose(&world, &pick(&keys, &start), &pick_f(&work, &start));
+    assert_eq!(
+        d, serial,
+        "rank {rank}: the decomposition differs from one process's"
+    );
+
+    // The particles this rank owns (taken from the full set: moving them
+    // between ranks is not written yet), their boxes, and what it exports.
+    let owned: Vec<usize> = (0..n as usize)
+        .filter(|&i| d.rank_of(keys[i]) == rank)
+        .collect();
+    let own_pos: Vec<DVec3> = owned.iter().map(|&i| pos[i]).collect();
+    let own_h = pick_f(&h, &owned);
+    let mut boxes = domain_boxes(&d, &pick(&keys, &owned), &own_pos, &own_h, LEVEL);
+    let all_boxes = collective::rank_boxes(&world, &boxes.swap_remove(rank));
+    let exports = all_boxes.exports(&vec![rank; owned.len()], &own_pos, &own_h, SUPPORT, &domain);
+
+    // Every rank's exports to rank r, gathered: rank r's imports.
+    for (r, expected) in serial_halo.iter().enumerate() {
+        let sent: Vec<u64> = exports[r]
+            .iter()
+            .map(|&k| owned[k as usize] as u64)
+            .collect();
+        let mut imports = collective::gather_all(&world, &sent);
+        imports.sort_unstable();
+        let expected: Vec<u64> = expected.iter().map(|&j| j as u64).collect();
+        assert_eq!(imports, expected, "rank {r}'s halo, seen from rank {rank}");
+    }
+    println!(
+        "rank {rank} of {size}: decomposition and halos agree with one process \
+         (owns {}, imports {})",
+        owned.len(),
+        serial_halo[rank].len()
+    );
+}
