@@ -89,9 +89,13 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
     }));
 }
 
-/// Mean ρ, v_x and B_y of the particles on the light-side plateau.
+/// Mean ρ, v_x and B_y of the particles on the light-side plateau, and the
+/// v_x and B_y that the fast rarefaction from the light initial state has at
+/// that ρ (`plateau_vx_fan`, `plateau_by_fan`): where the measured v_x agrees
+/// with it, the plateau's v_x error is its density error, amplified.
 fn measure_plateau(
     q: Query<(&Position, &Density, &Velocity, &MagneticField)>,
+    params: Res<Params>,
     mut extras: ResMut<SummaryExtras>,
 ) {
     let (mut rho, mut vx, mut by, mut n) = (0.0, 0.0, 0.0, 0usize);
@@ -105,11 +109,98 @@ fn measure_plateau(
         return;
     }
     let n = n as f64;
+    let fan = fast_rarefaction(params.f64("Hydro", "Gamma"), LIGHT, rho / n);
     for (key, value) in [
         ("plateau_rho", rho / n),
         ("plateau_vx", vx / n),
         ("plateau_by", by / n),
+        ("plateau_vx_fan", fan.vx),
+        ("plateau_by_fan", fan.by),
     ] {
         extras.0.insert(key.into(), value.into());
+    }
+}
+
+/// A coplanar 1-D MHD state (B_x = 0.75 throughout).
+#[derive(Clone, Copy, Debug)]
+struct State {
+    rho: f64,
+    vx: f64,
+    vy: f64,
+    by: f64,
+    p: f64,
+}
+
+/// The light gas at rest, ahead of the fast rarefaction.
+const LIGHT: State = State {
+    rho: 0.125,
+    vx: 0.0,
+    vy: 0.0,
+    by: -1.0,
+    p: 0.1,
+};
+const BX: f64 = 0.75;
+
+/// The state behind a right-facing fast rarefaction from `ahead`, where the
+/// density has fallen to `rho`: the fast simple wave's ODEs in ρ (isentropic;
+/// e.g. Jeffrey & Taniuti 1964), dv_x = c_f dρ/ρ, dB_y = B_y c_f² dρ/(ρ(c_f² −
+/// a_x²)), dv_y = −B_x dB_y/(ρ c_f), dP = c_s² dρ, integrated by RK4.
+fn fast_rarefaction(gamma: f64, ahead: State, rho: f64) -> State {
+    let slope = |s: &State| {
+        let (cs2, ax2) = (gamma * s.p / s.rho, BX * BX / s.rho);
+        let a2 = ax2 + s.by * s.by / s.rho;
+        let cf2 = 0.5 * (cs2 + a2 + ((cs2 + a2).powi(2) - 4.0 * cs2 * ax2).sqrt());
+        let cf = cf2.sqrt();
+        let dby = s.by * cf2 / (s.rho * (cf2 - ax2));
+        State {
+            rho: 1.0,
+            vx: cf / s.rho,
+            vy: -BX * dby / (s.rho * cf),
+            by: dby,
+            p: cs2,
+        }
+    };
+    let step = |s: &State, d: &State, h: f64| State {
+        rho: s.rho + h * d.rho,
+        vx: s.vx + h * d.vx,
+        vy: s.vy + h * d.vy,
+        by: s.by + h * d.by,
+        p: s.p + h * d.p,
+    };
+    let steps = 400;
+    let h = (rho - ahead.rho) / steps as f64;
+    let mut s = ahead;
+    for _ in 0..steps {
+        let k1 = slope(&s);
+        let k2 = slope(&step(&s, &k1, 0.5 * h));
+        let k3 = slope(&step(&s, &k2, 0.5 * h));
+        let k4 = slope(&step(&s, &k3, h));
+        let sum = State {
+            rho: 6.0,
+            vx: k1.vx + 2.0 * k2.vx + 2.0 * k3.vx + k4.vx,
+            vy: k1.vy + 2.0 * k2.vy + 2.0 * k3.vy + k4.vy,
+            by: k1.by + 2.0 * k2.by + 2.0 * k3.by + k4.by,
+            p: k1.p + 2.0 * k2.p + 2.0 * k3.p + k4.p,
+        };
+        s = step(&s, &sum, h / 6.0);
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fan through the grid code's plateau density gives its v_x and B_y
+    /// (Athena++ at 4096 cells: ρ 0.1170, v_x −0.2397, B_y −0.9025).
+    #[test]
+    fn the_fast_rarefaction_reaches_the_grid_codes_plateau() {
+        let s = fast_rarefaction(2.0, LIGHT, 0.1170);
+        assert!((s.rho - 0.1170).abs() < 1e-12, "ρ {}", s.rho);
+        assert!((s.vx + 0.2397).abs() < 5e-4, "v_x {}", s.vx);
+        assert!((s.by + 0.9025).abs() < 5e-4, "B_y {}", s.by);
+        // A density 1% lower moves v_x by about 15%.
+        let low = fast_rarefaction(2.0, LIGHT, 0.99 * 0.1170);
+        assert!(((low.vx - s.vx) / s.vx - 0.15).abs() < 0.02, "{}", low.vx);
     }
 }

@@ -6,7 +6,9 @@
 //! The seed's induction equation is the Powell-like difference form. It misses
 //! the B_y jump at the slow shock, and the plateau moves 20% too fast. The
 //! conservative form (`Hydro.ConservativeInduction`) mends most of that (see
-//! the scheme notes).
+//! the scheme notes). Either way the plateau lies on the fast rarefaction
+//! from the light gas: v_x and B_y are what that simple wave has at the
+//! plateau's density, so the v_x error is a density error amplified ~15×.
 
 use spmhd_tests::run;
 
@@ -21,7 +23,24 @@ fn plateau(conservative: bool) -> (f64, f64) {
             &format!("Hydro.ConservativeInduction={conservative}"),
         ],
     );
-    (s.f64("plateau_rho").unwrap(), s.f64("plateau_vx").unwrap())
+    let (rho, vx) = (s.f64("plateau_rho").unwrap(), s.f64("plateau_vx").unwrap());
+    // The plateau is the state the fast rarefaction from the light gas has
+    // at that density: its v_x error is its density error, amplified ~15×.
+    let (vx_fan, by, by_fan) = (
+        s.f64("plateau_vx_fan").unwrap(),
+        s.f64("plateau_by").unwrap(),
+        s.f64("plateau_by_fan").unwrap(),
+    );
+    eprintln!("rho {rho:.5} vx {vx:.4} (fan {vx_fan:.4}) By {by:.4} (fan {by_fan:.4})");
+    assert!(
+        (vx / vx_fan - 1.0).abs() < 0.03,
+        "v_x {vx:.4} against the fan's {vx_fan:.4}"
+    );
+    assert!(
+        (by / by_fan - 1.0).abs() < 0.003,
+        "B_y {by:.4} against the fan's {by_fan:.4}"
+    );
+    (rho, vx)
 }
 
 #[test]
