@@ -37,6 +37,7 @@ use crate::gspmhd::force::{FastSpeeds, PairFluxes};
 use crate::integrator::timestep::Cfl;
 use crate::integrator::{
     AddRateTerm, Booking, ParticleSteps, RateTerm, StateDelta, TermKind, TermSet, Weights, part_of,
+    weighted_parts,
 };
 use bevy_ecs::system::SystemParamItem;
 use rayon::prelude::*;
@@ -114,9 +115,8 @@ impl RateTerm for GlmCleaning {
         i: usize,
         w: &impl Weights<W>,
     ) -> ([StateDelta; W], f64) {
-        let r = cleaning_rates(a, fluxes, &c_h.0, i, |j| w.pair(j), |_, _| {});
-        let divb = r[0].divb;
-        (finish(a, &c_h.0, glm.sigma, i, r, w.own()), divb)
+        let sums = cleaning_rates(a, fluxes, &c_h.0, i, |j| w.pair(j), |_, _| {});
+        finish(a, &c_h.0, glm.sigma, i, sums, w.own())
     }
 
     const PART_LEN: usize = CleaningPart::LEN;
@@ -130,9 +130,9 @@ impl RateTerm for GlmCleaning {
         let start = a.pairs.range(i).start;
         let keep =
             |kk, part: &CleaningPart| part.write(part_of(parts, start, kk, CleaningPart::LEN));
-        let r = cleaning_rates(a, fluxes, &c_h.0, i, |_| [1.0], keep);
-        let [d] = finish(a, &c_h.0, glm.sigma, i, r, [1.0]);
-        (d, r[0].divb)
+        let sums = cleaning_rates(a, fluxes, &c_h.0, i, |_| [1.0], keep);
+        let ([d], divb) = finish(a, &c_h.0, glm.sigma, i, sums, [1.0]);
+        (d, divb)
     }
 
     fn from_parts<const W: usize>(
@@ -142,8 +142,8 @@ impl RateTerm for GlmCleaning {
         parts: &[f64],
         w: &impl Weights<W>,
     ) -> [StateDelta; W] {
-        let sums = sums_from_parts(a, i, parts, |j| w.pair(j));
-        finish(a, &c_h.0, glm.sigma, i, sums, w.own())
+        let sums = sums_from_parts(a, i, parts, w);
+        finish(a, &c_h.0, glm.sigma, i, sums, w.own()).0
     }
 
     fn keep_aside(a: &mut ParticleArrays, i: usize, divb: f64) {
@@ -232,90 +232,59 @@ impl CleaningPart {
     }
 }
 
-/// A particle's `W` weighted sums of its pairs' parts.
-trait AddWeighted<const W: usize> {
-    fn add(&mut self, w: [f64; W], part: &CleaningPart);
-    fn norm(self, a: &ParticleArrays, i: usize) -> [CleaningSums; W];
-}
-
-impl<const W: usize> AddWeighted<W> for [CleaningPart; W] {
-    #[inline(always)]
-    fn add(&mut self, w: [f64; W], part: &CleaningPart) {
-        for (s, w) in self.iter_mut().zip(w) {
-            s.divb += w * part.divb;
-            s.divv += w * part.divv;
-            s.grad_psi += w * part.grad_psi;
-        }
-    }
-
-    /// ∇·B (the sum over Ω_i ρ_i), and the other sums.
-    fn norm(self, a: &ParticleArrays, i: usize) -> [CleaningSums; W] {
-        let norm = 1.0 / (a.omega[i] * a.rho[i]);
-        self.map(|s| CleaningSums {
-            divb: s.divb * norm,
-            divv: s.divv,
-            norm,
-            grad_psi: s.grad_psi,
-        })
+/// `sums[k] += w[k] part` for each of the `W` weightings.
+#[inline(always)]
+fn add_weighted<const W: usize>(sums: &mut [CleaningPart; W], w: [f64; W], part: &CleaningPart) {
+    for (s, w) in sums.iter_mut().zip(w) {
+        s.divb += w * part.divb;
+        s.divv += w * part.divv;
+        s.grad_psi += w * part.grad_psi;
     }
 }
 
-/// Particle i's ∇·B, Ω_i ρ_i ∇·v (and 1/(Ω_i ρ_i)) and ψ̃ gradient for one
-/// weighting.
-#[derive(Clone, Copy, Default)]
-struct CleaningSums {
-    divb: f64,
-    divv: f64,
-    norm: f64,
-    grad_psi: DVec3,
-}
-
-/// The cleaning parts of dB/dt and dψ̃/dt from the sums, with `own` the
-/// damping term's weights.
+/// The cleaning parts of dB/dt and dψ̃/dt from particle i's pair sums, with
+/// `own` the damping term's weights; and ∇·B (of the first weighting).
 fn finish<const W: usize>(
     a: &ParticleArrays,
     c_h: &Speeds,
     sigma: f64,
     i: usize,
-    sums: [CleaningSums; W],
+    sums: [CleaningPart; W],
     own: [f64; W],
-) -> [StateDelta; W] {
+) -> ([StateDelta; W], f64) {
     let (psii, rhoi, hi) = (a.psi[i], a.rho[i], a.h[i]);
     let ch_i = c_h.at(i);
-    std::array::from_fn(|k| {
+    let norm = 1.0 / (a.omega[i] * rhoi);
+    let deltas = std::array::from_fn(|k| {
         let s = sums[k];
+        let divb = s.divb * norm;
         StateDelta {
             b: -rhoi * s.grad_psi,
-            psi: -ch_i * s.divb
-                - own[k] * (sigma * ch_i * psii / hi)
-                - 0.5 * psii * s.divv * s.norm,
+            psi: -ch_i * divb - own[k] * (sigma * ch_i * psii / hi) - 0.5 * psii * s.divv * norm,
             ..Default::default()
         }
-    })
+    });
+    (deltas, sums[0].divb * norm)
 }
 
-/// The cleaning sums of particle i from the `parts` kept from an evaluation
-/// of its pairs (one per entry of its list), weighted: the same as
+/// Particle i's pair sums from the `parts` kept from an evaluation of its
+/// pairs (one per entry of its list), weighted by `w`: the same as
 /// [`cleaning_rates`] with those weights.
 fn sums_from_parts<const W: usize>(
     a: &ParticleArrays,
     i: usize,
     parts: &[f64],
-    weights: impl Fn(usize) -> [f64; W],
-) -> [CleaningSums; W] {
+    w: &impl Weights<W>,
+) -> [CleaningPart; W] {
     let mut sums = [CleaningPart::default(); W];
-    let kept = parts.chunks_exact(CleaningPart::LEN);
-    for (kk, part) in a.pairs.range(i).zip(kept) {
-        let w = weights(a.pairs.neighbours[kk] as usize);
-        if w == [0.0; W] {
-            continue;
-        }
-        sums.add(w, &CleaningPart::read(part));
+    for (w, part) in weighted_parts(a, i, parts, CleaningPart::LEN, w) {
+        add_weighted(&mut sums, w, &CleaningPart::read(part));
     }
-    sums.norm(a, i)
+    sums
 }
 
-/// The cleaning sums of particle i, once for each of the `W` weights:
+/// Particle i's pair sums (∇·B and ∇·v times Ω_i ρ_i, the ψ̃ gradient), once
+/// for each of the `W` weights:
 /// `weights(j)` of pair (i, j) (pairs with all weights zero are skipped);
 /// `keep` is given each entry's part.
 fn cleaning_rates<const W: usize>(
@@ -325,7 +294,7 @@ fn cleaning_rates<const W: usize>(
     i: usize,
     weights: impl Fn(usize) -> [f64; W],
     mut keep: impl FnMut(usize, &CleaningPart),
-) -> [CleaningSums; W] {
+) -> [CleaningPart; W] {
     let (xi, bi, vi, psii, rhoi) = (a.pos[i], a.b[i], a.vel[i], a.psi[i], a.rho[i]);
     let fac_i = 1.0 / (a.omega[i] * rhoi * rhoi);
     let ch_i = c_h.at(i);
@@ -352,15 +321,15 @@ fn cleaning_rates<const W: usize>(
             grad_psi: (ch_i * psii * ci + ch_j * a.psi[j] * cj - jump) * e,
         };
         keep(kk, &part);
-        sums.add(w, &part);
+        add_weighted(&mut sums, w, &part);
     }
-    sums.norm(a, i)
+    sums
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_particles::{particles, set_moving, uniform, weights};
+    use crate::test_particles::{TestWeights, particles, set_moving, uniform};
 
     /// dE/dt of the cleaning terms: Σ m B·dB/ρ (E_mag) and Σ m ψ̃ dψ̃/ρ (E_ψ).
     fn energy_rates(a: &ParticleArrays, c_h: &Speeds, sigma: f64) -> (f64, f64, f64) {
@@ -368,7 +337,7 @@ mod tests {
         let (mut mag, mut psi, mut scale) = (0.0, 0.0, 0.0);
         for i in 0..a.len() {
             let sums = cleaning_rates(a, &fluxes, c_h, i, |_| [1.0], |_, _| {});
-            let [d] = finish(a, c_h, sigma, i, sums, [1.0]);
+            let ([d], _) = finish(a, c_h, sigma, i, sums, [1.0]);
             let (dm, dp) = (
                 a.mass[i] * a.b[i].dot(d.b) / a.rho[i],
                 a.mass[i] * a.psi[i] * d.psi / a.rho[i],
@@ -409,16 +378,8 @@ mod tests {
         set_moving(&mut a);
         let c_h = Speeds::Local((0..a.len() as u64).map(|i| 1.0 + uniform(71 * i)).collect());
         let fluxes = PairFluxes::random(a.pairs.pair_count());
-        let bits = |s: &CleaningSums| {
-            [
-                s.divb,
-                s.divv,
-                s.norm,
-                s.grad_psi.x,
-                s.grad_psi.y,
-                s.grad_psi.z,
-            ]
-            .map(f64::to_bits)
+        let bits = |s: &CleaningPart| {
+            [s.divb, s.divv, s.grad_psi.x, s.grad_psi.y, s.grad_psi.z].map(f64::to_bits)
         };
         for i in 0..a.len() {
             let start = a.pairs.range(i).start;
@@ -426,8 +387,9 @@ mod tests {
             let keep =
                 |kk, p: &CleaningPart| p.write(part_of(&mut parts, start, kk, CleaningPart::LEN));
             cleaning_rates(&a, &fluxes, &c_h, i, |_| [1.0], keep);
-            let again = cleaning_rates(&a, &fluxes, &c_h, i, weights, |_, _| {});
-            let kept = sums_from_parts(&a, i, &parts, weights);
+            let w = |j| TestWeights.pair(j);
+            let again = cleaning_rates(&a, &fluxes, &c_h, i, w, |_, _| {});
+            let kept = sums_from_parts(&a, i, &parts, &TestWeights);
             assert_eq!(
                 again.map(|s| bits(&s)),
                 kept.map(|s| bits(&s)),

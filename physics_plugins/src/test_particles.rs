@@ -1,5 +1,6 @@
 //! Random particles for the unit tests of the pair loops.
 
+use crate::integrator::Weights;
 use spmhd_engine::kernels::{CubicSpline, KernelEval};
 use spmhd_engine::neighbours::{CellGrid, PairList, Search};
 use spmhd_engine::prelude::*;
@@ -52,10 +53,17 @@ pub fn set_moving(a: &mut ParticleArrays) {
 }
 
 /// Pseudo-random pair weights, a third of them all zero (skipped pairs).
-pub fn weights(j: usize) -> [f64; 2] {
-    let j = j as u64;
-    if j.is_multiple_of(3) {
-        return [0.0; 2];
+pub struct TestWeights;
+
+impl Weights<2> for TestWeights {
+    fn pair(&self, j: usize) -> [f64; 2] {
+        let j = j as u64;
+        if j.is_multiple_of(3) {
+            return [0.0; 2];
+        }
+        [uniform(61 * j) - 0.5, uniform(67 * j)]
     }
-    [uniform(61 * j) - 0.5, uniform(67 * j)]
+    fn own(&self) -> [f64; 2] {
+        [0.3, 0.7]
+    }
 }

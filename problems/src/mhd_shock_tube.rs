@@ -146,45 +146,30 @@ const BX: f64 = 0.75;
 /// e.g. Jeffrey & Taniuti 1964), dv_x = c_f dρ/ρ, dB_y = B_y c_f² dρ/(ρ(c_f² −
 /// a_x²)), dv_y = −B_x dB_y/(ρ c_f), dP = c_s² dρ, integrated by RK4.
 fn fast_rarefaction(gamma: f64, ahead: State, rho: f64) -> State {
-    let slope = |s: &State| {
-        let (cs2, ax2) = (gamma * s.p / s.rho, BX * BX / s.rho);
-        let a2 = ax2 + s.by * s.by / s.rho;
+    // y = (v_x, v_y, B_y, P) as functions of ρ.
+    let slope = |r: f64, [_, _, by, p]: [f64; 4]| {
+        let (cs2, ax2) = (gamma * p / r, BX * BX / r);
+        let a2 = ax2 + by * by / r;
         let cf2 = 0.5 * (cs2 + a2 + ((cs2 + a2).powi(2) - 4.0 * cs2 * ax2).sqrt());
         let cf = cf2.sqrt();
-        let dby = s.by * cf2 / (s.rho * (cf2 - ax2));
-        State {
-            rho: 1.0,
-            vx: cf / s.rho,
-            vy: -BX * dby / (s.rho * cf),
-            by: dby,
-            p: cs2,
-        }
+        let dby = by * cf2 / (r * (cf2 - ax2));
+        [cf / r, -BX * dby / (r * cf), dby, cs2]
     };
-    let step = |s: &State, d: &State, h: f64| State {
-        rho: s.rho + h * d.rho,
-        vx: s.vx + h * d.vx,
-        vy: s.vy + h * d.vy,
-        by: s.by + h * d.by,
-        p: s.p + h * d.p,
-    };
+    let at =
+        |y: [f64; 4], k: [f64; 4], h: f64| -> [f64; 4] { std::array::from_fn(|n| y[n] + h * k[n]) };
     let steps = 400;
     let h = (rho - ahead.rho) / steps as f64;
-    let mut s = ahead;
-    for _ in 0..steps {
-        let k1 = slope(&s);
-        let k2 = slope(&step(&s, &k1, 0.5 * h));
-        let k3 = slope(&step(&s, &k2, 0.5 * h));
-        let k4 = slope(&step(&s, &k3, h));
-        let sum = State {
-            rho: 6.0,
-            vx: k1.vx + 2.0 * k2.vx + 2.0 * k3.vx + k4.vx,
-            vy: k1.vy + 2.0 * k2.vy + 2.0 * k3.vy + k4.vy,
-            by: k1.by + 2.0 * k2.by + 2.0 * k3.by + k4.by,
-            p: k1.p + 2.0 * k2.p + 2.0 * k3.p + k4.p,
-        };
-        s = step(&s, &sum, h / 6.0);
+    let mut y = [ahead.vx, ahead.vy, ahead.by, ahead.p];
+    for s in 0..steps {
+        let r = ahead.rho + s as f64 * h;
+        let k1 = slope(r, y);
+        let k2 = slope(r + 0.5 * h, at(y, k1, 0.5 * h));
+        let k3 = slope(r + 0.5 * h, at(y, k2, 0.5 * h));
+        let k4 = slope(r + h, at(y, k3, h));
+        y = std::array::from_fn(|n| y[n] + h / 6.0 * (k1[n] + 2.0 * k2[n] + 2.0 * k3[n] + k4[n]));
     }
-    s
+    let [vx, vy, by, p] = y;
+    State { rho, vx, vy, by, p }
 }
 
 #[cfg(test)]

@@ -42,8 +42,8 @@ impl Decomposition {
 
     /// The rank holding key `k`.
     pub fn rank_of(&self, k: u64) -> usize {
-        // The last rank whose range starts at or before k (u64::MAX: the last).
-        (self.cuts[1..self.ranks()].partition_point(|&c| c <= k)).min(self.ranks() - 1)
+        // The last rank whose range starts at or before k.
+        self.cuts[1..self.ranks()].partition_point(|&c| c <= k)
     }
 
     /// Each rank's summed work, in key order.

@@ -60,7 +60,7 @@ use super::pair::{BalsaraFloors, JumpScale, PairFlux, fast_speeds, pair_flux};
 use super::reconstruction::{LimiterRule, SeedRule, SlopeLimiter, VanLeerRule, reconstruct};
 use super::shear_switch::balsara_factors;
 use crate::eos::{Gamma, Gammas};
-use crate::integrator::{RateTerm, StateDelta, Weights, part_of};
+use crate::integrator::{RateTerm, StateDelta, Weights, part_of, weighted_parts};
 use bevy_ecs::system::SystemParamItem;
 use rayon::prelude::*;
 use spmhd_engine::diagnostics::PassiveInternalEnergy;
@@ -365,7 +365,7 @@ impl RateTerm for RateTerms {
         parts: &[f64],
         w: &impl Weights<W>,
     ) -> [StateDelta; W] {
-        rates_from_parts(a, **terms, i, parts, |j| w.pair(j)).map(|r| r.as_kick())
+        rates_from_parts(a, **terms, i, parts, w).map(|r| r.as_kick())
     }
 
     fn keep_aside(a: &mut ParticleArrays, i: usize, vsig: f64) {
@@ -570,22 +570,18 @@ fn particle_rates<const W: usize>(
     finish(a, terms, i, sums, vsig)
 }
 
-/// Particle i's rates from the parts `kept` from an evaluation of its pairs
-/// (one per entry of its list, as [`particle_rates`] gave them), each
-/// weighted: the same as evaluating the pairs again with those weights.
+/// Particle i's rates from the parts kept from an evaluation of its pairs
+/// (one per entry of its list, as [`particle_rates`] gave them), weighted by
+/// `w`: the same as evaluating the pairs again with those weights.
 fn rates_from_parts<const W: usize>(
     a: &ParticleArrays,
     terms: RateTerms,
     i: usize,
     kept: &[f64],
-    weights: impl Fn(usize) -> [f64; W],
+    w: &impl Weights<W>,
 ) -> [Rates; W] {
     let mut sums = [PairSums::default(); W];
-    for (kk, part) in a.pairs.range(i).zip(kept.chunks_exact(PairSums::LEN)) {
-        let w = weights(a.pairs.neighbours[kk] as usize);
-        if w == [0.0; W] {
-            continue;
-        }
+    for (w, part) in weighted_parts(a, i, kept, PairSums::LEN, w) {
         let part = PairSums::read(part);
         for (s, &w) in sums.iter_mut().zip(&w) {
             s.add(w, &part);
@@ -633,7 +629,7 @@ fn finish<const W: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_particles::{particles, set_moving, weights};
+    use crate::test_particles::{TestWeights, particles, set_moving};
 
     /// The rates from kept parts are those of evaluating the pairs again, to
     /// the bit, with each option that changes the pair terms.
@@ -665,8 +661,9 @@ mod tests {
                 let keep =
                     |kk, p: &PairSums| p.write(part_of(&mut parts, start, kk, PairSums::LEN));
                 particle_rates(&a, &fluxes, &cf, terms, i, |_| [1.0], keep);
-                let again = particle_rates(&a, &fluxes, &cf, terms, i, weights, |_, _| {});
-                let kept = rates_from_parts(&a, terms, i, &parts, weights);
+                let w = |j| TestWeights.pair(j);
+                let again = particle_rates(&a, &fluxes, &cf, terms, i, w, |_, _| {});
+                let kept = rates_from_parts(&a, terms, i, &parts, &TestWeights);
                 assert_eq!(
                     again.map(|r| bits(&r)),
                     kept.map(|r| bits(&r)),

@@ -12,6 +12,6 @@ pub use active_set::{ActiveSet, ParticleSteps, StateDelta};
 pub use leapfrog::{HalfStepState, LeapfrogPlugin};
 pub use rate_terms::{
     AddRateTerm, Booking, HalfSteps, RateTerm, Rates, Shortfalls, TermKind, TermSet, Weights,
-    part_of,
+    part_of, weighted_parts,
 };
 pub use step_limits::ParticleStepLimits;

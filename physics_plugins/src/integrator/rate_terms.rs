@@ -407,6 +407,23 @@ pub fn part_of(parts: &mut [f64], start: usize, kk: usize, len: usize) -> &mut [
     &mut parts[(kk - start) * len..(kk - start + 1) * len]
 }
 
+/// Particle i's kept `parts` (`len` doubles per entry of its pair list) of the
+/// entries whose weights `w` are not all zero, with those weights, in list
+/// order: what a [`RateTerm::from_parts`] sums.
+pub fn weighted_parts<'p, const W: usize>(
+    a: &'p ParticleArrays,
+    i: usize,
+    parts: &'p [f64],
+    len: usize,
+    w: &'p impl Weights<W>,
+) -> impl Iterator<Item = ([f64; W], &'p [f64])> + 'p {
+    a.pairs
+        .range(i)
+        .zip(parts.chunks_exact(len))
+        .map(move |(kk, part)| (w.pair(a.pairs.neighbours[kk] as usize), part))
+        .filter(|(w, _)| *w != [0.0; W])
+}
+
 /// With individual time steps: the pair parts ([`RateTerm::PART_LEN`]) of
 /// this evaluation's active particles, if the term keeps any.
 #[derive(Resource)]
@@ -436,33 +453,34 @@ impl<T: RateTerm> KeptParts<T> {
     /// Lays out the parts of `rows`' active particles, and gives each row
     /// its slice (empty: not kept).
     fn lay_out(&mut self, a: &ParticleArrays, set: &ActiveSet, rows: &[u32]) -> Vec<&mut [f64]> {
+        let mut lens: Vec<usize> = rows
+            .iter()
+            .map(|&i| {
+                let i = i as usize;
+                let kept = set.active[i] && !a.frozen[i];
+                if kept {
+                    a.pairs.range(i).len() * T::PART_LEN
+                } else {
+                    0
+                }
+            })
+            .collect();
+        if lens.iter().sum::<usize>() > KEPT_PARTS_BUDGET {
+            lens.fill(0);
+        }
         self.at.resize(a.len(), usize::MAX);
         let mut total = 0;
-        for &i in rows {
-            let i = i as usize;
-            self.at[i] = if set.active[i] && !a.frozen[i] {
-                total += a.pairs.range(i).len() * T::PART_LEN;
-                total - a.pairs.range(i).len() * T::PART_LEN
-            } else {
-                usize::MAX
-            };
-        }
-        if total > KEPT_PARTS_BUDGET {
-            rows.iter().for_each(|&i| self.at[i as usize] = usize::MAX);
-            total = 0;
+        for (&i, &len) in rows.iter().zip(&lens) {
+            self.at[i as usize] = if len > 0 { total } else { usize::MAX };
+            total += len;
         }
         // Only grows: every kept slot is written before it is read.
         if self.values.len() < total {
             self.values.resize(total, 0.0);
         }
         let mut rest = &mut self.values[..total];
-        rows.iter()
-            .map(|&i| {
-                let len = if self.at[i as usize] == usize::MAX {
-                    0
-                } else {
-                    a.pairs.range(i as usize).len() * T::PART_LEN
-                };
+        lens.iter()
+            .map(|&len| {
                 let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
                 rest = tail;
                 mine
