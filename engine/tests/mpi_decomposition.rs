@@ -2,20 +2,14 @@
 //! lists that the ranks compute together are those of one process holding
 //! every particle, however the particles start out spread over the ranks.
 
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
 use spmhd_engine::decomposition::{Decomposition, KeyFrame, collective, domain_boxes, halo};
 use spmhd_engine::domain::Domain;
 use spmhd_engine::prelude::DVec3;
 
 const SUPPORT: f64 = 2.0;
 const LEVEL: u32 = 3;
-
-/// A deterministic pseudo-random number in [0, 1).
-fn uniform(k: u64) -> f64 {
-    let x = k
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    ((x >> 11) as f64) / (1u64 << 53) as f64
-}
 
 fn main() {
     let universe = mpi::initialize().expect("MPI is initialised once");
@@ -26,17 +20,16 @@ fn main() {
 
     // 3000 particles in a periodic box, a third in a clump with small h.
     let domain = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);
+    // The same seed on every rank: every rank makes the same set.
     let n = 3000u64;
-    let pos: Vec<DVec3> = (0..n)
-        .map(|i| {
-            let x = DVec3::new(uniform(5 * i), uniform(5 * i + 1), uniform(5 * i + 2));
-            let c = DVec3::new(0.7, 0.3, 0.6);
-            domain.wrap(if i % 3 == 0 { c + 0.1 * (x - 0.5) } else { x })
-        })
-        .collect();
-    let h: Vec<f64> = (0..n)
-        .map(|i| (if i % 3 == 0 { 0.01 } else { 0.04 }) * (1.0 + uniform(5 * i + 3)))
-        .collect();
+    let mut rng = Pcg64::seed_from_u64(1);
+    let (mut pos, mut h) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        let x = DVec3::new(rng.random(), rng.random(), rng.random());
+        let c = DVec3::new(0.7, 0.3, 0.6);
+        pos.push(domain.wrap(if i % 3 == 0 { c + 0.1 * (x - 0.5) } else { x }));
+        h.push((if i % 3 == 0 { 0.01 } else { 0.04 }) * (1.0 + rng.random::<f64>()));
+    }
     let work: Vec<f64> = (0..n)
         .map(|i| 1.0 + (i % 3 == 0) as u8 as f64 * 9.0)
         .collect();

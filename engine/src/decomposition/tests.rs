@@ -1,29 +1,33 @@
 use super::*;
 use crate::domain::Domain;
 use glam::DVec3;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
 
-/// A deterministic pseudo-random number in [0, 1).
-fn uniform(k: u64) -> f64 {
-    let x = k
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    ((x >> 11) as f64) / (1u64 << 53) as f64
+/// `n` numbers uniform in [0, 1), the same every run.
+fn uniforms(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n).map(|_| rng.random()).collect()
 }
 
 /// `n` particles in the unit box: a third in a dense clump near (0.7, 0.3,
 /// 0.6) with small h, the rest spread with h ∝ their spacing.
 fn clumpy(n: usize, dim: usize) -> (Vec<DVec3>, Vec<f64>) {
-    let z = |k: u64| if dim == 3 { uniform(k) } else { 0.0 };
+    let mut rng = Pcg64::seed_from_u64(1);
     let (mut pos, mut h) = (Vec::new(), Vec::new());
-    for i in 0..n as u64 {
+    for i in 0..n {
+        let z: f64 = rng.random();
+        let x = DVec3::new(rng.random(), rng.random(), if dim == 3 { z } else { 0.0 });
+        let r: f64 = rng.random();
         if i % 3 == 0 {
             let c = DVec3::new(0.7, 0.3, if dim == 3 { 0.6 } else { 0.0 });
-            let d = DVec3::new(uniform(5 * i), uniform(5 * i + 1), z(5 * i + 2)) - 0.5;
+            let d = x - DVec3::new(0.5, 0.5, if dim == 3 { 0.5 } else { 0.0 });
             pos.push(c + 0.1 * d);
-            h.push(0.01 + 0.01 * uniform(5 * i + 3));
+            h.push(0.01 + 0.01 * r);
         } else {
-            pos.push(DVec3::new(uniform(5 * i), uniform(5 * i + 1), z(5 * i + 2)));
-            h.push(0.03 + 0.03 * uniform(5 * i + 3));
+            pos.push(x);
+            h.push(0.03 + 0.03 * r);
         }
     }
     // Wrapped: the clump may reach past the box's edge.
@@ -46,14 +50,10 @@ fn the_cuts_balance_the_work_to_one_particle() {
     let domain = &boxes()[0];
     let keys = KeyFrame::of(domain, &pos).keys(&pos);
     // Work as with individual steps: the clump's particles cost ten times more.
-    let work: Vec<f64> = (0..pos.len())
-        .map(|i| {
-            if i % 3 == 0 {
-                10.0
-            } else {
-                1.0 + uniform(i as u64)
-            }
-        })
+    let work: Vec<f64> = uniforms(pos.len(), 2)
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| if i % 3 == 0 { 10.0 } else { 1.0 + r })
         .collect();
     let total: f64 = work.iter().sum();
     for ranks in 1..=5 {
@@ -160,9 +160,7 @@ fn the_same_for_any_number_of_threads() {
             .expect("a thread pool");
         pool.install(|| {
             let keys = KeyFrame::of(domain, &pos).keys(&pos);
-            let work: Vec<f64> = (0..pos.len())
-                .map(|i| 1.0 + uniform(7 * i as u64))
-                .collect();
+            let work: Vec<f64> = uniforms(pos.len(), 3).iter().map(|r| 1.0 + r).collect();
             let d = Decomposition::balanced(&keys, &work, 3);
             let halos = halo(&d, &keys, &pos, &h, 2.0, domain, 3);
             (d, halos)
@@ -176,10 +174,10 @@ fn the_cuts_do_not_depend_on_the_order_of_the_particles() {
     // Many equal keys with unequal work: the running sum meets them in an order
     // fixed by the keys and the work alone.
     let keys: Vec<u64> = (0..4000u64).map(|i| (i * 7919) % 97).collect();
-    let work: Vec<f64> = (0..4000u64).map(|i| 0.1 + uniform(3 * i)).collect();
+    let work: Vec<f64> = uniforms(keys.len(), 4).iter().map(|r| 0.1 + r).collect();
     let d = Decomposition::balanced(&keys, &work, 4);
     let mut order: Vec<usize> = (0..keys.len()).collect();
-    order.sort_by_key(|&i| (uniform(11 * i as u64) * 1e9) as u64);
+    order.shuffle(&mut Pcg64::seed_from_u64(5));
     let shuffled = |v: &[f64]| order.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let keys2: Vec<u64> = order.iter().map(|&i| keys[i]).collect();
     let work2 = shuffled(&work);
