@@ -4,8 +4,12 @@
 
 use super::halo::{DomainBox, RankBoxes};
 use super::split::Decomposition;
+use crate::components::ParticleId;
+use crate::recording::Snapshot;
+use crate::store::transfer;
+use bevy_ecs::prelude::*;
 use glam::DVec3;
-use mpi::datatype::PartitionMut;
+use mpi::datatype::{Partition, PartitionMut};
 use mpi::traits::*;
 
 /// Makes a panic on any rank end every rank (MPI_Abort), instead of leaving
@@ -22,19 +26,24 @@ pub fn abort_on_panic() {
     }));
 }
 
-/// Every rank's `local` items, concatenated in rank order, on every rank.
-fn all_gather<C: Communicator, T: Equivalence + Copy + Default>(comm: &C, local: &[T]) -> Vec<T> {
-    let size = comm.size() as usize;
-    let mut counts = vec![0i32; size];
-    comm.all_gather_into(&(local.len() as i32), &mut counts[..]);
-    let displs: Vec<i32> = counts
+/// Offsets of parts of the given lengths laid end to end.
+fn displacements(counts: &[i32]) -> Vec<i32> {
+    counts
         .iter()
         .scan(0, |at, &c| {
             let d = *at;
             *at += c;
             Some(d)
         })
-        .collect();
+        .collect()
+}
+
+/// Every rank's `local` items, concatenated in rank order, on every rank.
+fn all_gather<C: Communicator, T: Equivalence + Copy + Default>(comm: &C, local: &[T]) -> Vec<T> {
+    let size = comm.size() as usize;
+    let mut counts = vec![0i32; size];
+    comm.all_gather_into(&(local.len() as i32), &mut counts[..]);
+    let displs = displacements(&counts);
     let total = counts.iter().map(|&c| c as usize).sum();
     let mut all = vec![T::default(); total];
     let mut parts = PartitionMut::new(&mut all[..], &counts[..], &displs[..]);
@@ -83,4 +92,65 @@ pub fn gather_all<C: Communicator, T: Equivalence + Copy + Default>(
     local: &[T],
 ) -> Vec<T> {
     all_gather(comm, local)
+}
+
+/// Moves each particle of `world` to the rank `destination` gives it (one
+/// entry per particle to move: (entity, rank)), with its whole state
+/// ([`transfer`]: every core field and plugin column), and spawns the
+/// particles the other ranks send here. Every rank must call it. The
+/// arrivals are spawned by rank of origin and, from each, in particle-id
+/// order; returns how many arrived.
+pub fn migrate<C: Communicator>(
+    comm: &C,
+    world: &mut World,
+    destination: &[(Entity, usize)],
+) -> Result<usize, String> {
+    let (me, size) = (comm.rank() as usize, comm.size() as usize);
+    let mut leaving: Vec<Vec<(u64, Entity)>> = vec![Vec::new(); size];
+    for &(e, r) in destination.iter().filter(|d| d.1 != me) {
+        let id = world
+            .get::<ParticleId>(e)
+            .ok_or("migrate: an entity that is not a particle")?;
+        leaving
+            .get_mut(r)
+            .ok_or_else(|| format!("migrate: rank {r} does not exist ({size} ranks)"))?
+            .push((id.0, e));
+    }
+    let parcels: Vec<Vec<u8>> = leaving
+        .iter_mut()
+        .map(|to| {
+            to.sort_unstable();
+            let entities: Vec<Entity> = to.iter().map(|p| p.1).collect();
+            if entities.is_empty() {
+                Vec::new()
+            } else {
+                transfer::pack(world, &entities).encode()
+            }
+        })
+        .collect();
+    let send_counts: Vec<i32> = parcels.iter().map(|p| p.len() as i32).collect();
+    let mut recv_counts = vec![0i32; size];
+    comm.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
+    let (send_displs, recv_displs) = (displacements(&send_counts), displacements(&recv_counts));
+    let sent = parcels.concat();
+    let mut received = vec![0u8; recv_counts.iter().map(|&c| c as usize).sum()];
+    comm.all_to_all_varcount_into(
+        &Partition::new(&sent[..], &send_counts[..], &send_displs[..]),
+        &mut PartitionMut::new(&mut received[..], &recv_counts[..], &recv_displs[..]),
+    );
+    for e in leaving.iter().flatten().map(|p| p.1) {
+        world.despawn(e);
+    }
+    let mut arrived = 0;
+    for (r, (&at, &len)) in recv_displs.iter().zip(&recv_counts).enumerate() {
+        if len == 0 {
+            continue;
+        }
+        let bytes = &received[at as usize..(at + len) as usize];
+        let parcel = Snapshot::decode(bytes).map_err(|e| format!("from rank {r}: {e}"))?;
+        arrived += transfer::unpack(world, &parcel)
+            .map_err(|e| format!("from rank {r}: {e}"))?
+            .len();
+    }
+    Ok(arrived)
 }

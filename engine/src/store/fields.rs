@@ -45,6 +45,42 @@ macro_rules! particle_fields {
                 out
             }
 
+            /// Every core field of `entities` (in that order), recorded or not,
+            /// as columns: all a particle needs to go on in another process.
+            /// Recorded fields keep their snapshot names, the others are
+            /// named after their bundle field.
+            pub(crate) fn state_columns(
+                world: &World,
+                entities: &[Entity],
+            ) -> Vec<(String, $crate::recording::Column)> {
+                vec![$(
+                    (
+                        particle_fields!(@state_name $rec, $field).to_string(),
+                        <$ty as $crate::store::ColumnValue>::column(
+                            entities
+                                .iter()
+                                .map(|&e| world.get::<$Comp>(e).expect("every particle has every core field").0)
+                                .collect(),
+                        ),
+                    ),
+                )*]
+            }
+
+            /// The particles of [`state_columns`](Self::state_columns), in their order.
+            pub(crate) fn all_of_state(
+                s: &$crate::recording::Snapshot,
+            ) -> Result<Vec<ParticleBundle>, String> {
+                $( let $field = <$ty as $crate::store::ColumnValue>::of_snapshot(
+                    s,
+                    particle_fields!(@state_name $rec, $field),
+                )?; )*
+                Ok((0..s.n())
+                    .map(|i| ParticleBundle {
+                        $($field: $Comp($field[i]),)*
+                    })
+                    .collect())
+            }
+
             /// Every particle of a snapshot, in its order, from its recorded fields.
             pub(crate) fn all_of_snapshot(
                 s: &$crate::recording::Snapshot,
@@ -71,6 +107,12 @@ macro_rules! particle_fields {
         ));
     };
     (@record (unrecorded $reset:expr), $($rest:tt)*) => {};
+    (@state_name ($name:literal), $field:ident) => {
+        $name
+    };
+    (@state_name (unrecorded $reset:expr), $field:ident) => {
+        stringify!($field)
+    };
     (@name ($name:literal), $out:ident) => {
         $out.push($name);
     };

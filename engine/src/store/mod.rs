@@ -10,7 +10,9 @@
 //!   is attached to every particle, recorded in snapshots and restored on
 //!   `--resume` without any edit of the core;
 //! * [`sorted`]: components by sorted index ([`Sorted`]), for plugins that keep
-//!   per-particle results in a component.
+//!   per-particle results in a component;
+//! * [`transfer`]: particles packed whole (every core field and plugin
+//!   column) to move to another process, and spawned again from the parcel.
 //!
 //! The sorted working copy the neighbour loops read is
 //! [`ParticleArrays`](crate::particles::ParticleArrays).
@@ -18,6 +20,7 @@
 pub mod fields;
 pub mod plugin_columns;
 pub mod sorted;
+pub mod transfer;
 pub mod value;
 
 pub use plugin_columns::{AddParticleColumn, ParticleColumn, PluginColumns};

@@ -114,11 +114,38 @@ impl PluginColumns {
         self.0.iter().map(|e| e.name)
     }
 
-    /// The recorded columns of `entities` (in that order).
-    pub(crate) fn recorded(&self, world: &World, entities: &[Entity]) -> Vec<(String, Column)> {
+    /// The columns that are not scratch: recorded, and carried by moving particles.
+    fn carried(&self) -> impl Iterator<Item = &Entry> {
         self.0
             .iter()
             .filter(|e| e.persistence != Persistence::Scratch)
+    }
+
+    /// Attaches every column to the particles that lack it, and sets each
+    /// recorded one of `entities` from the column of that name in `s` (in
+    /// the order of `entities`): the other end of [`recorded`](Self::recorded)
+    /// for particles that move between processes.
+    pub(crate) fn attach_and_set(
+        &self,
+        world: &mut World,
+        entities: &[Entity],
+        s: &Snapshot,
+    ) -> Result<(), String> {
+        for e in &self.0 {
+            (e.attach)(world);
+        }
+        for e in self.carried() {
+            let column = s
+                .column(e.name)
+                .ok_or_else(|| format!("the particles came without their column '{}'", e.name))?;
+            (e.restore)(world, entities, column)?;
+        }
+        Ok(())
+    }
+
+    /// The recorded columns of `entities` (in that order).
+    pub(crate) fn recorded(&self, world: &World, entities: &[Entity]) -> Vec<(String, Column)> {
+        self.carried()
             .map(|e| (e.name.to_string(), (e.collect)(world, entities)))
             .collect()
     }

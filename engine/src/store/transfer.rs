@@ -1,0 +1,171 @@
+//! Particles packed to go on in another process (another MPI rank): every
+//! core field, recorded or not, the boundary flag and every plugin column
+//! that is not scratch, as the columns of a [`Snapshot`] (whose
+//! [`encode`](Snapshot::encode) gives the bytes to send). Nothing here names a
+//! field: the store's tables do, so a plugin's column travels with no code of
+//! its own.
+//!
+//! ```
+//! use spmhd_engine::prelude::*;
+//! use spmhd_engine::store::transfer;
+//!
+//! let mut world = World::new();
+//! let e = world
+//!     .spawn(ParticleBundle::new(7, 1.0, DVec3::X, DVec3::Y, 2.0, DVec3::Z, 0.1))
+//!     .id();
+//! let bytes = transfer::pack(&world, &[e]).encode();
+//! world.despawn(e);
+//! let parcel = spmhd_engine::recording::Snapshot::decode(&bytes).unwrap();
+//! let back = transfer::unpack(&mut world, &parcel).unwrap();
+//! assert_eq!(world.get::<InternalEnergy>(back[0]).unwrap().0, 2.0);
+//! ```
+
+use super::PluginColumns;
+use crate::components::{Frozen, ParticleBundle};
+use crate::recording::{Column, Snapshot};
+use bevy_ecs::prelude::*;
+
+/// The name of the boundary flag's column (1 for a [`Frozen`] particle).
+const FROZEN: &str = "frozen";
+
+/// The whole state of `entities` (in that order) as snapshot columns.
+pub fn pack(world: &World, entities: &[Entity]) -> Snapshot {
+    let mut columns = ParticleBundle::state_columns(world, entities);
+    columns.push((
+        FROZEN.into(),
+        Column::U64(
+            entities
+                .iter()
+                .map(|&e| world.get::<Frozen>(e).is_some() as u64)
+                .collect(),
+        ),
+    ));
+    if let Some(plugins) = world.get_resource::<PluginColumns>() {
+        columns.extend(plugins.recorded(world, entities));
+    }
+    Snapshot {
+        time: 0.0,
+        step: 0,
+        dt: 0.0,
+        columns,
+        restart: serde_json::Value::Null,
+    }
+}
+
+/// Spawns the particles of a [`pack`]ed parcel, in its order, with every
+/// field and plugin column it carries; returns their entities.
+pub fn unpack(world: &mut World, parcel: &Snapshot) -> Result<Vec<Entity>, String> {
+    let bundles = ParticleBundle::all_of_state(parcel)?;
+    let frozen = match parcel.column(FROZEN) {
+        Some(Column::U64(f)) => f.clone(),
+        _ => {
+            return Err(format!(
+                "the particles came without their column '{FROZEN}'"
+            ));
+        }
+    };
+    let entities: Vec<Entity> = bundles
+        .into_iter()
+        .zip(frozen)
+        .map(|(b, f)| {
+            if f != 0 {
+                world.spawn((b, Frozen)).id()
+            } else {
+                world.spawn(b).id()
+            }
+        })
+        .collect();
+    if world.contains_resource::<PluginColumns>() {
+        world.resource_scope(|world, columns: Mut<PluginColumns>| {
+            columns.attach_and_set(world, &entities, parcel)
+        })?;
+    }
+    Ok(entities)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::components::*;
+    use crate::store::{AddParticleColumn, plugin_columns::Persistence};
+    use bevy_app::App;
+    use glam::DVec3;
+
+    crate::particle_column!(struct Carried(f64) as "test.carried");
+    crate::particle_column!(struct Rebuilt(u64) as "test.rebuilt");
+
+    /// Every particle's whole state, in id order.
+    fn state(world: &mut World) -> Snapshot {
+        let mut rows: Vec<(u64, Entity)> = world
+            .query::<(Entity, &ParticleId)>()
+            .iter(world)
+            .map(|(e, id)| (id.0, e))
+            .collect();
+        rows.sort_unstable();
+        let entities: Vec<Entity> = rows.iter().map(|r| r.1).collect();
+        pack(world, &entities)
+    }
+
+    #[test]
+    fn particles_sent_through_bytes_come_back_whole() {
+        let mut app = App::new();
+        app.add_particle_column::<Carried>(Persistence::Restored)
+            .add_particle_column::<Rebuilt>(Persistence::Scratch);
+        let world = app.world_mut();
+        for i in 0..20u64 {
+            let x = i as f64;
+            let mut b = ParticleBundle::new(
+                i,
+                1.0 + x,
+                DVec3::new(x, 0.5 * x, 0.1),
+                DVec3::splat(-x),
+                2.0 + x,
+                DVec3::new(0.3, x, 1.0 / (1.0 + x)),
+                0.01 * (1.0 + x),
+            );
+            // Fields a snapshot does not hold must travel too (Ω) and the rates.
+            b.grad_h = GradH(1.0 + 0.1 / (1.0 + x));
+            b.acceleration = Acceleration(DVec3::new(1.0 / 3.0, x, -x));
+            b.psi_rate = PsiRate(std::f64::consts::PI * x);
+            let e = world.spawn((b, Carried(x / 7.0), Rebuilt(i + 100))).id();
+            if i % 5 == 0 {
+                world.entity_mut(e).insert(Frozen);
+            }
+        }
+        let before = state(world);
+        // Every other particle leaves as bytes and comes back.
+        let leaving: Vec<Entity> = world
+            .query::<(Entity, &ParticleId)>()
+            .iter(world)
+            .filter(|(_, id)| id.0 % 2 == 1)
+            .map(|(e, _)| e)
+            .collect();
+        let bytes = pack(world, &leaving).encode();
+        for &e in &leaving {
+            world.despawn(e);
+        }
+        let back = unpack(world, &Snapshot::decode(&bytes).unwrap()).unwrap();
+        assert_eq!(back.len(), 10);
+        assert_eq!(state(world), before, "a field changed on the way");
+        assert_eq!(
+            world.query::<&Frozen>().iter(world).count(),
+            4,
+            "boundary particles stay boundary particles"
+        );
+        // Scratch columns do not travel: the arrivals get the default.
+        for &e in &back {
+            assert_eq!(world.get::<Rebuilt>(e).unwrap().0, 0);
+        }
+        assert!(pack(world, &back).column("test.rebuilt").is_none());
+    }
+
+    #[test]
+    fn a_parcel_without_a_plugin_column_is_refused() {
+        let mut app = App::new();
+        app.add_particle_column::<Carried>(Persistence::Recorded);
+        let mut parcel = pack(app.world(), &[]);
+        parcel.columns.retain(|c| c.0 != "test.carried");
+        let why = unpack(app.world_mut(), &parcel).unwrap_err();
+        assert!(why.contains("test.carried"), "{why}");
+    }
+}
