@@ -2,7 +2,7 @@
 //! (feature `mpi`): each rank gives what it holds and every rank gets the
 //! same result as one process holding everything would.
 
-use super::halo::{DomainBox, RankBoxes};
+use super::halo::{DomainBox, HaloParticle, RankBoxes};
 use super::split::Decomposition;
 use crate::components::ParticleId;
 use crate::recording::Snapshot;
@@ -128,6 +128,25 @@ pub fn migrate<C: Communicator>(
             }
         })
         .collect();
+    let received = exchange(comm, &parcels);
+    for e in leaving.iter().flatten().map(|p| p.1) {
+        world.despawn(e);
+    }
+    let mut arrived = 0;
+    for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
+        let parcel = Snapshot::decode(bytes).map_err(|e| format!("from rank {r}: {e}"))?;
+        arrived += transfer::unpack(world, &parcel)
+            .map_err(|e| format!("from rank {r}: {e}"))?
+            .len();
+    }
+    Ok(arrived)
+}
+
+/// Sends `parcels[r]` to rank r (an empty one sends nothing) and returns
+/// what each rank sent here, by rank: one `MPI_Alltoall` of the byte counts,
+/// one `MPI_Alltoallv` of the bytes (counts are i32: a parcel < 2 GiB).
+fn exchange<C: Communicator>(comm: &C, parcels: &[Vec<u8>]) -> Vec<Vec<u8>> {
+    let size = comm.size() as usize;
     let send_counts: Vec<i32> = parcels.iter().map(|p| p.len() as i32).collect();
     let mut recv_counts = vec![0i32; size];
     comm.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
@@ -138,19 +157,101 @@ pub fn migrate<C: Communicator>(
         &Partition::new(&sent[..], &send_counts[..], &send_displs[..]),
         &mut PartitionMut::new(&mut received[..], &recv_counts[..], &recv_displs[..]),
     );
-    for e in leaving.iter().flatten().map(|p| p.1) {
+    recv_displs
+        .iter()
+        .zip(&recv_counts)
+        .map(|(&at, &len)| received[at as usize..(at + len) as usize].to_vec())
+        .collect()
+}
+
+/// The parcel of `own[exports[r]]` for each rank r (none for this one).
+fn export_parcels<C: Communicator>(
+    comm: &C,
+    world: &World,
+    own: &[Entity],
+    exports: &[Vec<u32>],
+) -> Result<Vec<Vec<u8>>, String> {
+    if exports.len() != comm.size() as usize {
+        return Err(format!(
+            "halo: {} export lists for {} ranks",
+            exports.len(),
+            comm.size()
+        ));
+    }
+    exports
+        .iter()
+        .map(|list| {
+            let entities = list
+                .iter()
+                .map(|&k| own.get(k as usize).copied())
+                .collect::<Option<Vec<Entity>>>()
+                .ok_or("halo: an export index beyond the rank's particles")?;
+            Ok(if entities.is_empty() {
+                Vec::new()
+            } else {
+                transfer::pack(world, &entities).encode()
+            })
+        })
+        .collect()
+}
+
+/// Replaces this rank's halo: removes the [`HaloParticle`]s it held, sends
+/// each rank the particles of `own` that [`RankBoxes::exports`] lists for it
+/// (`exports[r]`: indices into `own`), and spawns what the others send as
+/// halo particles marked with their owner. Every rank must call it. Returns
+/// the halo's entities: by owner rank, each owner's in its export order.
+pub fn exchange_halo<C: Communicator>(
+    comm: &C,
+    world: &mut World,
+    own: &[Entity],
+    exports: &[Vec<u32>],
+) -> Result<Vec<Entity>, String> {
+    let old: Vec<Entity> = world
+        .query_filtered::<Entity, With<HaloParticle>>()
+        .iter(world)
+        .collect();
+    for e in old {
         world.despawn(e);
     }
-    let mut arrived = 0;
-    for (r, (&at, &len)) in recv_displs.iter().zip(&recv_counts).enumerate() {
-        if len == 0 {
-            continue;
+    let received = exchange(comm, &export_parcels(comm, world, own, exports)?);
+    let mut halo = Vec::new();
+    for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
+        let parcel = Snapshot::decode(bytes).map_err(|e| format!("halo from rank {r}: {e}"))?;
+        let arrived =
+            transfer::unpack(world, &parcel).map_err(|e| format!("halo from rank {r}: {e}"))?;
+        for &e in &arrived {
+            world.entity_mut(e).insert(HaloParticle { owner: r as u32 });
         }
-        let bytes = &received[at as usize..(at + len) as usize];
-        let parcel = Snapshot::decode(bytes).map_err(|e| format!("from rank {r}: {e}"))?;
-        arrived += transfer::unpack(world, &parcel)
-            .map_err(|e| format!("from rank {r}: {e}"))?
-            .len();
+        halo.extend(arrived);
     }
-    Ok(arrived)
+    Ok(halo)
+}
+
+/// Refreshes the halo in place with the owners' current state (e.g. after
+/// the density loop, for the force loop): the same `own` and `exports` as
+/// the [`exchange_halo`] that made `halo`, and its result.
+pub fn refresh_halo<C: Communicator>(
+    comm: &C,
+    world: &mut World,
+    own: &[Entity],
+    exports: &[Vec<u32>],
+    halo: &[Entity],
+) -> Result<(), String> {
+    let received = exchange(comm, &export_parcels(comm, world, own, exports)?);
+    let mut rest = halo;
+    for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
+        let parcel = Snapshot::decode(bytes).map_err(|e| format!("halo from rank {r}: {e}"))?;
+        let n = parcel.n().min(rest.len());
+        let (mine, tail) = rest.split_at(n);
+        transfer::overwrite(world, mine, &parcel)
+            .map_err(|e| format!("halo from rank {r}: {e}"))?;
+        rest = tail;
+    }
+    if !rest.is_empty() {
+        return Err(format!(
+            "halo: {} halo particles were not refreshed",
+            rest.len()
+        ));
+    }
+    Ok(())
 }

@@ -11,6 +11,7 @@
 use super::keys::cell_of;
 use super::split::Decomposition;
 use crate::domain::Domain;
+use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -58,6 +59,14 @@ impl DomainBox {
             })
             .sum()
     }
+}
+
+/// Marks a particle that another rank owns, held here as a neighbour of
+/// this rank's own (a halo particle): its state is the owner's, sent at
+/// each exchange; this rank never evolves it.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HaloParticle {
+    pub owner: u32,
 }
 
 /// Each rank's boxes: one per occupied Morton cell of `level` (2^level cells

@@ -14,7 +14,7 @@ pub mod halo;
 pub mod keys;
 pub mod split;
 
-pub use halo::{DomainBox, RankBoxes, domain_boxes, halo};
+pub use halo::{DomainBox, HaloParticle, RankBoxes, domain_boxes, halo};
 pub use keys::KeyFrame;
 pub use split::Decomposition;
 

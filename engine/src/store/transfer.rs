@@ -1,4 +1,5 @@
-//! Particles packed to go on in another process (another MPI rank): every
+//! Particles packed to go on in another process (another MPI rank), or to
+//! refresh the copies another process holds of them (its halo): every
 //! core field, recorded or not, the boundary flag and every plugin column
 //! that is not scratch, as the columns of a [`Snapshot`] (whose
 //! [`encode`](Snapshot::encode) gives the bytes to send). Nothing here names a
@@ -83,6 +84,32 @@ pub fn unpack(world: &mut World, parcel: &Snapshot) -> Result<Vec<Entity>, Strin
     Ok(entities)
 }
 
+/// Gives `entities` (as many as the parcel holds, in its order) the state
+/// the parcel carries: for particles held here as copies of another
+/// process's (a halo), refreshed in place.
+pub fn overwrite(world: &mut World, entities: &[Entity], parcel: &Snapshot) -> Result<(), String> {
+    let bundles = ParticleBundle::all_of_state(parcel)?;
+    if bundles.len() != entities.len() {
+        return Err(format!(
+            "{} particles came for {} places",
+            bundles.len(),
+            entities.len()
+        ));
+    }
+    for (&e, b) in entities.iter().zip(bundles) {
+        world
+            .get_entity_mut(e)
+            .map_err(|_| "a particle to refresh is gone".to_string())?
+            .insert(b);
+    }
+    if world.contains_resource::<PluginColumns>() {
+        world.resource_scope(|world, columns: Mut<PluginColumns>| {
+            columns.attach_and_set(world, entities, parcel)
+        })?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,6 +184,29 @@ mod tests {
             assert_eq!(world.get::<Rebuilt>(e).unwrap().0, 0);
         }
         assert!(pack(world, &back).column("test.rebuilt").is_none());
+    }
+
+    #[test]
+    fn copies_refreshed_in_place_take_the_new_state() {
+        let mut app = App::new();
+        app.add_particle_column::<Carried>(Persistence::Restored);
+        let world = app.world_mut();
+        let spawn = |world: &mut World, u: f64| {
+            (0..3)
+                .map(|i| {
+                    let b = ParticleBundle::new(i, 1.0, DVec3::X, DVec3::ZERO, u, DVec3::Z, 0.1);
+                    world.spawn((b, Carried(u))).id()
+                })
+                .collect::<Vec<_>>()
+        };
+        let (old, new) = (spawn(world, 1.0), spawn(world, 2.0));
+        let parcel = pack(world, &new);
+        overwrite(world, &old, &parcel).unwrap();
+        for e in old {
+            assert_eq!(world.get::<InternalEnergy>(e).unwrap().0, 2.0);
+            assert_eq!(world.get::<Carried>(e).unwrap().0, 2.0);
+        }
+        assert!(overwrite(world, &new[..2], &parcel).is_err());
     }
 
     #[test]
