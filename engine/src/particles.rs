@@ -4,6 +4,7 @@
 //! [`scatter_particles`] writes the results back.
 
 use crate::components::*;
+use crate::decomposition::HaloParticle;
 use crate::domain::Domain;
 use crate::kernels::KernelChoice;
 use crate::neighbours::{CellGrid, NeighbourTree, PairList, Search, morton_order};
@@ -39,6 +40,9 @@ pub struct ParticleArrays {
     pub vsig: Vec<f64>,
     /// Boundary particles ([`Frozen`]): neighbours only.
     pub frozen: Vec<bool>,
+    /// Copies of another rank's particles ([`HaloParticle`]): neighbours
+    /// only, with their owner's h, ρ and Ω (never solved or rated here).
+    pub halo: Vec<bool>,
     /// Whether the particle has a pair list this evaluation: all, or with
     /// individual time steps the rated and boundary particles (all their
     /// neighbours) and their neighbours (only their rated and boundary
@@ -107,7 +111,21 @@ type GatherData = (
     &'static Density,
     &'static GradH,
     Has<Frozen>,
+    Has<HaloParticle>,
 );
+
+/// The scale of the neighbour grid when it must not depend on which
+/// particles this process holds (one of several ranks): the largest h and
+/// the particle count of the whole run. With it every rank cuts the box
+/// into the same cells, so the sorted order — by cell, then particle id —
+/// puts any two particles in the same order on every rank, and each sum
+/// over a particle's neighbours runs in one process's order. Without it
+/// (one process) the gather takes both from its own particles.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct SharedGridScale {
+    pub h_max: f64,
+    pub particles: usize,
+}
 
 /// Cell width in kernel supports of the largest h: about two cells per
 /// support, so a search skips the cells beyond its radius (measured, box3d
@@ -120,6 +138,7 @@ pub fn gather_particles(
     q: Query<GatherData>,
     domain: Res<Domain>,
     kernel: Res<KernelChoice>,
+    shared: Option<Res<SharedGridScale>>,
     mut arr: ResMut<ParticleArrays>,
 ) {
     // Each table's columns as slices (one table, unless e.g. boundary
@@ -146,10 +165,15 @@ pub fn gather_particles(
         .par_iter()
         .map(|&(c, k)| tables[c as usize].3[k as usize].0)
         .collect();
-    let h_max = rows
-        .par_iter()
-        .map(|&(c, k)| tables[c as usize].8[k as usize].0)
-        .reduce(|| 0.0, f64::max);
+    let (h_max, count) = match shared {
+        Some(s) => (s.h_max, s.particles),
+        None => (
+            rows.par_iter()
+                .map(|&(c, k)| tables[c as usize].8[k as usize].0)
+                .reduce(|| 0.0, f64::max),
+            n,
+        ),
+    };
     // Boxes without periodic axes get the octree (h may span decades there),
     // and the particles its spatial (Morton) order; the grid is then one cell.
     let use_tree = !domain.periodic.iter().any(|&p| p);
@@ -159,7 +183,12 @@ pub fn gather_particles(
             morton_order(&pos_rows),
         )
     } else {
-        CellGrid::build(&domain, &pos_rows, kernel.0.radius() * h_max * CELL_MARGIN)
+        CellGrid::build_for(
+            &domain,
+            &pos_rows,
+            kernel.0.radius() * h_max * CELL_MARGIN,
+            count,
+        )
     };
     // The (table, index) of each sorted particle.
     let source: Vec<(u32, u32)> = perm.par_iter().map(|&r| rows[r as usize]).collect();
@@ -188,11 +217,14 @@ pub fn gather_particles(
     fill(&mut a.psi, &source, |c, k| tables[c].7[k].0);
     fill(&mut a.h, &source, |c, k| tables[c].8[k].0);
     fill(&mut a.frozen, &source, |c, _| tables[c].11);
+    fill(&mut a.halo, &source, |c, _| tables[c].12);
     // The last solve's ρ and Ω: what particles the density system skips keep.
     fill(&mut a.rho, &source, |c, k| tables[c].9[k].0);
     fill(&mut a.omega, &source, |c, k| tables[c].10[k].0);
+    // Everything but the halo is rated here (an integrator with individual
+    // steps narrows it to the active particles).
     a.rated.clear();
-    a.rated.resize(n, true);
+    a.rated.extend(a.halo.iter().map(|&h| !h));
     a.near.clear();
     a.near.resize(n, true);
     let last_index = a.entity.iter().map(|e| e.index_u32() as usize + 1).max();

@@ -44,10 +44,22 @@ impl CellGrid {
     /// permutation `perm[sorted] = input index`; the caller reorders its
     /// arrays with it before searching.
     pub fn build(domain: &Domain, positions: &[DVec3], min_cell: f64) -> (CellGrid, Vec<u32>) {
+        Self::build_for(domain, positions, min_cell, positions.len())
+    }
+
+    /// [`build`](Self::build) with the cell count capped for `particles`
+    /// particles instead of `positions.len()`: on one of several ranks, the
+    /// whole run's count, so that every rank cuts the box into the same cells.
+    pub fn build_for(
+        domain: &Domain,
+        positions: &[DVec3],
+        min_cell: f64,
+        particles: usize,
+    ) -> (CellGrid, Vec<u32>) {
         let len = domain.size();
         let n = positions.len();
         // Cap the cell count near the particle count: more cells only cost memory.
-        let max_cells = (4 * n).max(64) as f64;
+        let max_cells = (4 * particles).max(64) as f64;
         let mut width = min_cell.max(1e-300);
         let cells = |w: f64| -> [i64; 3] {
             let mut nc = [1i64; 3];
