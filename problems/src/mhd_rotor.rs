@@ -4,8 +4,12 @@
 //! Unit box, periodic, square lattice of `NParticles`² particles whose masses
 //! carry the density: ρ = `DensityInside` (10) within r < `Radius` (0.1) of the
 //! centre, rotating rigidly with v = ω (−(y − ½), x − ½), ω = `AngularVelocity`
-//! (20, so the rim moves at 2), and ρ = 1 at rest outside, with a sharp edge (no
-//! taper); P = `Pressure` (1) everywhere, γ = 1.4, B = (`InitialFieldStrength`,
+//! (20, so the rim moves at 2), and ρ = 1 at rest outside, with Tóth's linear
+//! taper of ρ and v between r = 0.1 and `TaperRadius` (0.115; 0 for a sharp
+//! edge, whose rim breaks into knots: the shear and the deceleration of the
+//! dense rim grow from particle-scale seeds, while a disc at rest with the
+//! same sharp edge stays in equilibrium to round-off);
+//! P = `Pressure` (1) everywhere, γ = 1.4, B = (`InitialFieldStrength`,
 //! 0, 0) with the default 5/√(4π) (in units where the magnetic pressure is
 //! B²/2). Run to t = 0.15, when torsional Alfvén waves have spun the ambient gas
 //! up and the dense disc has been squeezed into an oblate ring.
@@ -67,6 +71,15 @@ impl Problem for MhdRotor {
         .declare(
             ParamSpec::new("Problem", "Pressure", Float(1.0), "Uniform initial pressure.")
                 .check(Check::FloatAbove(0.0)),
+        )
+        .declare(
+            ParamSpec::new(
+                "Problem",
+                "TaperRadius",
+                Float(0.115),
+                "Outer radius r1 of Toth's (2000) taper: between Radius and r1 the density and the rotation fall linearly to the ambient gas's, f = (r1 - r)/(r1 - Radius), rho = 1 + (DensityInside - 1) f, v = f omega (-(y - 1/2), x - 1/2) (his 0.115); 0 = the sharp edge.",
+            )
+            .check(Check::FloatAtLeast(0.0)),
         );
     }
 
@@ -102,10 +115,32 @@ fn spawn(mut commands: Commands, params: Res<Params>, mut domain: ResMut<Domain>
     let cell = 1.0 / pos.len() as f64;
     let h = params.f64("Hydro", "KernelEta") / n as f64;
     let centre = DVec3::new(0.5, 0.5, 0.0);
+    let r1 = params.f64("Problem", "TaperRadius");
+    if r1 != 0.0 && r1 <= r0 {
+        commands.insert_resource(SetupError(format!(
+            "Problem.TaperRadius = {r1}: the taper runs from Radius = {r0} outwards, so it must be \
+             larger than Radius (Toth's is 0.115 for Radius 0.1), or 0 for a sharp edge"
+        )));
+        return;
+    }
+    // Toth's taper: the share f of the disc's density excess and rotation.
+    let share = move |r: f64| {
+        if r < r0 {
+            1.0
+        } else if r < r1 {
+            (r1 - r) / (r1 - r0)
+        } else {
+            0.0
+        }
+    };
     commands.spawn_batch(pos.into_iter().enumerate().map(move |(id, x)| {
         let d = x - centre;
-        let (rho, v) = if d.length() < r0 {
-            (rho_in, omega * DVec3::new(-d.y, d.x, 0.0))
+        let f = share(d.length());
+        let spin = omega * DVec3::new(-d.y, d.x, 0.0);
+        let (rho, v) = if f == 1.0 {
+            (rho_in, spin)
+        } else if f > 0.0 {
+            (1.0 + (rho_in - 1.0) * f, f * spin)
         } else {
             (1.0, DVec3::ZERO)
         };

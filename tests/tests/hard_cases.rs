@@ -49,11 +49,14 @@ fn a_pressure_jump_of_ten_thousand_leaves_no_negative_pressure() {
     }
 }
 
-/// The MHD rotor at 64² (ρ 10 : 1 with a sharp edge, rim speed 2) to its
-/// end, t = 0.15: no negative pressure, ∇·B kept small.
+/// The MHD rotor at 64² (ρ 10 : 1 with a sharp edge, not the default taper,
+/// rim speed 2) to its end, t = 0.15: no negative pressure, ∇·B kept small.
 #[test]
 fn the_rotor_reaches_its_end_cleanly() {
-    let s = run("mhd_rotor", &["Mode.NParticles=64"]);
+    let s = run(
+        "mhd_rotor",
+        &["Mode.NParticles=64", "Problem.TaperRadius=0"],
+    );
     assert!((s.f64("t_end").unwrap() - 0.15).abs() < 1e-12);
     assert_eq!(s.json["n_negative"], 0, "negative pressure or density");
     let divb = s.f64("divb_mean").unwrap();

@@ -6,7 +6,7 @@
 use spmhd_engine::prelude::*;
 use spmhd_tests::run_keeping_state;
 
-/// Σ m (x × v)_z about the box centre of the disc's particles (the heavy ones:
+/// Σ m (x × v)_z about the box centre of the disc's particles (the heavy ones, ρ > 5:
 /// masses carry the 10 : 1 density) and of all particles.
 fn angular_momentum(sim: &mut Simulation) -> (f64, f64) {
     let world = sim.world_mut();
@@ -34,15 +34,16 @@ fn the_field_brakes_the_rotor_and_a_field_free_rotor_keeps_spinning() {
         let (mut sim, _) = run_keeping_state("mhd_rotor", &sets);
         angular_momentum(&mut sim)
     };
-    let (l0, _) = at("0", "1e-9");
+    let (l0, total0) = at("0", "1e-9");
     let (free, _) = at("0", "0.1");
     let (braked, total) = at("1.4104739588693906", "0.1");
     eprintln!(
-        "disc L_z: start {l0:.4e}, B = 0 {free:.4e}, B = 5/sqrt(4 pi) {braked:.4e} (all {total:.4e})"
+        "disc L_z: start {l0:.4e}, B = 0 {free:.4e}, B = 5/sqrt(4 pi) {braked:.4e} (all {total:.4e} of {total0:.4e})"
     );
-    // Measured at 64² to t = 0.1: the field-free disc keeps 0.88 of its L_z
-    // (shear at its sharp edge), the magnetised one 0.61, and the gas as a
-    // whole keeps 1.009: the field moves L_z outwards, it does not destroy it.
+    // Measured at 64² to t = 0.1 (Tóth's taper): the field-free disc keeps
+    // 0.89 of its L_z (shear at its edge), the magnetised one 0.64, and the gas
+    // as a whole keeps it to 1%: the field moves L_z outwards, it does not
+    // destroy it. (With the sharp edge: 0.88, 0.61.)
     assert!(l0 > 0.0);
     assert!(
         free > 0.8 * l0,
@@ -55,8 +56,8 @@ fn the_field_brakes_the_rotor_and_a_field_free_rotor_keeps_spinning() {
         braked / l0
     );
     assert!(
-        (total / l0 - 1.0).abs() < 0.03,
+        (total / total0 - 1.0).abs() < 0.03,
         "all the gas: {:.4} of L_z(0)",
-        total / l0
+        total / total0
     );
 }
