@@ -97,6 +97,21 @@ fn main() {
         rank,
     );
 
+    // A bad destination on rank 0 alone is an error on every rank (none
+    // waits for ever in the exchange), and nothing moves.
+    let before = held(world).len();
+    let to: Vec<(Entity, usize)> = held(world)
+        .iter()
+        .map(|r| (r.1, if rank == 0 { size } else { next }))
+        .collect();
+    let refused = collective::migrate(&comm, world, &to).expect_err("a rank that does not exist");
+    assert!(refused.contains("rank"), "rank {rank}: {refused}");
+    assert_eq!(
+        held(world).len(),
+        before,
+        "rank {rank}: particles moved after a refusal"
+    );
+
     let total = collective::gather_all(&comm, &[held(world).len() as u64]);
     assert_eq!(total.iter().sum::<u64>(), N, "particles lost or doubled");
     println!(

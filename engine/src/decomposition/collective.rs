@@ -99,23 +99,29 @@ pub fn gather_all<C: Communicator, T: Equivalence + Copy + Default>(
 /// ([`transfer`]: every core field and plugin column), and spawns the
 /// particles the other ranks send here. Every rank must call it. The
 /// arrivals are spawned by rank of origin and, from each, in particle-id
-/// order; returns how many arrived.
+/// order; returns how many arrived. Bad input on any rank (a rank that does
+/// not exist, an entity that is not a particle) is an error on every rank,
+/// before anything moves.
 pub fn migrate<C: Communicator>(
     comm: &C,
     world: &mut World,
     destination: &[(Entity, usize)],
 ) -> Result<usize, String> {
     let (me, size) = (comm.rank() as usize, comm.size() as usize);
-    let mut leaving: Vec<Vec<(u64, Entity)>> = vec![Vec::new(); size];
-    for &(e, r) in destination.iter().filter(|d| d.1 != me) {
-        let id = world
-            .get::<ParticleId>(e)
-            .ok_or("migrate: an entity that is not a particle")?;
-        leaving
-            .get_mut(r)
-            .ok_or_else(|| format!("migrate: rank {r} does not exist ({size} ranks)"))?
-            .push((id.0, e));
-    }
+    let sorted = || -> Result<Vec<Vec<(u64, Entity)>>, String> {
+        let mut leaving: Vec<Vec<(u64, Entity)>> = vec![Vec::new(); size];
+        for &(e, r) in destination.iter().filter(|d| d.1 != me) {
+            let id = world
+                .get::<ParticleId>(e)
+                .ok_or("migrate: an entity that is not a particle")?;
+            leaving
+                .get_mut(r)
+                .ok_or_else(|| format!("migrate: rank {r} does not exist ({size} ranks)"))?
+                .push((id.0, e));
+        }
+        Ok(leaving)
+    };
+    let mut leaving = agreed(comm, sorted())?;
     let parcels: Vec<Vec<u8>> = leaving
         .iter_mut()
         .map(|to| {
@@ -140,6 +146,19 @@ pub fn migrate<C: Communicator>(
             .len();
     }
     Ok(arrived)
+}
+
+/// `local` on every rank if it is Ok on every rank; otherwise an error on
+/// every rank, naming the ranks that failed (a rank that fails alone before a
+/// collective call would leave the others waiting in it for ever).
+fn agreed<C: Communicator, T>(comm: &C, local: Result<T, String>) -> Result<T, String> {
+    let ok = all_gather(comm, &[local.is_ok() as u8]);
+    let failed: Vec<usize> = (0..ok.len()).filter(|&r| ok[r] == 0).collect();
+    match local {
+        Ok(v) if failed.is_empty() => Ok(v),
+        Ok(_) => Err(format!("rank(s) {failed:?} failed (see their message)")),
+        Err(why) => Err(format!("rank {}: {why}", comm.rank())),
+    }
 }
 
 /// Sends `parcels[r]` to rank r (an empty one sends nothing) and returns
@@ -200,6 +219,7 @@ fn export_parcels<C: Communicator>(
 /// (`exports[r]`: indices into `own`), and spawns what the others send as
 /// halo particles marked with their owner. Every rank must call it. Returns
 /// the halo's entities: by owner rank, each owner's in its export order.
+/// Bad export lists on any rank are an error on every rank.
 pub fn exchange_halo<C: Communicator>(
     comm: &C,
     world: &mut World,
@@ -213,7 +233,8 @@ pub fn exchange_halo<C: Communicator>(
     for e in old {
         world.despawn(e);
     }
-    let received = exchange(comm, &export_parcels(comm, world, own, exports)?);
+    let parcels = agreed(comm, export_parcels(comm, world, own, exports))?;
+    let received = exchange(comm, &parcels);
     let mut halo = Vec::new();
     for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
         let parcel = Snapshot::decode(bytes).map_err(|e| format!("halo from rank {r}: {e}"))?;
@@ -237,7 +258,8 @@ pub fn refresh_halo<C: Communicator>(
     exports: &[Vec<u32>],
     halo: &[Entity],
 ) -> Result<(), String> {
-    let received = exchange(comm, &export_parcels(comm, world, own, exports)?);
+    let parcels = agreed(comm, export_parcels(comm, world, own, exports))?;
+    let received = exchange(comm, &parcels);
     let mut rest = halo;
     for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
         let parcel = Snapshot::decode(bytes).map_err(|e| format!("halo from rank {r}: {e}"))?;
