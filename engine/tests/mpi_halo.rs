@@ -5,10 +5,8 @@
 
 mod common;
 
-use common::{N, generated, held, world_with};
-use spmhd_engine::decomposition::{
-    Decomposition, HaloParticle, KeyFrame, collective, domain_boxes,
-};
+use common::{N, domain, generated, held, keys, work_of, world_with};
+use spmhd_engine::decomposition::{Decomposition, HaloParticle, collective, domain_boxes};
 use spmhd_engine::prelude::*;
 
 const SUPPORT: f64 = 2.0;
@@ -70,19 +68,16 @@ fn main() {
     let comm = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (comm.rank() as usize, comm.size() as usize);
-    let domain = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);
+    let domain = domain();
 
-    // What one process holding everything sums.
+    // What one process holding everything sums: (sum, partners) by id.
     let mut reference = world_with(generated().into_iter());
     let everyone: Vec<Entity> = held(reference.world_mut()).iter().map(|r| r.1).collect();
     let all = seen(reference.world_mut(), &everyone);
-    let positions: Vec<DVec3> = all.iter().map(|p| p.x).collect();
-    let keys = KeyFrame::of(&domain, &positions).keys(&positions);
-    let work: Vec<f64> = (0..N)
-        .map(|i| 1.0 + 9.0 * (i % 3 == 0) as u8 as f64)
-        .collect();
+    let keys = keys();
+    let work: Vec<f64> = (0..N).map(work_of).collect();
     let d = Decomposition::balanced(&keys, &work, size);
-    let serial: Vec<f64> = all.iter().map(|p| pair_sum(p, &all).0).collect();
+    let serial: Vec<(f64, Vec<u64>)> = all.iter().map(|p| pair_sum(p, &all)).collect();
 
     // This rank holds its own particles and gets its halo.
     let mut app = world_with(
@@ -120,9 +115,9 @@ fn main() {
     let local: Vec<Seen> = mine.iter().chain(&ghosts).copied().collect();
     for p in &mine {
         let (sum, partners) = pair_sum(p, &local);
-        let (expected, expected_partners) = pair_sum(p, &all);
+        let (expected, expected_partners) = &serial[p.id as usize];
         assert_eq!(
-            partners, expected_partners,
+            &partners, expected_partners,
             "rank {rank}: partners of {}",
             p.id
         );
@@ -136,14 +131,14 @@ fn main() {
 
     // The owners store the sums; a refresh brings them to the halos.
     for (&e, p) in own.iter().zip(&mine) {
-        world.get_mut::<Density>(e).unwrap().0 = serial[p.id as usize];
+        world.get_mut::<Density>(e).unwrap().0 = serial[p.id as usize].0;
     }
     collective::refresh_halo(&comm, world, &own, &exports, &halo).expect("the refresh");
     for (&e, g) in halo.iter().zip(&ghosts) {
         let rho = world.get::<Density>(e).unwrap().0;
         assert_eq!(
             rho.to_bits(),
-            serial[g.id as usize].to_bits(),
+            serial[g.id as usize].0.to_bits(),
             "refreshed {}",
             g.id
         );

@@ -5,8 +5,8 @@
 
 mod common;
 
-use common::{N, generated, held, world_with};
-use spmhd_engine::decomposition::{KeyFrame, collective};
+use common::{N, generated, held, keys, work_of, world_with};
+use spmhd_engine::decomposition::collective;
 use spmhd_engine::prelude::*;
 use spmhd_engine::recording::Snapshot;
 use spmhd_engine::store::transfer;
@@ -43,12 +43,8 @@ fn main() {
     let comm = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (comm.rank() as usize, comm.size() as usize);
-    let domain = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);
     let mut reference = world_with(generated().into_iter());
-    let all = held(reference.world_mut());
-    let positions: Vec<DVec3> = all.iter().map(|r| r.2).collect();
-    let frame = KeyFrame::of(&domain, &positions);
-    let keys = frame.keys(&positions);
+    let keys = keys();
 
     // Each rank starts with every size-th particle, unrelated to space.
     let mut app = world_with(
@@ -59,10 +55,7 @@ fn main() {
     let world = app.world_mut();
     let local = held(world);
     let local_keys: Vec<u64> = local.iter().map(|r| keys[r.0 as usize]).collect();
-    let work: Vec<f64> = local
-        .iter()
-        .map(|r| 1.0 + 9.0 * (r.0 % 3 == 0) as u8 as f64)
-        .collect();
+    let work: Vec<f64> = local.iter().map(|r| work_of(r.0)).collect();
     let d = collective::decompose(&comm, &local_keys, &work);
     let to: Vec<(Entity, usize)> = local
         .iter()

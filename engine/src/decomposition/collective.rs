@@ -119,13 +119,13 @@ pub fn migrate<C: Communicator>(
                 .ok_or_else(|| format!("migrate: rank {r} does not exist ({size} ranks)"))?
                 .push((id.0, e));
         }
+        leaving.iter_mut().for_each(|to| to.sort_unstable());
         Ok(leaving)
     };
-    let mut leaving = agreed(comm, sorted())?;
+    let leaving = agreed(comm, sorted())?;
     let parcels: Vec<Vec<u8>> = leaving
-        .iter_mut()
+        .iter()
         .map(|to| {
-            to.sort_unstable();
             let entities: Vec<Entity> = to.iter().map(|p| p.1).collect();
             if entities.is_empty() {
                 Vec::new()
@@ -139,9 +139,8 @@ pub fn migrate<C: Communicator>(
         world.despawn(e);
     }
     let mut arrived = 0;
-    for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
-        let parcel = Snapshot::decode(bytes).map_err(|e| format!("from rank {r}: {e}"))?;
-        arrived += transfer::unpack(world, &parcel)
+    for (r, parcel) in parcels_from(&received, "") {
+        arrived += transfer::unpack(world, &parcel?)
             .map_err(|e| format!("from rank {r}: {e}"))?
             .len();
     }
@@ -181,6 +180,24 @@ fn exchange<C: Communicator>(comm: &C, parcels: &[Vec<u8>]) -> Vec<Vec<u8>> {
         .zip(&recv_counts)
         .map(|(&at, &len)| received[at as usize..(at + len) as usize].to_vec())
         .collect()
+}
+
+/// The parcels that came, decoded, with the rank each came from (`what`
+/// prefixes an error: "halo " or nothing).
+fn parcels_from<'a>(
+    received: &'a [Vec<u8>],
+    what: &'a str,
+) -> impl Iterator<Item = (usize, Result<Snapshot, String>)> + 'a {
+    received
+        .iter()
+        .enumerate()
+        .filter(|p| !p.1.is_empty())
+        .map(move |(r, bytes)| {
+            (
+                r,
+                Snapshot::decode(bytes).map_err(|e| format!("{what}from rank {r}: {e}")),
+            )
+        })
 }
 
 /// The parcel of `own[exports[r]]` for each rank r (none for this one).
@@ -236,10 +253,9 @@ pub fn exchange_halo<C: Communicator>(
     let parcels = agreed(comm, export_parcels(comm, world, own, exports))?;
     let received = exchange(comm, &parcels);
     let mut halo = Vec::new();
-    for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
-        let parcel = Snapshot::decode(bytes).map_err(|e| format!("halo from rank {r}: {e}"))?;
+    for (r, parcel) in parcels_from(&received, "halo ") {
         let arrived =
-            transfer::unpack(world, &parcel).map_err(|e| format!("halo from rank {r}: {e}"))?;
+            transfer::unpack(world, &parcel?).map_err(|e| format!("halo from rank {r}: {e}"))?;
         for &e in &arrived {
             world.entity_mut(e).insert(HaloParticle { owner: r as u32 });
         }
@@ -261,8 +277,8 @@ pub fn refresh_halo<C: Communicator>(
     let parcels = agreed(comm, export_parcels(comm, world, own, exports))?;
     let received = exchange(comm, &parcels);
     let mut rest = halo;
-    for (r, bytes) in received.iter().enumerate().filter(|p| !p.1.is_empty()) {
-        let parcel = Snapshot::decode(bytes).map_err(|e| format!("halo from rank {r}: {e}"))?;
+    for (r, parcel) in parcels_from(&received, "halo ") {
+        let parcel = parcel?;
         let n = parcel.n().min(rest.len());
         let (mine, tail) = rest.split_at(n);
         transfer::overwrite(world, mine, &parcel)

@@ -76,11 +76,7 @@ pub fn unpack(world: &mut World, parcel: &Snapshot) -> Result<Vec<Entity>, Strin
             }
         })
         .collect();
-    if world.contains_resource::<PluginColumns>() {
-        world.resource_scope(|world, columns: Mut<PluginColumns>| {
-            columns.attach_and_set(world, &entities, parcel)
-        })?;
-    }
+    set_plugin_columns(world, &entities, parcel)?;
     Ok(entities)
 }
 
@@ -102,12 +98,21 @@ pub fn overwrite(world: &mut World, entities: &[Entity], parcel: &Snapshot) -> R
             .map_err(|_| "a particle to refresh is gone".to_string())?
             .insert(b);
     }
-    if world.contains_resource::<PluginColumns>() {
-        world.resource_scope(|world, columns: Mut<PluginColumns>| {
-            columns.attach_and_set(world, entities, parcel)
-        })?;
+    set_plugin_columns(world, entities, parcel)
+}
+
+/// Every plugin column of `entities` from the parcel (none registered: nothing).
+fn set_plugin_columns(
+    world: &mut World,
+    entities: &[Entity],
+    parcel: &Snapshot,
+) -> Result<(), String> {
+    if !world.contains_resource::<PluginColumns>() {
+        return Ok(());
     }
-    Ok(())
+    world.resource_scope(|world, columns: Mut<PluginColumns>| {
+        columns.attach_and_set(world, entities, parcel)
+    })
 }
 
 #[cfg(test)]

@@ -2,16 +2,33 @@
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
+use spmhd_engine::decomposition::KeyFrame;
 use spmhd_engine::prelude::*;
 
 spmhd_engine::particle_column!(pub struct Carried(f64) as "test.carried");
 
 pub const N: u64 = 3000;
 
+/// The periodic unit box the set lies in.
+pub fn domain() -> Domain {
+    Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE)
+}
+
+/// A particle's work for the decomposition: 10 in the clump, 1 elsewhere.
+pub fn work_of(id: u64) -> f64 {
+    if id.is_multiple_of(3) { 10.0 } else { 1.0 }
+}
+
+/// The set's Morton keys, by particle id.
+pub fn keys() -> Vec<u64> {
+    let positions: Vec<DVec3> = generated().iter().map(|p| p.0.position.0).collect();
+    KeyFrame::of(&domain(), &positions).keys(&positions)
+}
+
 /// The same particle set on every rank: a third in a clump, every field set.
 pub fn generated() -> Vec<(ParticleBundle, Carried, bool)> {
     let mut rng = Pcg64::seed_from_u64(2);
-    let domain = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);
+    let domain = domain();
     let v3 = |rng: &mut Pcg64| DVec3::new(rng.random(), rng.random(), rng.random());
     (0..N)
         .map(|i| {
