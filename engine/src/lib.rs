@@ -14,6 +14,7 @@ pub mod neighbours;
 pub mod params;
 pub mod particles;
 pub mod plugin;
+pub mod ranks;
 pub mod recording;
 pub mod relaxation;
 pub mod restart;

@@ -13,10 +13,11 @@ const LEVEL: u32 = 3;
 
 fn main() {
     let universe = mpi::initialize().expect("MPI is initialised once");
-    collective::abort_on_panic();
+    spmhd_engine::ranks::mpi::abort_on_panic();
     let world = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (world.rank() as usize, world.size() as usize);
+    let ranks = spmhd_engine::ranks::mpi::MpiRanks::new(world.duplicate());
 
     // 3000 particles in a periodic box, a third in a clump with small h.
     let domain = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);
@@ -43,7 +44,7 @@ fn main() {
     let start: Vec<usize> = (rank..n as usize).step_by(size).collect();
     let pick = |v: &[u64], from: &[usize]| from.iter().map(|&i| v[i]).collect::<Vec<u64>>();
     let pick_f = |v: &[f64], from: &[usize]| from.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-    let d = collective::decompose(&world, &pick(&keys, &start), &pick_f(&work, &start));
+    let d = collective::decompose(&ranks, &pick(&keys, &start), &pick_f(&work, &start));
     assert_eq!(
         d, serial,
         "rank {rank}: the decomposition differs from one process's"
@@ -57,7 +58,7 @@ fn main() {
     let own_pos: Vec<DVec3> = owned.iter().map(|&i| pos[i]).collect();
     let own_h = pick_f(&h, &owned);
     let mut boxes = domain_boxes(&d, &pick(&keys, &owned), &own_pos, &own_h, LEVEL);
-    let all_boxes = collective::rank_boxes(&world, &boxes.swap_remove(rank));
+    let all_boxes = collective::rank_boxes(&ranks, &boxes.swap_remove(rank));
     let exports = all_boxes.exports(&vec![rank; owned.len()], &own_pos, &own_h, SUPPORT, &domain);
 
     // Every rank's exports to rank r, gathered: rank r's imports.
@@ -66,7 +67,7 @@ fn main() {
             .iter()
             .map(|&k| owned[k as usize] as u64)
             .collect();
-        let mut imports = collective::gather_all(&world, &sent);
+        let mut imports = ranks.gather(&sent);
         imports.sort_unstable();
         let expected: Vec<u64> = expected.iter().map(|&j| j as u64).collect();
         assert_eq!(imports, expected, "rank {r}'s halo, seen from rank {rank}");

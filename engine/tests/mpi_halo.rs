@@ -64,10 +64,11 @@ fn pair_sum(i: &Seen, all: &[Seen]) -> (f64, Vec<u64>) {
 
 fn main() {
     let universe = mpi::initialize().expect("MPI is initialised once");
-    collective::abort_on_panic();
+    spmhd_engine::ranks::mpi::abort_on_panic();
     let comm = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (comm.rank() as usize, comm.size() as usize);
+    let ranks = spmhd_engine::ranks::mpi::MpiRanks::new(comm.duplicate());
     let domain = domain();
 
     // What one process holding everything sums: (sum, partners) by id.
@@ -92,9 +93,9 @@ fn main() {
     let own_x: Vec<DVec3> = mine.iter().map(|p| p.x).collect();
     let own_h: Vec<f64> = mine.iter().map(|p| p.h).collect();
     let mut boxes = domain_boxes(&d, &own_keys, &own_x, &own_h, LEVEL);
-    let all_boxes = collective::rank_boxes(&comm, &boxes.swap_remove(rank));
+    let all_boxes = collective::rank_boxes(&ranks, &boxes.swap_remove(rank));
     let exports = all_boxes.exports(&vec![rank; own.len()], &own_x, &own_h, SUPPORT, &domain);
-    let halo = collective::exchange_halo(&comm, world, &own, &exports).expect("the halo");
+    let halo = collective::exchange_halo(&ranks, world, &own, &exports).expect("the halo");
 
     // Halo particles belong to other ranks, and say which.
     let ghosts = seen(world, &halo);
@@ -133,7 +134,7 @@ fn main() {
     for (&e, p) in own.iter().zip(&mine) {
         world.get_mut::<Density>(e).unwrap().0 = serial[p.id as usize].0;
     }
-    collective::refresh_halo(&comm, world, &own, &exports, &halo).expect("the refresh");
+    collective::refresh_halo(&ranks, world, &own, &exports, &halo).expect("the refresh");
     for (&e, g) in halo.iter().zip(&ghosts) {
         let rho = world.get::<Density>(e).unwrap().0;
         assert_eq!(
@@ -144,7 +145,7 @@ fn main() {
         );
     }
     // A second exchange replaces the halo (none doubled).
-    let again = collective::exchange_halo(&comm, world, &own, &exports).expect("the halo again");
+    let again = collective::exchange_halo(&ranks, world, &own, &exports).expect("the halo again");
     let count = world.query::<&HaloParticle>().iter(world).count();
     assert_eq!(
         (again.len(), count),

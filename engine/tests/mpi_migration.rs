@@ -39,10 +39,11 @@ fn check(world: &mut World, reference: &mut World, want: &[u64], what: &str, ran
 
 fn main() {
     let universe = mpi::initialize().expect("MPI is initialised once");
-    collective::abort_on_panic();
+    spmhd_engine::ranks::mpi::abort_on_panic();
     let comm = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (comm.rank() as usize, comm.size() as usize);
+    let ranks = spmhd_engine::ranks::mpi::MpiRanks::new(comm.duplicate());
     let mut reference = world_with(generated().into_iter());
     let keys = keys();
 
@@ -56,13 +57,13 @@ fn main() {
     let local = held(world);
     let local_keys: Vec<u64> = local.iter().map(|r| keys[r.0 as usize]).collect();
     let work: Vec<f64> = local.iter().map(|r| work_of(r.0)).collect();
-    let d = collective::decompose(&comm, &local_keys, &work);
+    let d = collective::decompose(&ranks, &local_keys, &work);
     let to: Vec<(Entity, usize)> = local
         .iter()
         .zip(&local_keys)
         .map(|(r, &k)| (r.1, d.rank_of(k)))
         .collect();
-    let arrived = collective::migrate(&comm, world, &to).expect("the migration");
+    let arrived = collective::migrate(&ranks, world, &to).expect("the migration");
     let owned: Vec<u64> = (0..N)
         .filter(|&i| d.rank_of(keys[i as usize]) == rank)
         .collect();
@@ -77,7 +78,7 @@ fn main() {
     // Then every rank's domain moves to the next rank: all particles move.
     let next = (rank + 1) % size;
     let to: Vec<(Entity, usize)> = held(world).iter().map(|r| (r.1, next)).collect();
-    collective::migrate(&comm, world, &to).expect("the second migration");
+    collective::migrate(&ranks, world, &to).expect("the second migration");
     let prev = (rank + size - 1) % size;
     let shifted: Vec<u64> = (0..N)
         .filter(|&i| d.rank_of(keys[i as usize]) == prev)
@@ -97,7 +98,7 @@ fn main() {
         .iter()
         .map(|r| (r.1, if rank == 0 { size } else { next }))
         .collect();
-    let refused = collective::migrate(&comm, world, &to).expect_err("a rank that does not exist");
+    let refused = collective::migrate(&ranks, world, &to).expect_err("a rank that does not exist");
     assert!(refused.contains("rank"), "rank {rank}: {refused}");
     assert_eq!(
         held(world).len(),
@@ -105,7 +106,7 @@ fn main() {
         "rank {rank}: particles moved after a refusal"
     );
 
-    let total = collective::gather_all(&comm, &[held(world).len() as u64]);
+    let total = ranks.gather(&[held(world).len() as u64]);
     assert_eq!(total.iter().sum::<u64>(), N, "particles lost or doubled");
     println!(
         "rank {rank} of {size}: {arrived} particles arrived whole, then all moved on; holds {}",

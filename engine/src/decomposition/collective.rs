@@ -1,72 +1,32 @@
-//! The decomposition computed together by the ranks of an MPI communicator
-//! (feature `mpi`): each rank gives what it holds and every rank gets the
-//! same result as one process holding everything would.
+//! The decomposition computed together by the ranks of a run ([`Ranks`]:
+//! MPI, or threads of one process): each rank gives what it holds and every
+//! rank gets the same result as one process holding everything would.
 
 use super::halo::{DomainBox, HaloParticle, RankBoxes};
 use super::split::Decomposition;
 use crate::components::ParticleId;
+use crate::ranks::Ranks;
 use crate::recording::Snapshot;
 use crate::store::transfer;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-use mpi::datatype::{Partition, PartitionMut};
-use mpi::traits::*;
-
-/// Makes a panic on any rank end every rank (MPI_Abort), instead of leaving
-/// the others waiting in a collective call for ever.
-pub fn abort_on_panic() {
-    let report = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        report(info);
-        // SAFETY: MPI is initialised (the hook is set after `mpi::initialize`),
-        // and MPI_Abort may be called from any thread.
-        unsafe {
-            mpi::ffi::MPI_Abort(mpi::ffi::RSMPI_COMM_WORLD, 101);
-        }
-    }));
-}
-
-/// Offsets of parts of the given lengths laid end to end.
-fn displacements(counts: &[i32]) -> Vec<i32> {
-    counts
-        .iter()
-        .scan(0, |at, &c| {
-            let d = *at;
-            *at += c;
-            Some(d)
-        })
-        .collect()
-}
-
-/// Every rank's `local` items, concatenated in rank order, on every rank.
-fn all_gather<C: Communicator, T: Equivalence + Copy + Default>(comm: &C, local: &[T]) -> Vec<T> {
-    let size = comm.size() as usize;
-    let mut counts = vec![0i32; size];
-    comm.all_gather_into(&(local.len() as i32), &mut counts[..]);
-    let displs = displacements(&counts);
-    let total = counts.iter().map(|&c| c as usize).sum();
-    let mut all = vec![T::default(); total];
-    let mut parts = PartitionMut::new(&mut all[..], &counts[..], &displs[..]);
-    comm.all_gather_varcount_into(local, &mut parts);
-    all
-}
 
 /// [`Decomposition::balanced`] over the particles of all ranks, one key range
-/// per rank of `comm`, from each rank's own `keys` and `work`.
-pub fn decompose<C: Communicator>(comm: &C, keys: &[u64], work: &[f64]) -> Decomposition {
-    let keys = all_gather(comm, keys);
-    let work = all_gather(comm, work);
-    Decomposition::balanced(&keys, &work, comm.size() as usize)
+/// per rank, from each rank's own `keys` and `work`.
+pub fn decompose(ranks: &Ranks, keys: &[u64], work: &[f64]) -> Decomposition {
+    let keys = ranks.gather(keys);
+    let work = ranks.gather(work);
+    Decomposition::balanced(&keys, &work, ranks.size())
 }
 
 /// Every rank's boxes, from each rank's own.
-pub fn rank_boxes<C: Communicator>(comm: &C, own: &[DomainBox]) -> RankBoxes {
+pub fn rank_boxes(ranks: &Ranks, own: &[DomainBox]) -> RankBoxes {
     let flat: Vec<[f64; 7]> = own
         .iter()
         .map(|b| [b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z, b.h_max])
         .collect();
-    let counts = all_gather(comm, &[flat.len() as u64]);
-    let values: Vec<f64> = all_gather(comm, flat.as_flattened());
+    let counts = ranks.gather(&[flat.len() as u64]);
+    let values: Vec<f64> = ranks.gather(flat.as_flattened());
     let mut rest = &values[..];
     let boxes = counts
         .iter()
@@ -85,15 +45,6 @@ pub fn rank_boxes<C: Communicator>(comm: &C, own: &[DomainBox]) -> RankBoxes {
     RankBoxes::new(boxes)
 }
 
-/// Each rank's `local` items on every rank, in rank order (e.g. what each
-/// rank sends to one other, gathered to check it).
-pub fn gather_all<C: Communicator, T: Equivalence + Copy + Default>(
-    comm: &C,
-    local: &[T],
-) -> Vec<T> {
-    all_gather(comm, local)
-}
-
 /// Moves each particle of `world` to the rank `destination` gives it (one
 /// entry per particle to move: (entity, rank)), with its whole state
 /// ([`transfer`]: every core field and plugin column), and spawns the
@@ -102,12 +53,12 @@ pub fn gather_all<C: Communicator, T: Equivalence + Copy + Default>(
 /// order; returns how many arrived. Bad input on any rank (a rank that does
 /// not exist, an entity that is not a particle) is an error on every rank,
 /// before anything moves.
-pub fn migrate<C: Communicator>(
-    comm: &C,
+pub fn migrate(
+    ranks: &Ranks,
     world: &mut World,
     destination: &[(Entity, usize)],
 ) -> Result<usize, String> {
-    let (me, size) = (comm.rank() as usize, comm.size() as usize);
+    let (me, size) = (ranks.rank(), ranks.size());
     let sorted = || -> Result<Vec<Vec<(u64, Entity)>>, String> {
         let mut leaving: Vec<Vec<(u64, Entity)>> = vec![Vec::new(); size];
         for &(e, r) in destination.iter().filter(|d| d.1 != me) {
@@ -122,7 +73,7 @@ pub fn migrate<C: Communicator>(
         leaving.iter_mut().for_each(|to| to.sort_unstable());
         Ok(leaving)
     };
-    let leaving = agreed(comm, sorted())?;
+    let leaving = agreed(ranks, sorted())?;
     let parcels: Vec<Vec<u8>> = leaving
         .iter()
         .map(|to| {
@@ -134,7 +85,7 @@ pub fn migrate<C: Communicator>(
             }
         })
         .collect();
-    let received = exchange(comm, &parcels);
+    let received = ranks.0.all_to_all(&parcels);
     for e in leaving.iter().flatten().map(|p| p.1) {
         world.despawn(e);
     }
@@ -150,36 +101,14 @@ pub fn migrate<C: Communicator>(
 /// `local` on every rank if it is Ok on every rank; otherwise an error on
 /// every rank, naming the ranks that failed (a rank that fails alone before a
 /// collective call would leave the others waiting in it for ever).
-fn agreed<C: Communicator, T>(comm: &C, local: Result<T, String>) -> Result<T, String> {
-    let ok = all_gather(comm, &[local.is_ok() as u8]);
+fn agreed<T>(ranks: &Ranks, local: Result<T, String>) -> Result<T, String> {
+    let ok = ranks.gather(&[local.is_ok() as u8]);
     let failed: Vec<usize> = (0..ok.len()).filter(|&r| ok[r] == 0).collect();
     match local {
         Ok(v) if failed.is_empty() => Ok(v),
         Ok(_) => Err(format!("rank(s) {failed:?} failed (see their message)")),
-        Err(why) => Err(format!("rank {}: {why}", comm.rank())),
+        Err(why) => Err(format!("rank {}: {why}", ranks.rank())),
     }
-}
-
-/// Sends `parcels[r]` to rank r (an empty one sends nothing) and returns
-/// what each rank sent here, by rank: one `MPI_Alltoall` of the byte counts,
-/// one `MPI_Alltoallv` of the bytes (counts are i32: a parcel < 2 GiB).
-fn exchange<C: Communicator>(comm: &C, parcels: &[Vec<u8>]) -> Vec<Vec<u8>> {
-    let size = comm.size() as usize;
-    let send_counts: Vec<i32> = parcels.iter().map(|p| p.len() as i32).collect();
-    let mut recv_counts = vec![0i32; size];
-    comm.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
-    let (send_displs, recv_displs) = (displacements(&send_counts), displacements(&recv_counts));
-    let sent = parcels.concat();
-    let mut received = vec![0u8; recv_counts.iter().map(|&c| c as usize).sum()];
-    comm.all_to_all_varcount_into(
-        &Partition::new(&sent[..], &send_counts[..], &send_displs[..]),
-        &mut PartitionMut::new(&mut received[..], &recv_counts[..], &recv_displs[..]),
-    );
-    recv_displs
-        .iter()
-        .zip(&recv_counts)
-        .map(|(&at, &len)| received[at as usize..(at + len) as usize].to_vec())
-        .collect()
 }
 
 /// The parcels that came, decoded, with the rank each came from (`what`
@@ -201,17 +130,17 @@ fn parcels_from<'a>(
 }
 
 /// The parcel of `own[exports[r]]` for each rank r (none for this one).
-fn export_parcels<C: Communicator>(
-    comm: &C,
+fn export_parcels(
+    ranks: &Ranks,
     world: &World,
     own: &[Entity],
     exports: &[Vec<u32>],
 ) -> Result<Vec<Vec<u8>>, String> {
-    if exports.len() != comm.size() as usize {
+    if exports.len() != ranks.size() {
         return Err(format!(
             "halo: {} export lists for {} ranks",
             exports.len(),
-            comm.size()
+            ranks.size()
         ));
     }
     exports
@@ -237,8 +166,8 @@ fn export_parcels<C: Communicator>(
 /// halo particles marked with their owner. Every rank must call it. Returns
 /// the halo's entities: by owner rank, each owner's in its export order.
 /// Bad export lists on any rank are an error on every rank.
-pub fn exchange_halo<C: Communicator>(
-    comm: &C,
+pub fn exchange_halo(
+    ranks: &Ranks,
     world: &mut World,
     own: &[Entity],
     exports: &[Vec<u32>],
@@ -250,8 +179,8 @@ pub fn exchange_halo<C: Communicator>(
     for e in old {
         world.despawn(e);
     }
-    let parcels = agreed(comm, export_parcels(comm, world, own, exports))?;
-    let received = exchange(comm, &parcels);
+    let parcels = agreed(ranks, export_parcels(ranks, world, own, exports))?;
+    let received = ranks.0.all_to_all(&parcels);
     let mut halo = Vec::new();
     for (r, parcel) in parcels_from(&received, "halo ") {
         let arrived =
@@ -267,15 +196,15 @@ pub fn exchange_halo<C: Communicator>(
 /// Refreshes the halo in place with the owners' current state (e.g. after
 /// the density loop, for the force loop): the same `own` and `exports` as
 /// the [`exchange_halo`] that made `halo`, and its result.
-pub fn refresh_halo<C: Communicator>(
-    comm: &C,
+pub fn refresh_halo(
+    ranks: &Ranks,
     world: &mut World,
     own: &[Entity],
     exports: &[Vec<u32>],
     halo: &[Entity],
 ) -> Result<(), String> {
-    let parcels = agreed(comm, export_parcels(comm, world, own, exports))?;
-    let received = exchange(comm, &parcels);
+    let parcels = agreed(ranks, export_parcels(ranks, world, own, exports))?;
+    let received = ranks.0.all_to_all(&parcels);
     let mut rest = halo;
     for (r, parcel) in parcels_from(&received, "halo ") {
         let parcel = parcel?;

@@ -8,7 +8,6 @@
 //! the same way on every rank and for any number of threads: sums run in key
 //! order, ties break by particle index.
 
-#[cfg(feature = "mpi")]
 pub mod collective;
 pub mod halo;
 pub mod keys;
