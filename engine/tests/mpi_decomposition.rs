@@ -17,7 +17,7 @@ fn main() {
     let world = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (world.rank() as usize, world.size() as usize);
-    let ranks = spmhd_engine::ranks::mpi::MpiRanks::new(world.duplicate());
+    let ranks = spmhd_engine::ranks::mpi::MpiRanks::ranks(world.duplicate());
 
     // 3000 particles in a periodic box, a third in a clump with small h.
     let domain = Domain::periodic_box(3, DVec3::ZERO, DVec3::ONE);

@@ -68,7 +68,7 @@ fn main() {
     let comm = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (comm.rank() as usize, comm.size() as usize);
-    let ranks = spmhd_engine::ranks::mpi::MpiRanks::new(comm.duplicate());
+    let ranks = spmhd_engine::ranks::mpi::MpiRanks::ranks(comm.duplicate());
     let domain = domain();
 
     // What one process holding everything sums: (sum, partners) by id.

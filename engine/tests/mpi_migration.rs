@@ -43,7 +43,7 @@ fn main() {
     let comm = universe.world();
     use mpi::traits::Communicator;
     let (rank, size) = (comm.rank() as usize, comm.size() as usize);
-    let ranks = spmhd_engine::ranks::mpi::MpiRanks::new(comm.duplicate());
+    let ranks = spmhd_engine::ranks::mpi::MpiRanks::ranks(comm.duplicate());
     let mut reference = world_with(generated().into_iter());
     let keys = keys();
 

@@ -18,7 +18,7 @@ unsafe impl Send for MpiRanks {}
 unsafe impl Sync for MpiRanks {}
 
 impl MpiRanks {
-    pub fn new(comm: SimpleCommunicator) -> Ranks {
+    pub fn ranks(comm: SimpleCommunicator) -> Ranks {
         Ranks(Arc::new(MpiRanks { comm }))
     }
 }

@@ -6,7 +6,7 @@ fn on_threads<T: Send + 'static>(
     f: impl Fn(Ranks) -> T + Send + Sync + 'static,
 ) -> Vec<T> {
     let f = Arc::new(f);
-    let handles: Vec<_> = ThreadRanks::new(size)
+    let handles: Vec<_> = ThreadRanks::set(size)
         .into_iter()
         .map(|r| {
             let f = f.clone();

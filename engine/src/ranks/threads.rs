@@ -23,7 +23,7 @@ struct Shared {
     changed: Condvar,
 }
 
-/// One rank of a set of threads made by [`ThreadRanks::new`].
+/// One rank of a set of threads made by [`ThreadRanks::set`].
 pub struct ThreadRanks {
     rank: usize,
     shared: Arc<Shared>,
@@ -31,7 +31,7 @@ pub struct ThreadRanks {
 
 impl ThreadRanks {
     /// The [`Ranks`] of `size` ranks, one to hand to each thread.
-    pub fn new(size: usize) -> Vec<Ranks> {
+    pub fn set(size: usize) -> Vec<Ranks> {
         assert!(size > 0, "a run needs at least one rank");
         let shared = Arc::new(Shared {
             size,
