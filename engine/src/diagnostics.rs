@@ -2,7 +2,9 @@
 //! total momentum, and what problems add to `summary.json`.
 
 use crate::components::*;
+use crate::exact_sum::ExactSum;
 use crate::particles::ParticleArrays;
+use crate::ranks::AllRanks;
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use std::collections::BTreeMap;
@@ -92,12 +94,23 @@ type MeasuredState = (
     Has<Frozen>,
 );
 
-/// Sums in row order (fixed for a given setup), so the figures do not depend
-/// on the thread count.
+/// The sums of one pass over the particles, each exact ([`ExactSum`]): the
+/// figures depend neither on the order of the rows nor on how the particles
+/// are split between ranks.
+#[derive(Default)]
+struct Sums {
+    /// E_kin, E_kin,y, E_th, E_mag, E_mag,y, p_x, p_y, p_z, Σ h|∇·B|/|B|.
+    terms: [ExactSum; 9],
+    n_negative: u64,
+    n_mag: u64,
+    divb_max: f64,
+}
+
 pub fn measure_energies(
     q: Query<MeasuredState>,
     passive_u: Option<Res<PassiveInternalEnergy>>,
     arr: Res<ParticleArrays>,
+    ranks: AllRanks,
     mut report: ResMut<EnergyReport>,
 ) {
     let u_floor = if passive_u.is_some() {
@@ -105,39 +118,65 @@ pub fn measure_energies(
     } else {
         0.0
     };
-    let mut r = EnergyReport {
-        in_step: arr.rated.iter().zip(&arr.frozen).all(|(&r, &f)| r || f),
-        ..Default::default()
-    };
-    let mut n_mag = 0usize;
-    let mut divb_sum = 0.0;
+    let mut s = Sums::default();
     for (m, v, u, b, rho, h, divb, p, frozen) in &q {
         if frozen {
             continue;
         }
         if crate::run_guards::unphysical(rho.0, p.0, u.0, u_floor) {
-            r.n_negative += 1;
+            s.n_negative += 1;
         }
         let (m, v, b) = (m.0, v.0, b.0);
-        r.e_kin += 0.5 * m * v.length_squared();
-        r.e_kin_y += 0.5 * m * v.y * v.y;
-        r.e_th += m * u.0;
         let vol = m / rho.0;
-        r.e_mag += 0.5 * vol * b.length_squared();
-        r.e_mag_y += 0.5 * vol * b.y * b.y;
-        r.momentum += m * v;
         let bmag = b.length();
-        if bmag > 0.0 {
+        let divb_error = if bmag > 0.0 {
+            s.n_mag += 1;
             let e = h.0 * divb.0.abs() / bmag;
-            divb_sum += e;
-            r.divb_max = r.divb_max.max(e);
-            n_mag += 1;
+            s.divb_max = s.divb_max.max(e);
+            e
+        } else {
+            0.0
+        };
+        let terms = [
+            0.5 * m * v.length_squared(),
+            0.5 * m * v.y * v.y,
+            m * u.0,
+            0.5 * vol * b.length_squared(),
+            0.5 * vol * b.y * b.y,
+            m * v.x,
+            m * v.y,
+            m * v.z,
+            divb_error,
+        ];
+        for (sum, t) in s.terms.iter_mut().zip(terms) {
+            sum.add(t);
         }
     }
-    r.divb_mean = if n_mag > 0 {
-        divb_sum / n_mag as f64
-    } else {
-        0.0
+    let (t, n_negative, n_mag, divb_max) = match ranks.ranks() {
+        Some(r) => (
+            r.exact_sums(&s.terms),
+            r.total(s.n_negative),
+            r.total(s.n_mag),
+            r.max(s.divb_max),
+        ),
+        None => (
+            s.terms.iter().map(ExactSum::value).collect(),
+            s.n_negative,
+            s.n_mag,
+            s.divb_max,
+        ),
     };
-    *report = r;
+    *report = EnergyReport {
+        in_step: arr.rated.iter().zip(&arr.frozen).all(|(&r, &f)| r || f),
+        e_kin: t[0],
+        e_kin_y: t[1],
+        e_th: t[2],
+        e_mag: t[3],
+        e_mag_y: t[4],
+        momentum: DVec3::new(t[5], t[6], t[7]),
+        divb_mean: if n_mag > 0 { t[8] / n_mag as f64 } else { 0.0 },
+        divb_max,
+        n_negative,
+        ..Default::default()
+    };
 }

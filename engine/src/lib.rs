@@ -7,6 +7,7 @@ pub mod components;
 pub mod decomposition;
 pub mod diagnostics;
 pub mod domain;
+pub mod exact_sum;
 pub mod hash;
 pub mod input_file;
 pub mod kernels;

@@ -1,6 +1,7 @@
 //! The core plugin: schedules, ordered step sets, core resources and the
 //! scheme-independent systems (gather, pair list, scatter, diagnostics).
 
+use crate::decomposition::step;
 use crate::diagnostics::{EnergyReport, SummaryExtras, measure_energies};
 use crate::domain::Domain;
 use crate::kernels::{KernelChoice, KernelKind};
@@ -38,7 +39,13 @@ impl Plugin for CorePlugin {
             .init_schedule(Measure)
             .configure_sets(
                 Setup,
-                (SetupSet::Spawn, SetupSet::Restore, SetupSet::Prepare).chain(),
+                (
+                    SetupSet::Spawn,
+                    SetupSet::Restore,
+                    SetupSet::Distribute,
+                    SetupSet::Prepare,
+                )
+                    .chain(),
             )
             .configure_sets(
                 Setup,
@@ -49,6 +56,12 @@ impl Plugin for CorePlugin {
                 restore_particles
                     .in_set(SetupSet::Restore)
                     .run_if(resource_exists::<RestoreFrom>),
+            )
+            .add_systems(
+                Setup,
+                step::keep_own_range
+                    .in_set(SetupSet::Distribute)
+                    .run_if(step::distributed),
             )
             .init_resource::<RestartValues>()
             .insert_resource(KernelChoice(kernel))
@@ -65,19 +78,35 @@ impl Plugin for CorePlugin {
             .add_systems(Step, gather_particles.in_set(GatherSet::Build))
             .add_systems(Step, build_pair_list.in_set(StepSet::PairList))
             .add_systems(Step, scatter_particles.in_set(StepSet::Scatter))
+            .add_systems(
+                Step,
+                (
+                    step::exchange_for_step.in_set(GatherSet::Exchange),
+                    step::share_density.in_set(StepSet::ShareDensity),
+                    step::agree_on_timestep.in_set(TimestepSet::Agree),
+                    step::drop_halo
+                        .in_set(StepSet::Scatter)
+                        .after(scatter_particles),
+                )
+                    .run_if(step::distributed),
+            )
             .add_systems(Measure, measure_energies.in_set(MeasureSet::Core));
         for pair in StepSet::ORDER.windows(2) {
             app.configure_sets(Step, pair[1].after(pair[0]));
         }
         app.configure_sets(
             Step,
-            (GatherSet::Build, GatherSet::Select)
+            (GatherSet::Exchange, GatherSet::Build, GatherSet::Select)
                 .chain()
                 .in_set(StepSet::Gather),
         )
         .configure_sets(
             Step,
-            (TimestepSet::Propose, TimestepSet::Assign)
+            (
+                TimestepSet::Propose,
+                TimestepSet::Assign,
+                TimestepSet::Agree,
+            )
                 .chain()
                 .in_set(StepSet::Timestep),
         )

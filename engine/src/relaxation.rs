@@ -11,7 +11,8 @@
 //! Afterwards velocities, B and ψ are put back to their set-up values; the run
 //! starts at t = 0 from the relaxed positions. The cost counts as particle-updates.
 
-use crate::components::{MagneticField, Psi, Velocity};
+use crate::components::{MagneticField, ParticleId, Psi, Velocity};
+use crate::ranks::Ranks;
 use crate::schedule::Step;
 use crate::time::{SimClock, TimestepLimit};
 use bevy_ecs::prelude::*;
@@ -26,13 +27,18 @@ pub fn relax_positions(
     steps: usize,
     go_on: &mut dyn FnMut(usize) -> bool,
 ) -> usize {
-    let mut q = world.query::<(&mut Velocity, &mut MagneticField, &mut Psi)>();
-    // The steps change no archetype, so the query's order is kept.
-    let kept: Vec<(DVec3, DVec3, f64)> = q.iter(world).map(|(v, b, p)| (v.0, b.0, p.0)).collect();
+    let mut q = world.query::<(&ParticleId, &mut Velocity, &mut MagneticField, &mut Psi)>();
+    let (ids, kept): (Vec<u64>, Vec<[f64; 7]>) = q
+        .iter(world)
+        .map(|(id, v, b, p)| {
+            let (v, b) = (v.0, b.0);
+            (id.0, [v.x, v.y, v.z, b.x, b.y, b.z, p.0])
+        })
+        .unzip();
     world.resource_mut::<SimClock>().relaxing = true;
     let mut done = 0;
     while done < steps && go_on(done) {
-        for (mut v, _, _) in q.iter_mut(world) {
+        for (_, mut v, _, _) in q.iter_mut(world) {
             v.0 = DVec3::ZERO;
         }
         let dt = world.resource::<TimestepLimit>().get();
@@ -40,8 +46,20 @@ pub fn relax_positions(
         world.run_schedule(Step);
         done += 1;
     }
-    for ((mut v, mut b, mut p), kept) in q.iter_mut(world).zip(kept) {
-        (v.0, b.0, p.0) = kept;
+    // By id: on several ranks the particles may have moved between them.
+    let (ids, kept) = match world.get_resource::<Ranks>() {
+        Some(r) if r.size() > 1 => (r.gather(&ids), r.gather(kept.as_flattened())),
+        _ => (ids, kept.into_flattened()),
+    };
+    let by_id: std::collections::HashMap<u64, &[f64]> =
+        ids.into_iter().zip(kept.chunks_exact(7)).collect();
+    for (id, mut v, mut b, mut p) in q.iter_mut(world) {
+        let k = by_id[&id.0];
+        (v.0, b.0, p.0) = (
+            DVec3::new(k[0], k[1], k[2]),
+            DVec3::new(k[3], k[4], k[5]),
+            k[6],
+        );
     }
     let mut clock = world.resource_mut::<SimClock>();
     (clock.t, clock.step, clock.dt, clock.relaxing) = (0.0, 0, 0.0, false);

@@ -11,9 +11,11 @@
 //! | `Drift` | half-step state | positions at t + dt, predicted v, u, B, ψ in the components |
 //! | `Gather` | components at t + dt | [`ParticleArrays`](crate::particles::ParticleArrays): sorted copies, cell grid; rates zeroed |
 //! | `Density` | arrays: pos, mass, h guess | arrays: ρ, h, Ω |
+//! | `ShareDensity` | arrays: own ρ, h, Ω | on several ranks: the halo rows' from their owners |
 //! | `PairList` | arrays: h | arrays: the pair list |
 //! | `Eos` | arrays: ρ, u | arrays: P, c_s |
 //! | `Gradients` | arrays: primitives, pairs | scheme-private gradients |
+//! | `ShareGradients` | own gradients | on several ranks: the halo rows' (the scheme calls `share_rows`) |
 //! | `Force` | all of the above | arrays: dv/dt, du/dt, dB/dt, local dt |
 //! | `Cleaning` | forces | arrays: dψ/dt, cleaning part of dB/dt, ∇·B |
 //! | `Sources` | arrays | extra terms added to the rates (gravity, …) |
@@ -75,12 +77,14 @@ use bevy_ecs::schedule::ScheduleLabel;
 pub struct Setup;
 
 /// Sets of the `Setup` schedule: problems spawn (skipped when a run resumes
-/// from a recording, whose particles are restored instead), then plugins attach
-/// their per-particle state.
+/// from a recording, whose particles are restored instead), on several ranks
+/// each keeps the particles of its own key range, then plugins attach their
+/// per-particle state.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SetupSet {
     Spawn,
     Restore,
+    Distribute,
     Prepare,
 }
 
@@ -102,9 +106,11 @@ pub enum StepSet {
     Drift,
     Gather,
     Density,
+    ShareDensity,
     PairList,
     Eos,
     Gradients,
+    ShareGradients,
     Force,
     Cleaning,
     Sources,
@@ -114,20 +120,24 @@ pub enum StepSet {
     ClosingKick,
 }
 
-/// Sub-sets of [`StepSet::Gather`]: the core fills the arrays, then an
-/// integrator marks which particles this step evaluates.
+/// Sub-sets of [`StepSet::Gather`]: on several ranks the particles and
+/// halos are exchanged, then the core fills the arrays, then an integrator
+/// marks which particles this step evaluates.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum GatherSet {
+    Exchange,
     Build,
     Select,
 }
 
 /// Sub-sets of [`StepSet::Timestep`]: plugins propose their limits (global or
-/// per particle), then the integrator assigns the steps.
+/// per particle), then the integrator assigns the steps, then (on several
+/// ranks) the ranks agree on the step.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum TimestepSet {
     Propose,
     Assign,
+    Agree,
 }
 
 /// Sub-sets of [`StepSet::Kick`] (individual time steps), in this order, so
@@ -162,14 +172,16 @@ pub enum MeasureSet {
 }
 
 impl StepSet {
-    pub const ORDER: [StepSet; 14] = [
+    pub const ORDER: [StepSet; 16] = [
         StepSet::OpeningKick,
         StepSet::Drift,
         StepSet::Gather,
         StepSet::Density,
+        StepSet::ShareDensity,
         StepSet::PairList,
         StepSet::Eos,
         StepSet::Gradients,
+        StepSet::ShareGradients,
         StepSet::Force,
         StepSet::Cleaning,
         StepSet::Sources,

@@ -43,6 +43,7 @@ use bevy_ecs::system::SystemParamItem;
 use rayon::prelude::*;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::AllRanks;
 
 /// σ of τ = h/(σ c_h) (`Hydro.DivergenceCleaningDampingParameter`).
 #[derive(Resource, Clone, Copy, Debug)]
@@ -76,9 +77,11 @@ fn cleaning_speeds(
     fast: Res<FastSpeeds>,
     cfl: Res<Cfl>,
     steps: ParticleSteps,
+    ranks: AllRanks,
     mut speeds: ResMut<CleaningSpeeds>,
 ) {
-    let c = fast.0.iter().copied().fold(0.0, f64::max);
+    // The largest fast speed of the whole run, on every rank.
+    let c = ranks.max(fast.0.iter().copied().fold(0.0, f64::max));
     speeds.0 = if steps.individual() {
         Speeds::Local(
             (0..arr.len())
@@ -161,12 +164,13 @@ impl RateTerm for GlmCleaning {
     }
 }
 
-fn report_psi_energy(psi: Query<(&Mass, &Density, &Psi)>, mut report: ResMut<EnergyReport>) {
-    // In query order, which is fixed for a given setup (thread-count independent).
-    let e_psi = psi
-        .iter()
-        .map(|(m, rho, p)| 0.5 * m.0 * p.0 * p.0 / rho.0)
-        .sum::<f64>();
+fn report_psi_energy(
+    psi: Query<(&Mass, &Density, &Psi)>,
+    ranks: AllRanks,
+    mut report: ResMut<EnergyReport>,
+) {
+    // Exact: the same bits for any order of the particles and of the ranks.
+    let e_psi = ranks.sum(psi.iter().map(|(m, rho, p)| 0.5 * m.0 * p.0 * p.0 / rho.0));
     report.diagnostics.push(("E_psi", e_psi));
 }
 

@@ -17,10 +17,12 @@
 
 use crate::Problem;
 use crate::lattice;
+use spmhd_engine::exact_sum::ExactSum;
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
 };
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::AllRanks;
 use std::f64::consts::PI;
 
 pub struct OhmicDecay;
@@ -143,23 +145,29 @@ fn spawn(
 }
 
 /// A = 2 Σ (m/ρ) B_y sin kx / Σ (m/ρ): the mode's amplitude.
-fn amplitude(q: &Query<(&Mass, &Density, &Position, &MagneticField)>, k: f64) -> f64 {
-    let (mut num, mut vol) = (0.0, 0.0);
+/// 2 Σ V B_y sin(kx) / Σ V, summed exactly over every rank's particles.
+fn amplitude(
+    q: &Query<(&Mass, &Density, &Position, &MagneticField)>,
+    k: f64,
+    ranks: &AllRanks,
+) -> f64 {
+    let (mut num, mut vol) = (ExactSum::new(), ExactSum::new());
     for (m, rho, x, b) in q {
         let v = m.0 / rho.0;
-        num += v * b.0.y * (k * x.0.x).sin();
-        vol += v;
+        num.add(v * b.0.y * (k * x.0.x).sin());
+        vol.add(v);
     }
-    2.0 * num / vol
+    2.0 * ranks.total(&num) / ranks.total(&vol)
 }
 
 fn measure_amplitude(
     q: Query<(&Mass, &Density, &Position, &MagneticField)>,
     clock: Res<SimClock>,
+    ranks: AllRanks,
     mut mode: ResMut<DecayingMode>,
     mut report: ResMut<EnergyReport>,
 ) {
-    let a = amplitude(&q, mode.k);
+    let a = amplitude(&q, mode.k, &ranks);
     if mode.start.is_none() {
         mode.start = Some((report.e_mag, report.e_tot()));
     }

@@ -12,6 +12,7 @@ pub mod collective;
 pub mod halo;
 pub mod keys;
 pub mod split;
+pub mod step;
 
 pub use halo::{DomainBox, HaloParticle, RankBoxes, domain_boxes, halo};
 pub use keys::KeyFrame;

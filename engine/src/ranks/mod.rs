@@ -11,6 +11,7 @@
 pub mod mpi;
 pub mod threads;
 
+use crate::exact_sum::ExactSum;
 use bevy_ecs::prelude::*;
 use std::sync::Arc;
 
@@ -50,7 +51,7 @@ macro_rules! wire_number {
         }
     )*};
 }
-wire_number!(u8, u32, u64, f64);
+wire_number!(u8, u32, u64, i64, f64);
 
 /// The bytes of a slice of values.
 pub fn to_wire<T: Wire>(values: &[T]) -> Vec<u8> {
@@ -99,6 +100,29 @@ impl Ranks {
         self.gather(&[n]).into_iter().sum()
     }
 
+    /// The exact totals over the ranks of each rank's `sums`, rounded once:
+    /// the same bits as one process summing every term.
+    pub fn exact_sums(&self, sums: &[ExactSum]) -> Vec<f64> {
+        let (limbs, special): (Vec<Vec<i64>>, Vec<f64>) =
+            sums.iter().map(ExactSum::to_parts).unzip();
+        let width = limbs.first().map_or(0, Vec::len);
+        let all_limbs = self.gather(&limbs.concat());
+        let all_special = self.gather(&special);
+        (0..sums.len())
+            .map(|k| {
+                let mut total = ExactSum::new();
+                for r in 0..self.size() {
+                    let at = (r * sums.len() + k) * width;
+                    total.merge(&ExactSum::from_parts(
+                        &all_limbs[at..at + width],
+                        all_special[r * sums.len() + k],
+                    ));
+                }
+                total.value()
+            })
+            .collect()
+    }
+
     /// Whether every rank's `ok` is true.
     pub fn all(&self, ok: bool) -> bool {
         self.gather(&[ok as u8]).into_iter().all(|b| b == 1)
@@ -123,6 +147,20 @@ impl AllRanks<'_> {
 
     pub fn max(&self, x: f64) -> f64 {
         self.ranks().map_or(x, |r| r.max(x))
+    }
+
+    /// The exact sum of every rank's terms (the same bits however the terms
+    /// are split between ranks, or ordered).
+    pub fn sum(&self, terms: impl IntoIterator<Item = f64>) -> f64 {
+        self.total(&terms.into_iter().collect())
+    }
+
+    /// The value of every rank's `sum` added exactly.
+    pub fn total(&self, sum: &ExactSum) -> f64 {
+        match self.ranks() {
+            Some(r) => r.exact_sums(std::slice::from_ref(sum))[0],
+            None => sum.value(),
+        }
     }
 }
 

@@ -85,6 +85,9 @@ pub trait ParticleColumn: Component<Mutability = Mutable> + Copy + Default {
 pub enum Persistence {
     /// Attached to every particle only (scratch state rebuilt by the plugin).
     Scratch,
+    /// Not recorded, but carried by a particle that moves to another rank
+    /// (state a step needs from its start to its end, e.g. a half-step kick).
+    Carried,
     /// Also written to every snapshot (for replay and analysis).
     Recorded,
     /// Recorded, and restored on `--resume` (state the run needs to continue
@@ -114,7 +117,7 @@ impl PluginColumns {
         self.0.iter().map(|e| e.name)
     }
 
-    /// The columns that are not scratch: recorded, and carried by moving particles.
+    /// The columns that are not scratch: carried by moving particles.
     fn carried(&self) -> impl Iterator<Item = &Entry> {
         self.0
             .iter()
@@ -122,8 +125,8 @@ impl PluginColumns {
     }
 
     /// Attaches every column to the particles that lack it, and sets each
-    /// recorded one of `entities` from the column of that name in `s` (in
-    /// the order of `entities`): the other end of [`recorded`](Self::recorded)
+    /// carried one of `entities` from the column of that name in `s` (in
+    /// the order of `entities`): the other end of [`moving`](Self::moving)
     /// for particles that move between processes.
     pub(crate) fn attach_and_set(
         &self,
@@ -143,8 +146,17 @@ impl PluginColumns {
         Ok(())
     }
 
-    /// The recorded columns of `entities` (in that order).
+    /// The recorded columns of `entities` (in that order), for snapshots.
     pub(crate) fn recorded(&self, world: &World, entities: &[Entity]) -> Vec<(String, Column)> {
+        self.carried()
+            .filter(|e| e.persistence != Persistence::Carried)
+            .map(|e| (e.name.to_string(), (e.collect)(world, entities)))
+            .collect()
+    }
+
+    /// Every carried column of `entities` (in that order), for particles
+    /// that move between ranks.
+    pub(crate) fn moving(&self, world: &World, entities: &[Entity]) -> Vec<(String, Column)> {
         self.carried()
             .map(|e| (e.name.to_string(), (e.collect)(world, entities)))
             .collect()

@@ -42,7 +42,7 @@ pub fn pack(world: &World, entities: &[Entity]) -> Snapshot {
         ),
     ));
     if let Some(plugins) = world.get_resource::<PluginColumns>() {
-        columns.extend(plugins.recorded(world, entities));
+        columns.extend(plugins.moving(world, entities));
     }
     Snapshot {
         time: 0.0,

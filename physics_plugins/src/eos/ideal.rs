@@ -2,7 +2,9 @@
 
 use super::{AdiabaticIndex, InitialPressure};
 use rayon::prelude::*;
+use spmhd_engine::decomposition::step::{HaloLinks, share_rows};
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::Ranks;
 
 pub struct IdealGasPlugin;
 
@@ -32,6 +34,7 @@ fn apply_initial_pressure(
     mut sorted: Sorted<(&InitialPressure, &mut InternalEnergy)>,
     gamma: Res<AdiabaticIndex>,
     clock: Res<SimClock>,
+    halo: Option<(Res<Ranks>, Res<HaloLinks>)>,
 ) {
     if clock.step != 0 || (clock.dt != 0.0 && !clock.relaxing) {
         return;
@@ -44,6 +47,12 @@ fn apply_initial_pressure(
     let a = sorted.arrays_mut();
     for (s, u) in set {
         a.u[s] = u;
+    }
+    // On several ranks the halo's u was sent before its owner set it.
+    if let Some((ranks, links)) = halo {
+        let mut u = std::mem::take(&mut a.u);
+        share_rows(&ranks, &links, a, &mut u);
+        a.u = u;
     }
 }
 

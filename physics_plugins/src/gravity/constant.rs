@@ -5,6 +5,7 @@
 
 use crate::integrator::{AddRateTerm, RateTerm, StateDelta, TermKind, Weights};
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::AllRanks;
 
 #[derive(Resource, Clone, Copy, Debug)]
 pub struct ConstantGravity(pub DVec3);
@@ -44,8 +45,9 @@ impl RateTerm for ConstantGravity {
 fn report_potential_energy(
     q: Query<(&Mass, &Position), Without<Frozen>>,
     g: Res<ConstantGravity>,
+    ranks: AllRanks,
     mut report: ResMut<EnergyReport>,
 ) {
-    let e: f64 = q.iter().map(|(m, x)| -m.0 * g.0.dot(x.0)).sum();
+    let e = ranks.sum(q.iter().map(|(m, x)| -m.0 * g.0.dot(x.0)));
     report.extra.push(("E_grav", e));
 }

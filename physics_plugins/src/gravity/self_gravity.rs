@@ -64,7 +64,14 @@ impl Plugin for SelfGravityPlugin {
         let theta = params.f64("Gravity", "OpeningAngle");
         let kernel = app.world().resource::<KernelChoice>().0;
         let softening = spmhd_engine::with_kernel!(kernel, K => Softening::of_kernel::<K>());
-        app.insert_resource(SelfGravity {
+        app.add_systems(
+            Setup,
+            spmhd_engine::decomposition::step::refuse_on_ranks(
+                "self-gravity does not run on several ranks yet: run on one rank",
+            )
+            .in_set(SetupSet::Prepare),
+        )
+        .insert_resource(SelfGravity {
             softening,
             opening_angle: theta,
         })

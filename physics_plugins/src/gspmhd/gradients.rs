@@ -7,8 +7,10 @@
 use super::reconstruction::{Primitive, PrimitiveGradient};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
+use spmhd_engine::decomposition::step::{HaloLinks, Shared, share_rows};
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::Ranks;
 
 /// Per-particle primitive states and their gradients, in sorted order: the
 /// gradients of the rated particles (and of boundary ones) from
@@ -19,6 +21,39 @@ use spmhd_engine::prelude::*;
 pub struct PrimitiveField {
     pub state: Vec<Primitive>,
     pub grad: Vec<PrimitiveGradient>,
+}
+
+/// The owners' gradients into the halo rows (runs on several ranks): the
+/// pairs across a rank border reconstruct from them.
+pub fn share_gradients(
+    ranks: Res<Ranks>,
+    links: Option<Res<HaloLinks>>,
+    arr: Res<ParticleArrays>,
+    mut field: ResMut<PrimitiveField>,
+) {
+    if let Some(links) = links {
+        share_rows(&ranks, &links, &arr, &mut field.grad);
+    }
+}
+
+impl Shared for PrimitiveGradient {
+    const LEN: usize = 24;
+    fn write(&self, out: &mut Vec<f64>) {
+        for g in [
+            self.rho, self.p, self.v[0], self.v[1], self.v[2], self.b[0], self.b[1], self.b[2],
+        ] {
+            out.extend(g.to_array());
+        }
+    }
+    fn read(v: &[f64]) -> PrimitiveGradient {
+        let g = |k: usize| DVec3::from_slice(&v[3 * k..3 * k + 3]);
+        PrimitiveGradient {
+            rho: g(0),
+            p: g(1),
+            v: [g(2), g(3), g(4)],
+            b: [g(5), g(6), g(7)],
+        }
+    }
 }
 
 pub fn compute_gradients(

@@ -58,6 +58,12 @@ impl Plugin for GodunovSpmhdPlugin {
             Step,
             gradients::compute_gradients.in_set(StepSet::Gradients),
         )
+        .add_systems(
+            Step,
+            gradients::share_gradients
+                .in_set(StepSet::ShareGradients)
+                .run_if(spmhd_engine::decomposition::step::distributed),
+        )
         .init_resource::<force::FastSpeeds>()
         .add_systems(
             Step,

@@ -84,6 +84,14 @@ struct SortedBins {
 
 pub(super) fn add_systems(app: &mut App) {
     record_particle_state(app);
+    app.add_systems(
+        Setup,
+        spmhd_engine::decomposition::step::refuse_on_ranks(
+            "Time.IndividualTimeSteps = true does not run on several ranks yet: \
+             set it to false or run on one rank",
+        )
+        .in_set(SetupSet::Prepare),
+    );
     app.init_resource::<Block>()
         .init_resource::<ActiveSet>()
         .init_resource::<KickSums>()

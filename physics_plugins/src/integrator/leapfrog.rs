@@ -24,26 +24,41 @@ impl Plugin for LeapfrogPlugin {
         let params = app.world().resource::<Params>();
         let cfl = params.f64("Hydro", "CFL");
         let individual = params.bool("Time", "IndividualTimeSteps");
+        // The half-step state lives from the opening kick to the closing one:
+        // a particle that changes rank in between takes it along.
         app.insert_resource(Cfl(cfl))
-            .add_systems(Setup, attach::<HalfStepState>.in_set(SetupSet::Prepare));
+            .add_particle_field::<HalfStepState, DVec3>(
+                "leapfrog.half_v",
+                Persistence::Carried,
+                |s| s.v,
+                |s, v| s.v = v,
+            )
+            .add_particle_field::<HalfStepState, f64>(
+                "leapfrog.half_u",
+                Persistence::Carried,
+                |s| s.u,
+                |s, u| s.u = u,
+            )
+            .add_particle_field::<HalfStepState, DVec3>(
+                "leapfrog.half_b",
+                Persistence::Carried,
+                |s| s.b,
+                |s, b| s.b = b,
+            )
+            .add_particle_field::<HalfStepState, f64>(
+                "leapfrog.half_psi",
+                Persistence::Carried,
+                |s| s.psi,
+                |s, p| s.psi = p,
+            );
         if individual {
             super::individual::add_systems(app);
         } else {
             app.add_systems(Step, opening_kick.in_set(StepSet::OpeningKick))
                 .add_systems(Step, drift.in_set(StepSet::Drift))
                 .add_systems(Step, closing_kick.in_set(ClosingKickSet::Kick))
-                .add_systems(Step, propose_timestep.in_set(StepSet::Timestep));
+                .add_systems(Step, propose_timestep.in_set(TimestepSet::Propose));
         }
-    }
-}
-
-/// Gives every particle without one a default `C` (the integrators' own state).
-pub(crate) fn attach<C: Component + Default>(
-    mut commands: Commands,
-    q: Query<Entity, (With<ParticleId>, Without<C>)>,
-) {
-    for e in &q {
-        commands.entity(e).insert(C::default());
     }
 }
 

@@ -67,7 +67,9 @@ use super::active_set::{ActiveSet, KickSums, StateDelta};
 use super::step_limits::ParticleStepLimits;
 use bevy_ecs::system::{ReadOnlySystemParam, StaticSystemParam, SystemParamItem};
 use rayon::prelude::*;
+use spmhd_engine::exact_sum::ExactSum;
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::AllRanks;
 use std::marker::PhantomData;
 
 /// The weights of one evaluation: [`Rates`] (all 1) or an individual-step
@@ -301,7 +303,7 @@ impl AddRateTerm for App {
                 .add_systems(Step, kick::<T>.in_set(TermSet::Kick(kind)))
                 .add_systems(Step, limit_particles::<T>.in_set(TimestepSet::Propose));
         } else {
-            self.add_systems(Step, limit_global::<T>.in_set(StepSet::Timestep));
+            self.add_systems(Step, limit_global::<T>.in_set(TimestepSet::Propose));
         }
         if let Some(b) = T::BOOKED {
             self.init_resource::<Ledger<T>>()
@@ -505,6 +507,7 @@ fn evaluate<T: RateTerm>(
     parts: Option<ResMut<KeptParts<T>>>,
     clock: Res<SimClock>,
     ledger: Option<ResMut<Ledger<T>>>,
+    ranks: AllRanks,
 ) where
     for<'w, 's> SystemParamItem<'w, 's, T::Param>: Sync,
 {
@@ -539,11 +542,11 @@ fn evaluate<T: RateTerm>(
             .map(|&i| rates(i))
             .collect(),
     };
-    let mut rate = 0.0;
+    let mut rate = ExactSum::new();
     for (&i, (d, aside)) in rows.iter().zip(out) {
         let i = i as usize;
         if T::BOOKED.is_some() {
-            rate += T::booked(p, &arr, i, &d);
+            rate.add(T::booked(p, &arr, i, &d));
         }
         if let Some(k) = kept.as_mut() {
             k.0[i] = d;
@@ -557,6 +560,8 @@ fn evaluate<T: RateTerm>(
     }
     // With individual steps the kicks book it instead.
     if let (Some(mut ledger), None) = (ledger, individual) {
+        // Summed exactly over the particles of every rank.
+        let rate = ranks.total(&rate);
         ledger.removed += 0.5 * (ledger.rate + rate) * clock.dt;
         ledger.rate = rate;
     }
@@ -651,7 +656,7 @@ fn limit_global<T: RateTerm>(
     mut limit: ResMut<TimestepLimit>,
 ) {
     let dt = (0..arr.len())
-        .filter(|&i| !arr.frozen[i])
+        .filter(|&i| !arr.frozen[i] && !arr.halo[i])
         .map(|i| T::step_limit(&p, &arr, i))
         .fold(f64::INFINITY, f64::min);
     if dt.is_finite() {

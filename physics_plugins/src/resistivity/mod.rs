@@ -139,7 +139,7 @@ impl Plugin for OhmicResistivityPlugin {
                     .add_systems(
                         Step,
                         (
-                            limit_super_step.in_set(StepSet::Timestep),
+                            limit_super_step.in_set(TimestepSet::Propose),
                             diffuse_split.in_set(ClosingKickSet::Split),
                         ),
                     );

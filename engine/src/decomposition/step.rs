@@ -1,0 +1,310 @@
+//! The points of a step where the ranks of a distributed run meet
+//! ([`Ranks`] present, more than one rank):
+//!
+//! * before the gather ([`GatherSet::Exchange`]): particles move to the rank
+//!   of their key range and each rank receives its halo — the others'
+//!   particles within reach of its own, with their whole state;
+//! * after the density ([`StepSet::ShareDensity`]): the owners' solved h, ρ
+//!   and Ω are copied into the halo's rows of the arrays;
+//! * after the gradients ([`StepSet::ShareGradients`]): a scheme copies the
+//!   gradients it made into the halo rows with [`share_rows`];
+//! * after the time-step proposals ([`TimestepSet::Agree`]): the smallest
+//!   step of any rank;
+//! * after the scatter: the halo is dropped, so between steps each rank holds
+//!   only its own particles.
+//!
+//! Every own particle then sees all its neighbours with their owners' values,
+//! in the order one process would (the shared grid scale and the sorted
+//! order by cell and id), so its sums — and the run — are bitwise those of
+//! one process.
+
+use super::collective::{decompose, exchange_halo, migrate, rank_boxes};
+use super::{HaloParticle, KeyFrame, domain_boxes};
+use crate::components::{ParticleId, Position, SmoothingLength};
+use crate::domain::Domain;
+use crate::kernels::KernelChoice;
+use crate::particles::{ParticleArrays, SharedGridScale};
+use crate::ranks::{Ranks, from_wire, to_wire};
+use crate::run_error::{SetupError, StepFailure};
+use crate::time::{SimClock, TimestepLimit};
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+/// How far past its h at the exchange a particle's neighbours are sent:
+/// the density solve may grow h (and its Newton iterates look 5% past the
+/// support of each h they pass), up to `HALO_REACH / 1.05` times the guess.
+pub const HALO_REACH: f64 = 1.25;
+
+/// The reach of the first evaluation, whose guesses are the set-up's h
+/// (measured: 1.27× off next to the walls of `mhd_rt`), not a last solve.
+pub const FIRST_HALO_REACH: f64 = 2.0;
+
+/// Morton level of the boxes that describe a rank's domain to the others.
+const BOX_LEVEL: u32 = 4;
+
+/// Which own particles this rank sent to each rank, and the halo it got (in
+/// rank order, each owner's in its export order): the rows a share fills.
+#[derive(Resource, Default)]
+pub struct HaloLinks {
+    pub sent: Vec<Vec<Entity>>,
+    pub came: Vec<Entity>,
+    /// The halo holds the neighbours of every own particle whose solved h is
+    /// at most `reach / 1.05` times its h at the exchange.
+    pub reach: f64,
+}
+
+/// A per-particle value that [`share_rows`] copies as f64s.
+pub trait Shared: Copy + Send + Sync {
+    const LEN: usize;
+    fn write(&self, out: &mut Vec<f64>);
+    fn read(v: &[f64]) -> Self;
+}
+
+impl Shared for f64 {
+    const LEN: usize = 1;
+    fn write(&self, out: &mut Vec<f64>) {
+        out.push(*self);
+    }
+    fn read(v: &[f64]) -> f64 {
+        v[0]
+    }
+}
+
+impl Shared for DVec3 {
+    const LEN: usize = 3;
+    fn write(&self, out: &mut Vec<f64>) {
+        out.extend(self.to_array());
+    }
+    fn read(v: &[f64]) -> DVec3 {
+        DVec3::new(v[0], v[1], v[2])
+    }
+}
+
+impl<const N: usize> Shared for [f64; N] {
+    const LEN: usize = N;
+    fn write(&self, out: &mut Vec<f64>) {
+        out.extend(self);
+    }
+    fn read(v: &[f64]) -> [f64; N] {
+        v.try_into().expect("N values")
+    }
+}
+
+/// Overwrites the halo rows of `column` (a per-row quantity of the arrays'
+/// sorted order) with the values their owners hold in theirs. Every rank
+/// must call it at the same point of the step.
+pub fn share_rows<T: Shared>(
+    ranks: &Ranks,
+    links: &HaloLinks,
+    arr: &ParticleArrays,
+    column: &mut [T],
+) {
+    let row = |e: Entity| {
+        arr.sorted_index(e)
+            .expect("a linked particle is in the arrays")
+    };
+    let parcels: Vec<Vec<u8>> = links
+        .sent
+        .iter()
+        .map(|to| {
+            let mut values = Vec::with_capacity(to.len() * T::LEN);
+            to.iter().for_each(|&e| column[row(e)].write(&mut values));
+            to_wire(&values)
+        })
+        .collect();
+    let came: Vec<f64> = ranks
+        .0
+        .all_to_all(&parcels)
+        .iter()
+        .flat_map(|b| from_wire::<f64>(b))
+        .collect();
+    assert_eq!(
+        came.len(),
+        links.came.len() * T::LEN,
+        "rank {}: a share brought values for another halo",
+        ranks.rank()
+    );
+    for (&e, v) in links.came.iter().zip(came.chunks_exact(T::LEN)) {
+        column[row(e)] = T::read(v);
+    }
+}
+
+/// Whether this run has several ranks.
+pub fn distributed(ranks: Option<Res<Ranks>>) -> bool {
+    ranks.is_some_and(|r| r.size() > 1)
+}
+
+/// A set-up system for what a plugin cannot do on several ranks yet: on a
+/// distributed run it stops the set-up with `why` (what and what to do).
+pub fn refuse_on_ranks(why: &'static str) -> impl FnMut(Option<Res<Ranks>>, Commands) {
+    move |ranks, mut commands| {
+        if let Some(r) = ranks.filter(|r| r.size() > 1) {
+            commands.insert_resource(SetupError(format!(
+                "{why} (this run has {} ranks)",
+                r.size()
+            )));
+        }
+    }
+}
+
+/// At setup every rank holds the whole set (each spawned or restored the
+/// same particles): each keeps those of its key range, cut as the first
+/// step's exchange cuts them, so nothing needs to move then.
+pub fn keep_own_range(world: &mut World) {
+    let ranks = world.resource::<Ranks>().clone();
+    let domain = world.resource::<Domain>().clone();
+    if !domain.periodic.iter().any(|&p| p) {
+        world.insert_resource(SetupError(format!(
+            "a box with no periodic axis (an isolated collapse) does not run on several \
+             ranks yet (this run has {}): run it on one",
+            ranks.size()
+        )));
+        return;
+    }
+    let all = own_particles(world);
+    let pos: Vec<DVec3> = all.iter().map(|p| p.2).collect();
+    let keys = KeyFrame::of(&domain, &pos).keys(&pos);
+    let d = super::Decomposition::balanced(&keys, &vec![1.0; keys.len()], ranks.size());
+    for (p, &k) in all.iter().zip(&keys) {
+        if d.rank_of(k) != ranks.rank() {
+            world.despawn(p.1);
+        }
+    }
+}
+
+/// Moves the particles to their ranks and brings each rank its halo (see
+/// the module's page); sets the grid scale of the whole run.
+pub fn exchange_for_step(world: &mut World) {
+    let ranks = world.resource::<Ranks>().clone();
+    if let Err(why) = exchange(world, &ranks) {
+        world.insert_resource(StepFailure(why));
+    }
+}
+
+fn own_particles(world: &mut World) -> Vec<(u64, Entity, DVec3, f64)> {
+    let mut q = world.query_filtered::<(Entity, &ParticleId, &Position, &SmoothingLength), Without<HaloParticle>>();
+    let mut own: Vec<_> = q
+        .iter(world)
+        .map(|(e, id, x, h)| (id.0, e, x.0, h.0))
+        .collect();
+    own.sort_unstable_by_key(|p| p.0);
+    own
+}
+
+fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
+    let domain = world.resource::<Domain>().clone();
+    if !domain.periodic.iter().any(|&p| p) {
+        return Err("a distributed run needs a box with a periodic axis \
+                    (isolated boxes are not decomposed yet)"
+            .into());
+    }
+    // Each particle to the rank of its key range (work: one per particle).
+    let own = own_particles(world);
+    let pos: Vec<DVec3> = own.iter().map(|p| p.2).collect();
+    let frame = KeyFrame::of(&domain, &pos);
+    let keys = frame.keys(&pos);
+    let d = decompose(ranks, &keys, &vec![1.0; keys.len()]);
+    let me = ranks.rank();
+    let leaving: Vec<(Entity, usize)> = own
+        .iter()
+        .zip(&keys)
+        .map(|(p, &k)| (p.1, d.rank_of(k)))
+        .filter(|&(_, r)| r != me)
+        .collect();
+    migrate(ranks, world, &leaving)?;
+    // The halo: the others' particles within `reach` supports of the h of
+    // this rank's own and of their own.
+    let clock = world.resource::<SimClock>();
+    let first = clock.step == 0 && (clock.dt == 0.0 || clock.relaxing);
+    let reach = if first { FIRST_HALO_REACH } else { HALO_REACH };
+    let own = own_particles(world);
+    let entities: Vec<Entity> = own.iter().map(|p| p.1).collect();
+    let pos: Vec<DVec3> = own.iter().map(|p| p.2).collect();
+    let reaches: Vec<f64> = own.iter().map(|p| reach * p.3).collect();
+    let keys = frame.keys(&pos);
+    let support = world.resource::<KernelChoice>().0.radius();
+    let mut boxes = domain_boxes(&d, &keys, &pos, &reaches, BOX_LEVEL);
+    let all_boxes = rank_boxes(ranks, &boxes.swap_remove(me));
+    let exports = all_boxes.exports(&vec![me; own.len()], &pos, &reaches, support, &domain);
+    let came = exchange_halo(ranks, world, &entities, &exports)?;
+    let sent = exports
+        .iter()
+        .map(|list| list.iter().map(|&k| entities[k as usize]).collect())
+        .collect();
+    world.insert_resource(HaloLinks { sent, came, reach });
+    let h_max = own.iter().map(|p| p.3).fold(0.0, f64::max);
+    world.insert_resource(SharedGridScale {
+        h_max: ranks.max(h_max),
+        particles: ranks.total(own.len() as u64) as usize,
+    });
+    Ok(())
+}
+
+/// The owners' h, ρ and Ω into the halo rows; a particle whose h grew past
+/// the halo's reach stops the step on every rank (its neighbours may be
+/// missing).
+pub fn share_density(
+    ranks: Res<Ranks>,
+    links: Option<Res<HaloLinks>>,
+    mut arr: ResMut<ParticleArrays>,
+    guesses: Query<&SmoothingLength, Without<HaloParticle>>,
+    mut commands: Commands,
+) {
+    // No links: the exchange failed, and the step with it.
+    let Some(links) = links else { return };
+    let a = &mut *arr;
+    let grown = (0..a.len()).find(|&s| {
+        !a.halo[s]
+            && guesses
+                .get(a.entity[s])
+                .is_ok_and(|h0| 1.05 * a.h[s] > links.reach * h0.0)
+    });
+    if !ranks.all(grown.is_none()) {
+        let why = match grown {
+            Some(s) => format!(
+                "rank {}: particle {}'s h grew from {:.4e} to {:.4e} in one step, \
+                 past the halo's reach ({}× its h; the set-up's h may be far off)",
+                ranks.rank(),
+                a.id[s],
+                guesses.get(a.entity[s]).map_or(f64::NAN, |h| h.0),
+                a.h[s],
+                links.reach / 1.05
+            ),
+            None => "another rank's particle grew past the halo's reach (see its message)".into(),
+        };
+        commands.insert_resource(StepFailure(why));
+        return;
+    }
+    let mut rows: Vec<[f64; 3]> = (0..a.len())
+        .map(|s| [a.h[s], a.rho[s], a.omega[s]])
+        .collect();
+    share_rows(&ranks, &links, a, &mut rows);
+    for &e in &links.came {
+        let s = a.sorted_index(e).expect("a halo particle is in the arrays");
+        [a.h[s], a.rho[s], a.omega[s]] = rows[s];
+    }
+}
+
+/// The smallest step any rank proposed (its reason, where it is this rank's).
+pub fn agree_on_timestep(ranks: Res<Ranks>, mut limit: ResMut<TimestepLimit>) {
+    let dt = ranks.min(limit.get());
+    if dt < limit.get() {
+        let exact = limit.exact;
+        limit.reset();
+        limit.propose(dt, "a limit on another rank");
+        limit.exact = exact;
+    }
+}
+
+/// Removes the halo after the scatter: between steps a rank holds its own
+/// particles only.
+pub fn drop_halo(world: &mut World) {
+    let halo: Vec<Entity> = world
+        .query_filtered::<Entity, With<HaloParticle>>()
+        .iter(world)
+        .collect();
+    for e in halo {
+        world.despawn(e);
+    }
+    world.remove_resource::<HaloLinks>();
+}
