@@ -167,7 +167,8 @@ pub fn measure_energies(
         ),
     };
     *report = EnergyReport {
-        in_step: arr.rated.iter().zip(&arr.frozen).all(|(&r, &f)| r || f),
+        // Halo rows are other ranks' to evaluate.
+        in_step: (0..arr.len()).all(|i| arr.rated[i] || arr.frozen[i] || arr.halo[i]),
         e_kin: t[0],
         e_kin_y: t[1],
         e_th: t[2],

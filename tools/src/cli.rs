@@ -99,6 +99,16 @@ pub fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    let _ranks = match crate::ranks::start() {
+        Ok(r) => r,
+        Err(f) => return fail(f),
+    };
+    if crate::ranks::ranks().is_some() && cli.command.is_some() {
+        return fail(Failure::input(
+            "only a run (--problem, --ic or --resume) runs on several ranks; \
+             run the subcommands as one process",
+        ));
+    }
     // SIGINT/SIGTERM, for the commands that run simulations or relax a glass:
     // finish the step, write the state and close the files; a second signal
     // ends the process at once. The readers (export, plot, replay, history,
@@ -134,11 +144,13 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(f) => {
-            eprintln!("error: {}", f.message);
-            ExitCode::from(f.status)
-        }
+        Err(f) => fail(f),
     }
+}
+
+fn fail(f: Failure) -> ExitCode {
+    eprintln!("error: {}", f.message);
+    ExitCode::from(f.status)
 }
 
 /// The most worker threads a command accepts: 4 per core (more only queue).

@@ -8,6 +8,7 @@ pub mod commands;
 pub mod gridding;
 pub mod plot;
 pub mod progress;
+pub mod ranks;
 pub mod recording;
 
 pub use app::Engine;

@@ -222,3 +222,50 @@ pub fn refresh_halo(
     }
     Ok(())
 }
+
+/// The whole run's snapshot on rank 0 (None on the others): every rank's
+/// [`collect_snapshot`](crate::recording::collect_snapshot), sent to rank 0
+/// and merged in particle-id order. Every rank must call it.
+pub fn gather_snapshot(ranks: &Ranks, world: &mut World) -> Result<Option<Snapshot>, String> {
+    let own = crate::recording::collect_snapshot(world).encode();
+    let mut parcels = vec![Vec::new(); ranks.size()];
+    parcels[0] = own;
+    let came = ranks.0.all_to_all(&parcels);
+    if ranks.rank() != 0 {
+        return Ok(None);
+    }
+    let parts = came
+        .iter()
+        .enumerate()
+        .map(|(r, b)| Snapshot::decode(b).map_err(|e| format!("snapshot from rank {r}: {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    Snapshot::merged(parts).map(Some)
+}
+
+/// Moves every particle to rank 0 (the end of a run: the problems' final
+/// figures and the summary see the whole set there). Every rank must call it.
+pub fn gather_particles_on_first(ranks: &Ranks, world: &mut World) -> Result<(), String> {
+    let all: Vec<(Entity, usize)> = world
+        .query_filtered::<Entity, (With<ParticleId>, Without<HaloParticle>)>()
+        .iter(world)
+        .map(|e| (e, 0))
+        .collect();
+    migrate(ranks, world, &all)?;
+    if ranks.rank() == 0 {
+        // Spawned again in id order, as a one-process set-up spawns them:
+        // the problems' final sums then run in one process's order.
+        let mut held: Vec<(u64, Entity)> = world
+            .query::<(Entity, &ParticleId)>()
+            .iter(world)
+            .map(|(e, id)| (id.0, e))
+            .collect();
+        held.sort_unstable();
+        let entities: Vec<Entity> = held.iter().map(|p| p.1).collect();
+        let parcel = transfer::pack(world, &entities);
+        for e in entities {
+            world.despawn(e);
+        }
+        transfer::unpack(world, &parcel)?;
+    }
+    Ok(())
+}

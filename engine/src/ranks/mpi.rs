@@ -6,14 +6,16 @@ use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::sync::Arc;
 
+pub use mpi::environment::Universe;
+
 /// A communicator's ranks.
 pub struct MpiRanks {
     comm: SimpleCommunicator,
 }
 
-// SAFETY: MPI is initialised with at least `MPI_THREAD_FUNNELED` and the
-// engine makes its collective calls from the thread that runs the schedule,
-// one at a time; the handle itself is a plain identifier.
+// SAFETY: MPI is initialised with `MPI_THREAD_SERIALIZED` ([`initialise`])
+// and the engine makes its collective calls from the thread that runs the
+// schedule, one at a time; the handle itself is a plain identifier.
 unsafe impl Send for MpiRanks {}
 unsafe impl Sync for MpiRanks {}
 
@@ -84,6 +86,17 @@ impl Transport for MpiRanks {
         );
         split(&all, &counts, &displs)
     }
+}
+
+/// Initialises MPI for the process (calls may come from any one thread at a
+/// time: the schedule may run on a worker of a thread pool) and returns the
+/// world's ranks, with the guard that finalises MPI when dropped; None if
+/// MPI was initialised already or cannot be. A panic then ends every rank.
+pub fn initialise() -> Option<(mpi::environment::Universe, Ranks)> {
+    let (universe, _) = mpi::initialize_with_threading(mpi::Threading::Serialized)?;
+    let ranks = MpiRanks::ranks(universe.world());
+    abort_on_panic();
+    Some((universe, ranks))
 }
 
 /// Makes a panic on any rank end every rank (MPI_Abort), instead of leaving

@@ -35,6 +35,26 @@ impl Column {
             Column::Vec3(v) => v.len(),
         }
     }
+
+    /// `other`'s values after this one's (None if they hold other types).
+    fn append(&mut self, other: &Column) -> Option<()> {
+        match (self, other) {
+            (Column::U64(a), Column::U64(b)) => a.extend(b),
+            (Column::F64(a), Column::F64(b)) => a.extend(b),
+            (Column::Vec3(a), Column::Vec3(b)) => a.extend(b),
+            _ => return None,
+        }
+        Some(())
+    }
+
+    /// The values at `order`.
+    fn permuted(&self, order: &[usize]) -> Column {
+        match self {
+            Column::U64(v) => Column::U64(order.iter().map(|&k| v[k]).collect()),
+            Column::F64(v) => Column::F64(order.iter().map(|&k| v[k]).collect()),
+            Column::Vec3(v) => Column::Vec3(order.iter().map(|&k| v[k]).collect()),
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -48,6 +68,29 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
+    /// One snapshot of the particles of `parts` (the ranks' snapshots of the
+    /// same moment), in particle-id order as [`collect_snapshot`] gives them.
+    pub fn merged(parts: Vec<Snapshot>) -> Result<Snapshot, String> {
+        let mut parts = parts.into_iter();
+        let mut all = parts.next().ok_or("no snapshots to merge")?;
+        for p in parts {
+            for ((name, c), (other, o)) in all.columns.iter_mut().zip(&p.columns) {
+                if name != other || c.append(o).is_none() {
+                    return Err(format!("the ranks' snapshots differ in column '{name}'"));
+                }
+            }
+        }
+        let Some(Column::U64(ids)) = all.column("id") else {
+            return Err("a snapshot without particle ids".into());
+        };
+        let mut order: Vec<usize> = (0..ids.len()).collect();
+        order.sort_unstable_by_key(|&k| ids[k]);
+        for (_, c) in &mut all.columns {
+            *c = c.permuted(&order);
+        }
+        Ok(all)
+    }
+
     pub fn n(&self) -> usize {
         self.columns.first().map(|c| c.1.len()).unwrap_or(0)
     }

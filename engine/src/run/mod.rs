@@ -13,9 +13,11 @@ mod summary;
 pub use summary::RunSummary;
 
 use crate::components::{Frozen, ParticleId};
+use crate::decomposition::HaloParticle;
 use crate::diagnostics::EnergyReport;
 use crate::params::Params;
 use crate::plugin::CorePlugin;
+use crate::ranks::Ranks;
 use crate::recording::collect_snapshot;
 use crate::relaxation::relax_positions;
 use crate::restart::{RestartValues, RestoreFrom, RunState};
@@ -226,12 +228,45 @@ impl Simulation {
         self.note_in_step_energy();
     }
 
-    /// Fluid particles and frozen boundary particles.
+    /// Fluid particles and frozen boundary particles (of every rank).
     pub fn particle_counts(&mut self) -> (usize, usize) {
+        let ranks = self.ranks();
         let world = self.app.world_mut();
-        let mut q = world.query_filtered::<Has<Frozen>, With<ParticleId>>();
+        let mut q =
+            world.query_filtered::<Has<Frozen>, (With<ParticleId>, Without<HaloParticle>)>();
         let boundary = q.iter(world).filter(|&frozen| frozen).count();
-        (q.iter(world).count() - boundary, boundary)
+        let all = q.iter(world).count();
+        match ranks {
+            Some(r) => {
+                let (all, boundary) = (r.total(all as u64), r.total(boundary as u64));
+                ((all - boundary) as usize, boundary as usize)
+            }
+            None => (all - boundary, boundary),
+        }
+    }
+
+    /// The run's ranks, when it has several.
+    pub fn ranks(&self) -> Option<Ranks> {
+        self.world()
+            .get_resource::<Ranks>()
+            .filter(|r| r.size() > 1)
+            .cloned()
+    }
+
+    /// The CPU seconds of every rank together (`local`: this one's).
+    fn all_ranks_cpu(&self, local: f64) -> f64 {
+        match self.ranks() {
+            Some(r) => r.exact_sums(&[[local].into_iter().collect()])[0],
+            None => local,
+        }
+    }
+
+    /// Whether `local` holds on any rank (itself on one rank).
+    fn on_any_rank(&self, local: bool) -> bool {
+        match self.ranks() {
+            Some(r) => !r.all(!local),
+            None => local,
+        }
     }
 
     /// The first particle (in id order) with a non-finite value or h, m ≤ 0:

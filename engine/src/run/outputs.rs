@@ -3,6 +3,7 @@
 //! snapshots.
 
 use super::Simulation;
+use crate::decomposition::collective::gather_snapshot;
 use crate::diagnostics::EnergyReport;
 use crate::domain::Domain;
 use crate::params::Params;
@@ -45,10 +46,19 @@ pub(super) fn record(files: &mut RunFiles, sim: &Simulation) -> Result<(), RunEr
     files.diagnostics(clock.t, &row)
 }
 
-/// Writes the current state, with the run loop's, as a snapshot.
-pub(super) fn snapshot(files: &mut RunFiles, sim: &mut Simulation) -> Result<(), RunError> {
+/// Writes the current state, with the run loop's, as a snapshot (on several
+/// ranks every rank must call it: rank 0 writes the merged particles).
+pub(super) fn snapshot(files: &mut Option<RunFiles>, sim: &mut Simulation) -> Result<(), RunError> {
     let state = serde_json::to_value(sim.run_state()).expect("run state serialises");
-    let mut snap = collect_snapshot(sim.world_mut());
-    snap.restart = state;
-    files.snapshot(&snap)
+    let snap = match sim.ranks() {
+        Some(r) => gather_snapshot(&r, sim.world_mut()).map_err(RunError::Setup)?,
+        None => files.is_some().then(|| collect_snapshot(sim.world_mut())),
+    };
+    match (files.as_mut(), snap) {
+        (Some(f), Some(mut snap)) => {
+            snap.restart = state;
+            f.snapshot(&snap)
+        }
+        _ => Ok(()),
+    }
 }

@@ -41,9 +41,11 @@ impl Simulation {
         let cpu0 = cpu_seconds();
         let params = self.world().resource::<Params>().clone();
         // The folder is locked and checked before the (possibly long) set-up.
+        // On several ranks rank 0 writes what all send it.
+        let writer = self.ranks().is_none_or(|r| r.rank() == 0);
         let claim = match output {
-            Output::Files { overwrite } => Some(Claim::take(&params, overwrite)?),
-            Output::None => None,
+            Output::Files { overwrite } if writer => Some(Claim::take(&params, overwrite)?),
+            _ => None,
         };
         let cadence = Cadence::of(&params);
         let mut guards = Guards::new(&params);
@@ -84,9 +86,9 @@ impl Simulation {
                 resumed,
             ))?;
             record(f, self)?;
-            if !resumed {
-                snapshot(f, self)?;
-            }
+        }
+        if !resumed {
+            snapshot(&mut files, self)?;
         }
 
         progress.begin(cadence.t_end());
@@ -104,12 +106,22 @@ impl Simulation {
         };
         progress.end();
 
-        self.world_mut().run_schedule(Finalize);
+        // The problems' final figures and the summary see every particle:
+        // on several ranks they all move to rank 0 for it.
+        if let Some(r) = self.ranks() {
+            crate::decomposition::collective::gather_particles_on_first(&r, self.world_mut())
+                .map_err(RunError::Setup)?;
+            let mut work = self.world_mut().resource_mut::<crate::time::WorkCounters>();
+            work.particle_updates = r.total(work.particle_updates);
+        }
+        if writer {
+            self.world_mut().run_schedule(Finalize);
+        }
         let facts = RunFacts {
             n_particles,
             n_boundary,
             wall_seconds: wall0.elapsed().as_secs_f64(),
-            cpu_seconds: cpu_seconds() - cpu0,
+            cpu_seconds: self.all_ranks_cpu(cpu_seconds() - cpu0),
             stopped,
             resumed,
         };
@@ -150,12 +162,12 @@ impl Simulation {
             if cadence.finished(t) {
                 return Ok(Stopped::default());
             }
-            let interrupted = STOP.swap(false, Ordering::SeqCst);
-            let wall_limited = !interrupted && guards.wall_limit_reached(lines.began());
+            // Every rank stops where any is asked to.
+            let interrupted = self.on_any_rank(STOP.swap(false, Ordering::SeqCst));
+            let wall_limited =
+                !interrupted && self.on_any_rank(guards.wall_limit_reached(lines.began()));
             if interrupted || wall_limited {
-                if let Some(f) = files.as_mut() {
-                    snapshot(f, self)?;
-                }
+                snapshot(files, self)?;
                 return Ok(Stopped {
                     interrupted,
                     wall_limited,
@@ -204,9 +216,9 @@ impl Simulation {
             }
             if let Some(f) = files.as_mut() {
                 record(f, self)?;
-                if cadence.snapshot_due(clock.step, clock.t, landed) {
-                    snapshot(f, self)?;
-                }
+            }
+            if cadence.snapshot_due(clock.step, clock.t, landed) {
+                snapshot(files, self)?;
             }
         }
     }
@@ -221,7 +233,12 @@ impl Simulation {
     ) -> Result<(), Halt> {
         let clock = *self.world().resource::<SimClock>();
         let at = format!("step {}, t = {:.6e}", clock.step, clock.t);
-        if let Some(StepFailure(why)) = self.world_mut().remove_resource::<StepFailure>() {
+        let failure = self.world_mut().remove_resource::<StepFailure>();
+        if self.on_any_rank(failure.is_some()) {
+            let why = failure.map_or(
+                "a step failed on another rank (see its message)".into(),
+                |f| f.0,
+            );
             return Err(Halt::Stop(
                 format!("stopped at {at}: {why}; outputs so far are kept"),
                 false,
@@ -262,15 +279,18 @@ impl Simulation {
     /// Closes the outputs of a failed run and returns its error.
     /// `write_state`: the state is sound and helps to see what broke (a
     /// collapsed step); a non-finite or failed one is never written.
-    fn abort(&mut self, files: Option<RunFiles>, msg: String, write_state: bool) -> RunError {
-        if let Some(mut f) = files {
+    fn abort(&mut self, mut files: Option<RunFiles>, msg: String, write_state: bool) -> RunError {
+        if let Some(f) = files.as_mut() {
             let _ = f.log(&stop_record(&msg));
-            if write_state && self.world().resource::<EnergyReport>().is_finite() {
-                let _ = snapshot(&mut f, self);
-            }
-            if let Err(e) = f.finish(None) {
-                return e;
-            }
+        }
+        // The report is global: every rank decides alike.
+        if write_state && self.world().resource::<EnergyReport>().is_finite() {
+            let _ = snapshot(&mut files, self);
+        }
+        if let Some(f) = files
+            && let Err(e) = f.finish(None)
+        {
+            return e;
         }
         RunError::Unstable(msg)
     }

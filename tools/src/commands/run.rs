@@ -4,11 +4,12 @@ use crate::Failure;
 use crate::app::catalogue;
 use crate::cli::{RunArgs, with_threads};
 use crate::progress::Bar;
+use crate::ranks::{is_first, ranks};
 use crate::recording::{FrameChoice, Recording};
 use spmhd_engine::params::{ParamValue, Params};
 use spmhd_engine::recording::Snapshot;
 use spmhd_engine::restart::RestoreFrom;
-use spmhd_engine::run::{Output, RunSummary};
+use spmhd_engine::run::{Output, RunSummary, Simulation};
 use spmhd_problems::{Catalogue, Problem};
 
 /// Looks a problem up by name in the application's catalogue.
@@ -90,12 +91,20 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         return Ok(());
     }
     spmhd_problems::check_size(problem, &params).map_err(Failure::input)?;
-    let (quiet, overwrite) = (args.quiet, args.overwrite);
+    let (quiet, overwrite) = (args.quiet || !is_first(), args.overwrite);
     let summary = with_threads(args.threads, move || {
-        let mut sim = catalogue().simulation(problem, params);
+        let mut sim = on_ranks(catalogue().simulation(problem, params));
         sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
     })??;
     report(name, &summary, quiet)
+}
+
+/// The simulation on this process's ranks, if it has several.
+fn on_ranks(mut sim: Simulation) -> Simulation {
+    if let Some(r) = ranks() {
+        sim.world_mut().insert_resource(r.clone());
+    }
+    sim
 }
 
 /// `--resume RUN.mcap [--frame N|last]`: the recorded parameters (and any
@@ -140,10 +149,10 @@ fn resume(args: &RunArgs, recording: &std::path::Path) -> Result<(), Failure> {
         let dir = std::path::Path::new(&recorded_dir).join(format!("resume_from_{index:04}"));
         params = params.with("IO", "OutDir", ParamValue::Str(dir.display().to_string()))?;
     }
-    let (quiet, overwrite) = (args.quiet, args.overwrite);
+    let (quiet, overwrite) = (args.quiet || !is_first(), args.overwrite);
     let name = problem.name();
     let summary = with_threads(args.threads, move || {
-        let mut sim = catalogue().simulation(problem, params);
+        let mut sim = on_ranks(catalogue().simulation(problem, params));
         sim.resume_from(from);
         sim.run(Output::Files { overwrite }, &mut Bar::new(quiet))
     })??;
@@ -191,6 +200,9 @@ pub fn restore_point(
 }
 
 fn report(name: &str, summary: &RunSummary, quiet: bool) -> Result<(), Failure> {
+    if !is_first() {
+        return Ok(());
+    }
     let dir = summary
         .out_dir
         .as_ref()
