@@ -15,31 +15,44 @@ const STEPS: usize = 12;
 /// diagnostics then (the `Energy.dat` columns' bits).
 type Run = (Vec<[u64; 11]>, Vec<usize>, Vec<Vec<(String, u64)>>);
 
-fn run_on_ranks(problem: &'static str, sets: &'static [&'static str], ranks: usize) -> Run {
-    let handles: Vec<_> = ThreadRanks::set(ranks)
+/// `then(simulation)` on `ranks` threads, each with the simulation of
+/// `problem` on its rank (not yet set up); the results by rank.
+fn on_thread_ranks<T: Send + 'static>(
+    problem: &'static str,
+    sets: &'static [&'static str],
+    ranks: usize,
+    then: fn(&'static str, Simulation) -> T,
+) -> Vec<std::thread::JoinHandle<T>> {
+    ThreadRanks::set(ranks)
         .into_iter()
         .map(|r: Ranks| {
             std::thread::spawn(move || {
                 let p = spmhd_problems::find(problem).unwrap();
                 let mut sim = spmhd_problems::simulation(p, params(problem, sets));
                 sim.world_mut().insert_resource(r);
-                sim.initialise().expect("setup succeeds");
-                for _ in 0..STEPS {
-                    let dt = sim.world().resource::<TimestepLimit>().get();
-                    sim.step(dt);
-                    if let Some(f) = sim.world().get_resource::<StepFailure>() {
-                        panic!("{problem}: {}", f.0);
-                    }
-                }
-                let report = sim.world().resource::<EnergyReport>().columns();
-                let report = report
-                    .iter()
-                    .map(|(k, v)| (k.to_string(), v.to_bits()))
-                    .collect();
-                (rows(sim.world_mut()), report)
+                then(problem, sim)
             })
         })
-        .collect();
+        .collect()
+}
+
+fn run_on_ranks(problem: &'static str, sets: &'static [&'static str], ranks: usize) -> Run {
+    let handles = on_thread_ranks(problem, sets, ranks, |problem, mut sim| {
+        sim.initialise().expect("setup succeeds");
+        for _ in 0..STEPS {
+            let dt = sim.world().resource::<TimestepLimit>().get();
+            sim.step(dt);
+            if let Some(f) = sim.world().get_resource::<StepFailure>() {
+                panic!("{problem}: {}", f.0);
+            }
+        }
+        let report = sim.world().resource::<EnergyReport>().columns();
+        let report = report
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_bits()))
+            .collect();
+        (rows(sim.world_mut()), report)
+    });
     let mut all = Vec::new();
     let mut held = Vec::new();
     let mut reports = Vec::new();
@@ -153,17 +166,9 @@ fn what_cannot_run_on_ranks_yet_is_refused_by_name() {
             "several ranks",
         ),
     ] {
-        let handles: Vec<_> = ThreadRanks::set(2)
-            .into_iter()
-            .map(|r: Ranks| {
-                std::thread::spawn(move || {
-                    let p = spmhd_problems::find(problem).unwrap();
-                    let mut sim = spmhd_problems::simulation(p, params(problem, sets));
-                    sim.world_mut().insert_resource(r);
-                    sim.initialise().map(|_| ()).map_err(|e| e.to_string())
-                })
-            })
-            .collect();
+        let handles = on_thread_ranks(problem, sets, 2, |_, mut sim| {
+            sim.initialise().map(|_| ()).map_err(|e| e.to_string())
+        });
         for h in handles {
             let err = h.join().unwrap().expect_err("refused");
             assert!(err.contains(named), "{problem}: {err}");

@@ -160,6 +160,17 @@ fn export_parcels(
         .collect()
 }
 
+/// Removes every [`HaloParticle`] of `world`.
+pub fn despawn_halo(world: &mut World) {
+    let halo: Vec<Entity> = world
+        .query_filtered::<Entity, With<HaloParticle>>()
+        .iter(world)
+        .collect();
+    for e in halo {
+        world.despawn(e);
+    }
+}
+
 /// Replaces this rank's halo: removes the [`HaloParticle`]s it held, sends
 /// each rank the particles of `own` that [`RankBoxes::exports`] lists for it
 /// (`exports[r]`: indices into `own`), and spawns what the others send as
@@ -172,13 +183,7 @@ pub fn exchange_halo(
     own: &[Entity],
     exports: &[Vec<u32>],
 ) -> Result<Vec<Entity>, String> {
-    let old: Vec<Entity> = world
-        .query_filtered::<Entity, With<HaloParticle>>()
-        .iter(world)
-        .collect();
-    for e in old {
-        world.despawn(e);
-    }
+    despawn_halo(world);
     let parcels = agreed(ranks, export_parcels(ranks, world, own, exports))?;
     let received = ranks.0.all_to_all(&parcels);
     let mut halo = Vec::new();

@@ -18,7 +18,7 @@
 //! order by cell and id), so its sums — and the run — are bitwise those of
 //! one process.
 
-use super::collective::{decompose, exchange_halo, migrate, rank_boxes};
+use super::collective::{decompose, despawn_halo, exchange_halo, migrate, rank_boxes};
 use super::{HaloParticle, KeyFrame, domain_boxes};
 use crate::components::{ParticleId, Position, SmoothingLength};
 use crate::domain::Domain;
@@ -299,12 +299,6 @@ pub fn agree_on_timestep(ranks: Res<Ranks>, mut limit: ResMut<TimestepLimit>) {
 /// Removes the halo after the scatter: between steps a rank holds its own
 /// particles only.
 pub fn drop_halo(world: &mut World) {
-    let halo: Vec<Entity> = world
-        .query_filtered::<Entity, With<HaloParticle>>()
-        .iter(world)
-        .collect();
-    for e in halo {
-        world.despawn(e);
-    }
+    despawn_halo(world);
     world.remove_resource::<HaloLinks>();
 }
