@@ -6,14 +6,16 @@
 use spmhd_engine::prelude::*;
 use spmhd_engine::ranks::Ranks;
 use spmhd_engine::ranks::threads::ThreadRanks;
+use spmhd_physics::integrator::ActiveSet;
 use spmhd_tests::params;
 
 const STEPS: usize = 12;
 
 /// Every particle's (id, x, v, B, u) bits after `STEPS` steps of `problem`
 /// on `ranks` ranks, with how many each rank held at the end and each rank's
-/// diagnostics then (the `Energy.dat` columns' bits).
-type Run = (Vec<[u64; 11]>, Vec<usize>, Vec<Vec<(String, u64)>>);
+/// diagnostics then (the `Energy.dat` columns' bits), and in how many steps
+/// some particle of rank 0 was inactive (individual time steps).
+type Run = (Vec<[u64; 11]>, Vec<usize>, Vec<Vec<(String, u64)>>, usize);
 
 /// `then(simulation)` on `ranks` threads, each with the simulation of
 /// `problem` on its rank (not yet set up); the results by rank.
@@ -39,11 +41,16 @@ fn on_thread_ranks<T: Send + 'static>(
 fn run_on_ranks(problem: &'static str, sets: &'static [&'static str], ranks: usize) -> Run {
     let handles = on_thread_ranks(problem, sets, ranks, |problem, mut sim| {
         sim.initialise().expect("setup succeeds");
+        let mut partial = 0;
         for _ in 0..STEPS {
             let dt = sim.world().resource::<TimestepLimit>().get();
             sim.step(dt);
             if let Some(f) = sim.world().get_resource::<StepFailure>() {
                 panic!("{problem}: {}", f.0);
+            }
+            let arr = sim.world().resource::<ParticleArrays>();
+            if let Some(set) = sim.world().get_resource::<ActiveSet>() {
+                partial += (0..arr.len()).any(|s| !set.active[s] && !arr.frozen[s]) as usize;
             }
         }
         let report = sim.world().resource::<EnergyReport>().columns();
@@ -51,19 +58,23 @@ fn run_on_ranks(problem: &'static str, sets: &'static [&'static str], ranks: usi
             .iter()
             .map(|(k, v)| (k.to_string(), v.to_bits()))
             .collect();
-        (rows(sim.world_mut()), report)
+        (rows(sim.world_mut()), report, partial)
     });
     let mut all = Vec::new();
     let mut held = Vec::new();
     let mut reports = Vec::new();
-    for h in handles {
-        let (rows, report) = h.join().expect("a rank failed");
+    let mut partial_steps = 0;
+    for (r, h) in handles.into_iter().enumerate() {
+        let (rows, report, partial) = h.join().expect("a rank failed");
+        if r == 0 {
+            partial_steps = partial;
+        }
         held.push(rows.len());
         all.extend(rows);
         reports.push(report);
     }
     all.sort_unstable_by_key(|r| r[0]);
-    (all, held, reports)
+    (all, held, reports, partial_steps)
 }
 
 fn rows(world: &mut World) -> Vec<[u64; 11]> {
@@ -88,10 +99,12 @@ fn rows(world: &mut World) -> Vec<[u64; 11]> {
         .collect()
 }
 
-fn check(problem: &'static str, sets: &'static [&'static str]) {
-    let (one, _, one_report) = run_on_ranks(problem, sets, 1);
+/// Checks `problem` on 2, 3 and 4 ranks against one; returns in how many of
+/// the one-rank run's steps some particle was inactive.
+fn check(problem: &'static str, sets: &'static [&'static str]) -> usize {
+    let (one, _, one_report, partial) = run_on_ranks(problem, sets, 1);
     for ranks in [2, 3, 4] {
-        let (many, held, reports) = run_on_ranks(problem, sets, ranks);
+        let (many, held, reports, _) = run_on_ranks(problem, sets, ranks);
         for (r, report) in reports.iter().enumerate() {
             assert_eq!(
                 report, &one_report[0],
@@ -120,6 +133,7 @@ fn check(problem: &'static str, sets: &'static [&'static str]) {
         );
         eprintln!("{problem}: {ranks} ranks ({held:?}) give one rank's state after {STEPS} steps");
     }
+    partial
 }
 
 /// Each hydro problem of the engine at a small size (two of them with walls
@@ -141,6 +155,58 @@ fn every_hydro_problem_on_two_to_four_ranks_is_one_ranks_run() {
     }
 }
 
+/// The same with individual time steps: each rank assigns its own
+/// particles' bins, the halo's come from their owners, and the kicks of the
+/// pairs across a border are the same bits on both sides.
+#[test]
+fn individual_time_steps_on_two_to_four_ranks_are_one_ranks_run() {
+    for (problem, sets) in [
+        (
+            "mhd_alfven",
+            &["Mode.NParticles=16", "Time.IndividualTimeSteps=true"][..],
+        ),
+        (
+            "mhd_ot",
+            &["Mode.NParticles=24", "Time.IndividualTimeSteps=true"],
+        ),
+        (
+            "mhd_blast",
+            &["Mode.NParticles=24", "Time.IndividualTimeSteps=true"],
+        ),
+        (
+            "mhd_kh",
+            &["Mode.NParticles=24", "Time.IndividualTimeSteps=true"],
+        ),
+        (
+            "mhd_rt",
+            &["Mode.NParticles=16", "Time.IndividualTimeSteps=true"],
+        ),
+        (
+            "ohmic_decay",
+            &["Mode.NParticles=24", "Time.IndividualTimeSteps=true"],
+        ),
+        (
+            "mhd_rotor",
+            &["Mode.NParticles=24", "Time.IndividualTimeSteps=true"],
+        ),
+        (
+            "mhd_shock_tube",
+            &["Mode.NParticles=64", "Time.IndividualTimeSteps=true"],
+        ),
+    ] {
+        let partial = check(problem, sets);
+        eprintln!("{problem}: {partial} of {STEPS} steps had inactive particles");
+        // Where the steps differ (measured: 5–8 of the 12), so the halo's
+        // bins and the kicks across a border are exercised.
+        if ["mhd_ot", "mhd_kh", "mhd_rotor", "mhd_shock_tube"].contains(&problem) {
+            assert!(
+                partial > 0,
+                "{problem}: every particle active in every step"
+            );
+        }
+    }
+}
+
 static GLASS: std::sync::LazyLock<&'static str> = std::sync::LazyLock::new(|| {
     let path =
         std::env::temp_dir().join(format!("spmhd_test_glass_ranks_{}.npz", std::process::id()));
@@ -149,23 +215,16 @@ static GLASS: std::sync::LazyLock<&'static str> = std::sync::LazyLock::new(|| {
     Box::leak(format!("Mode.ICFFile={}", path.display()).into_boxed_str())
 });
 
-/// What does not run on several ranks yet (individual steps; an isolated
-/// collapse with self-gravity) stops the set-up on every rank with a message
-/// naming it, instead of running wrong.
+/// What does not run on several ranks yet (an isolated collapse with
+/// self-gravity) stops the set-up on every rank with a message naming it,
+/// instead of running wrong.
 #[test]
 fn what_cannot_run_on_ranks_yet_is_refused_by_name() {
-    for (problem, sets, named) in [
-        (
-            "mhd_alfven",
-            &["Mode.NParticles=8", "Time.IndividualTimeSteps=true"][..],
-            "Time.IndividualTimeSteps",
-        ),
-        (
-            "mhd_collapse",
-            Box::leak(Box::new([*GLASS])),
-            "several ranks",
-        ),
-    ] {
+    for (problem, sets, named) in [(
+        "mhd_collapse",
+        Box::leak(Box::new([*GLASS])),
+        "several ranks",
+    )] {
         let handles = on_thread_ranks(problem, sets, 2, |_, mut sim| {
             sim.initialise().map(|_| ()).map_err(|e| e.to_string())
         });

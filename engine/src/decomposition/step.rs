@@ -28,6 +28,7 @@ use crate::ranks::{Ranks, from_wire, to_wire};
 use crate::run_error::{SetupError, StepFailure};
 use crate::time::{SimClock, TimestepLimit};
 use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemParam;
 use glam::DVec3;
 
 /// How far past its h at the exchange a particle's neighbours are sent:
@@ -126,6 +127,26 @@ pub fn share_rows<T: Shared>(
     );
     for (&e, v) in links.came.iter().zip(came.chunks_exact(T::LEN)) {
         column[row(e)] = T::read(v);
+    }
+}
+
+/// The halo of a distributed run's step, for a system that fills its rows
+/// with their owners' values ([`share`](Self::share)); nothing to do on one rank.
+#[derive(SystemParam)]
+pub struct HaloRows<'w> {
+    ranks: Option<Res<'w, Ranks>>,
+    links: Option<Res<'w, HaloLinks>>,
+}
+
+impl HaloRows<'_> {
+    /// [`share_rows`] of `column` on several ranks (every rank must call it
+    /// at the same point); nothing on one.
+    pub fn share<T: Shared>(&self, arr: &ParticleArrays, column: &mut [T]) {
+        if let (Some(ranks), Some(links)) = (self.ranks.as_deref(), self.links.as_deref())
+            && ranks.size() > 1
+        {
+            share_rows(ranks, links, arr, column);
+        }
     }
 }
 

@@ -149,6 +149,11 @@ impl AllRanks<'_> {
         self.ranks().map_or(x, |r| r.max(x))
     }
 
+    /// Whether every rank's `ok` is true.
+    pub fn all(&self, ok: bool) -> bool {
+        self.ranks().map_or(ok, |r| r.all(ok))
+    }
+
     /// The exact sum of every rank's terms (the same bits however the terms
     /// are split between ranks, or ordered).
     pub fn sum(&self, terms: impl IntoIterator<Item = f64>) -> f64 {

@@ -11,6 +11,12 @@ pub struct IdealGasPlugin;
 impl Plugin for IdealGasPlugin {
     fn build(&self, app: &mut App) {
         let gamma = app.world().resource::<Params>().f64("Hydro", "Gamma");
+        app.add_particle_field::<InitialPressure, f64>(
+            "eos.initial_pressure",
+            Persistence::Carried,
+            |p| p.0,
+            |p, v| p.0 = v,
+        );
         app.insert_resource(AdiabaticIndex(gamma)).add_systems(
             Step,
             (apply_initial_pressure, ideal_gas_eos)
@@ -41,6 +47,9 @@ fn apply_initial_pressure(
     }
     let mut set = Vec::new();
     sorted.for_each_mut(|a, s, (p, mut u)| {
+        if p.0.is_nan() {
+            return;
+        }
         u.0 = p.0 / ((gamma.0 - 1.0) * a.rho[s]);
         set.push((s, u.0));
     });

@@ -65,5 +65,14 @@ impl Gammas<'_> {
 /// evaluation u is set to P/((γ − 1)ρ) with the particle's SPH density, so the
 /// initial pressure is exactly the asked one even where the density estimate
 /// smooths a contact discontinuity (no spurious pressure blip at t = 0).
+/// A particle that moves to another rank carries it (its new rank may still
+/// relax); NaN (the default, which the store attaches to the others) asks
+/// for nothing.
 #[derive(Component, Clone, Copy, Debug)]
 pub struct InitialPressure(pub f64);
+
+impl Default for InitialPressure {
+    fn default() -> Self {
+        InitialPressure(f64::NAN)
+    }
+}

@@ -27,7 +27,9 @@ use super::leapfrog::{Evolved, HalfStepState};
 use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
 use rayon::prelude::*;
+use spmhd_engine::decomposition::step::HaloRows;
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::AllRanks;
 
 /// Levels of halving within a block (ticks per block = 2^MAX_BIN).
 pub const MAX_BIN: u32 = 40;
@@ -84,14 +86,6 @@ struct SortedBins {
 
 pub(super) fn add_systems(app: &mut App) {
     record_particle_state(app);
-    app.add_systems(
-        Setup,
-        spmhd_engine::decomposition::step::refuse_on_ranks(
-            "Time.IndividualTimeSteps = true does not run on several ranks yet: \
-             set it to false or run on one rank",
-        )
-        .in_set(SetupSet::Prepare),
-    );
     app.init_resource::<Block>()
         .init_resource::<ActiveSet>()
         .init_resource::<KickSums>()
@@ -362,12 +356,19 @@ fn bin_for(dt: f64, block_dt: f64) -> u32 {
 /// New steps for the active particles (and wake-ups), the next step of the
 /// run loop, and the time to every particle's next evaluation. Plugins'
 /// [`ParticleStepLimits`] are proposed before it, in `TimestepSet::Propose`.
+///
+/// On several ranks each rank assigns the steps of its own particles (a halo
+/// particle's rates are its owner's to know) and the halo rows get their
+/// owners' bins: after the raw bins, after each sweep of the limiter and
+/// after the wake-ups, so each rank sees what one process would.
 #[allow(clippy::too_many_arguments)]
 fn assign_steps(
     arr: Res<ParticleArrays>,
     cfl: Res<Cfl>,
     clock: Res<SimClock>,
     landings: Option<Res<LandingTimes>>,
+    ranks: AllRanks,
+    halo: HaloRows,
     mut block: ResMut<Block>,
     mut set: ResMut<ActiveSet>,
     mut bins: ResMut<SortedBins>,
@@ -379,21 +380,27 @@ fn assign_steps(
     let set = &mut *set;
     let bins = &mut *bins;
     let limits_now = &*limits;
-    // The active particles (all fluid ones at a block's end), with their wanted steps.
-    let active: Vec<usize> = set.rows.iter().map(|&i| i as usize).collect();
+    let own = |i: usize| !arr.halo[i];
+    // The active own particles (all fluid ones at a block's end), with their wanted steps.
+    let active: Vec<usize> = set
+        .rows
+        .iter()
+        .map(|&i| i as usize)
+        .filter(|&i| own(i))
+        .collect();
     let wanted: Vec<f64> = active
         .par_iter()
         .with_min_len(256)
         .map(|&i| particle_timestep(&arr, i, cfl.0).min(limits_now.get(i)))
         .collect();
     limits.clear();
-    let n_fluid = arr.frozen.iter().filter(|&&f| !f).count();
-    let sync = active.len() == n_fluid;
+    let n_fluid = (0..n).filter(|&i| !arr.frozen[i] && own(i)).count();
+    let sync = ranks.all(active.len() == n_fluid);
     if sync {
         // A new block from now on.
         let t_now = clock.t + clock.dt;
-        let longest = wanted.iter().copied().fold(0.0, f64::max);
-        let shortest = wanted.iter().copied().fold(f64::INFINITY, f64::min);
+        let longest = ranks.max(wanted.iter().copied().fold(0.0, f64::max));
+        let shortest = ranks.min(wanted.iter().copied().fold(f64::INFINITY, f64::min));
         // The largest power-of-two multiple of the shortest step up to the
         // longest: the shortest takes its own step exactly (with nearly equal
         // steps the block is the global step).
@@ -415,7 +422,7 @@ fn assign_steps(
     }
     let tick = block.tick;
     // Raw new bins of the active particles: finer at once, coarser only where aligned.
-    let mut raw = bins.bin.clone();
+    let mut raw: Vec<f64> = bins.bin.iter().map(|&b| b as f64).collect();
     for (&i, &wanted) in active.iter().zip(&wanted) {
         let want = bin_for(wanted, block.dt);
         raw[i] = if sync || want >= bins.bin[i] {
@@ -426,22 +433,24 @@ fn assign_steps(
                 b -= 1;
             }
             b
-        };
+        } as f64;
     }
+    halo.share(&arr, &mut raw);
     // Limiter (Saitoh & Makino 2009): at most 4× the neighbours' steps, repeated
     // until it holds among the active particles too (a finer step can spread).
     // Each sweep only raises bins, from the last sweep's: the sweeps end at the
-    // least bins that satisfy it, whatever the order (so they run in parallel).
+    // least bins that satisfy it, whatever the order (so they run in parallel,
+    // and on several ranks).
     loop {
         let swept: Vec<u32> = active
             .par_iter()
             .with_min_len(64)
             .map(|&i| {
-                let mut b = raw[i];
+                let mut b = raw[i] as u32;
                 for k in arr.pairs.range(i) {
                     let j = arr.pairs.neighbours[k] as usize;
                     if !arr.frozen[j] {
-                        b = b.max(raw[j].saturating_sub(LIMITER_BINS));
+                        b = b.max((raw[j] as u32).saturating_sub(LIMITER_BINS));
                     }
                 }
                 // A step starts on a multiple of its length (a woken particle's
@@ -455,17 +464,19 @@ fn assign_steps(
             .collect();
         let mut changed = false;
         for (&i, &b) in active.iter().zip(&swept) {
-            changed |= b != raw[i];
-            raw[i] = b;
+            changed |= b as f64 != raw[i];
+            raw[i] = b as f64;
         }
-        if !changed {
+        if ranks.all(!changed) {
             break;
         }
+        halo.share(&arr, &mut raw);
     }
-    for &i in &active {
-        bins.bin[i] = raw[i];
+    // Every active particle's new step, the halo's from their owners' bins.
+    for i in (0..n).filter(|&i| set.active[i]) {
+        bins.bin[i] = raw[i] as u32;
         bins.last[i] = tick;
-        bins.next[i] = tick + span(raw[i]);
+        bins.next[i] = tick + span(raw[i] as u32);
     }
     // Wake inactive neighbours whose step is more than 4× an active particle's
     // new one: they are evaluated at that particle's next step. Every active
@@ -475,7 +486,7 @@ fn assign_steps(
         .into_par_iter()
         .with_min_len(1024)
         .filter_map(|j| {
-            if arr.frozen[j] || set.active[j] {
+            if arr.frozen[j] || set.active[j] || !own(j) {
                 return None;
             }
             let mut w = (0u32, END);
@@ -495,13 +506,15 @@ fn assign_steps(
         bins.bin[j] = bin;
         bins.next[j] = bins.next[j].min(next);
     }
+    share_woken(&halo, &arr, bins);
     let tau = block.tau();
     let mut planned = END;
     for i in (0..n).filter(|&i| !arr.frozen[i]) {
         set.until[i] = (bins.next[i] - tick) as f64 * tau;
         planned = planned.min(bins.next[i]);
     }
-    block.planned = planned;
+    // Ticks are below 2^53: exact as f64.
+    block.planned = ranks.min(planned as f64) as u64;
     let set_now = &*set;
     let short: Vec<bool> = (0..n)
         .into_par_iter()
@@ -510,7 +523,19 @@ fn assign_steps(
         .collect();
     set.short = short;
     sums.reset(&arr);
-    limit.propose_exact((planned - tick) as f64 * tau, "individual time steps");
+    limit.propose_exact((block.planned - tick) as f64 * tau, "individual time steps");
+}
+
+/// The halo rows' bins after their owners' wake-ups.
+fn share_woken(halo: &HaloRows, arr: &ParticleArrays, bins: &mut SortedBins) {
+    let mut rows: Vec<[f64; 2]> = (0..arr.len())
+        .map(|i| [bins.bin[i] as f64, bins.next[i] as f64])
+        .collect();
+    halo.share(arr, &mut rows);
+    for i in (0..arr.len()).filter(|&i| arr.halo[i]) {
+        bins.bin[i] = rows[i][0] as u32;
+        bins.next[i] = rows[i][1] as u64;
+    }
 }
 
 /// Applies the kicks the rate plugins summed: the active particles get their

@@ -568,6 +568,7 @@ fn evaluate<T: RateTerm>(
 }
 
 /// With individual time steps: the kick halves of every touched particle.
+#[allow(clippy::too_many_arguments)]
 fn kick<T: RateTerm>(
     mut sorted: Sorted<&mut Opened<T>>,
     p: StaticSystemParam<T::Param>,
@@ -576,6 +577,7 @@ fn kick<T: RateTerm>(
     parts: Option<Res<KeptParts<T>>>,
     mut sums: ResMut<KickSums>,
     ledger: Option<ResMut<Ledger<T>>>,
+    ranks: AllRanks,
 ) where
     for<'w, 's> SystemParamItem<'w, 's, T::Param>: Sync,
 {
@@ -633,9 +635,15 @@ fn kick<T: RateTerm>(
         });
     }
     let Some(mut ledger) = ledger else { return };
-    for b in &booked {
-        ledger.removed += b[0] + b[1];
-    }
+    // Summed exactly over the own particles of every rank (a halo row's
+    // kicks are its owner's).
+    let own: ExactSum = rows
+        .iter()
+        .zip(&booked)
+        .filter(|(i, _)| !a.halo[**i as usize])
+        .map(|(_, b)| b[0] + b[1])
+        .collect();
+    ledger.removed += ranks.total(&own);
     sorted.for_each_mut_where(
         |a, i| a.near[i] && !a.frozen[i],
         |_, i, mut opened| {
@@ -681,12 +689,14 @@ fn limit_particles<T: RateTerm>(
 fn report<T: RateTerm>(
     ledger: Res<Ledger<T>>,
     opened: Query<&Opened<T>>,
+    ranks: AllRanks,
     mut report: ResMut<EnergyReport>,
     mut keep: ResMut<RestartValues>,
 ) {
     let b = T::BOOKED.expect("reported with a booking only");
-    // Booked but not yet in the particles' state.
-    let pending: f64 = opened.iter().map(|o| o.0).sum();
+    // Booked but not yet in the particles' state (exact: the same bits for
+    // any order of the particles and of the ranks).
+    let pending = ranks.sum(opened.iter().map(|o| o.0));
     report.extra.push((b.column, ledger.removed - pending));
     keep.0.insert(format!("{}.removed", b.key), ledger.removed);
     keep.0.insert(format!("{}.rate", b.key), ledger.rate);
