@@ -188,3 +188,37 @@ fn the_cuts_do_not_depend_on_the_order_of_the_particles() {
         bits(d.work_per_rank(&keys2, &work2))
     );
 }
+
+#[test]
+fn the_binned_exports_are_every_particles_brute_force_ranks() {
+    let support = 2.0;
+    for domain in boxes() {
+        let (pos, h) = clumpy(2000, domain.dim);
+        // Periodic boxes hold wrapped positions; the isolated one keeps the
+        // clump reaching past its edge.
+        let pos: Vec<DVec3> = match domain.periodic[0] {
+            true => pos.iter().map(|&x| domain.wrap(x)).collect(),
+            false => pos,
+        };
+        let keys = KeyFrame::of(&domain, &pos).keys(&pos);
+        for ranks in [2, 3, 4] {
+            let d = Decomposition::balanced(&keys, &vec![1.0; pos.len()], ranks);
+            for level in [2, 4] {
+                let boxes = RankBoxes::new(domain_boxes(&d, &keys, &pos, &h, level));
+                let own: Vec<usize> = keys.iter().map(|&k| d.rank_of(k)).collect();
+                let lists = boxes.exports(&own, &pos, &h, support, &domain);
+                let mut brute = vec![Vec::new(); ranks];
+                for j in 0..pos.len() {
+                    for r in boxes.wanted_by(own[j], pos[j], h[j], support, &domain) {
+                        brute[r].push(j as u32);
+                    }
+                }
+                assert_eq!(
+                    lists, brute,
+                    "{}-D, {ranks} ranks, level {level}",
+                    domain.dim
+                );
+            }
+        }
+    }
+}
