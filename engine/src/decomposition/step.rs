@@ -54,6 +54,16 @@ pub struct HaloLinks {
     pub reach: f64,
 }
 
+/// This rank's halo over the run: how many exchanges, and the own and halo
+/// particles they summed (the halo fraction, for the cost of a run on more
+/// ranks: docs/notes/distributed_runs.md).
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct HaloStats {
+    pub exchanges: u64,
+    pub own: u64,
+    pub halo: u64,
+}
+
 /// A per-particle value that [`share_rows`] copies as f64s.
 pub trait Shared: Copy + Send + Sync {
     const LEN: usize;
@@ -252,6 +262,14 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
         .iter()
         .map(|list| list.iter().map(|&k| entities[k as usize]).collect())
         .collect();
+    let mut stats = world
+        .get_resource::<HaloStats>()
+        .copied()
+        .unwrap_or_default();
+    stats.exchanges += 1;
+    stats.own += own.len() as u64;
+    stats.halo += came.len() as u64;
+    world.insert_resource(stats);
     world.insert_resource(HaloLinks { sent, came, reach });
     let h_max = own.iter().map(|p| p.3).fold(0.0, f64::max);
     world.insert_resource(SharedGridScale {

@@ -25,6 +25,76 @@ pub trait Transport: Send + Sync {
     fn all_to_all(&self, parcels: &[Vec<u8>]) -> Vec<Vec<u8>>;
     /// Every rank's `local` bytes, by rank, on every rank.
     fn all_gather(&self, local: &[u8]) -> Vec<Vec<u8>>;
+    /// What this rank's collective calls have cost so far (none counted
+    /// unless the transport is [`Metered`]).
+    fn traffic(&self) -> Traffic {
+        Traffic::default()
+    }
+}
+
+/// The cost of one rank's collective calls: how many, the bytes it sent to
+/// other ranks, and the wall seconds spent in them (waiting for the slowest
+/// rank included: the load imbalance shows up here too).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Traffic {
+    pub calls: u64,
+    pub bytes_sent: u64,
+    pub seconds: f64,
+}
+
+/// A transport that counts its [`Traffic`].
+pub struct Metered {
+    inner: Box<dyn Transport>,
+    counted: std::sync::Mutex<Traffic>,
+}
+
+impl Metered {
+    pub fn ranks(inner: impl Transport + 'static) -> Ranks {
+        Ranks(Arc::new(Metered {
+            inner: Box::new(inner),
+            counted: Default::default(),
+        }))
+    }
+
+    fn count<T>(&self, bytes: usize, call: impl FnOnce() -> T) -> T {
+        let t0 = std::time::Instant::now();
+        let out = call();
+        let mut c = self.counted.lock().expect("the meter is never poisoned");
+        c.calls += 1;
+        c.bytes_sent += bytes as u64;
+        c.seconds += t0.elapsed().as_secs_f64();
+        out
+    }
+}
+
+impl Transport for Metered {
+    fn rank(&self) -> usize {
+        self.inner.rank()
+    }
+
+    fn size(&self) -> usize {
+        self.inner.size()
+    }
+
+    fn all_to_all(&self, parcels: &[Vec<u8>]) -> Vec<Vec<u8>> {
+        let me = self.rank();
+        let bytes = parcels
+            .iter()
+            .enumerate()
+            .filter(|(r, _)| *r != me)
+            .map(|(_, p)| p.len())
+            .sum();
+        self.count(bytes, || self.inner.all_to_all(parcels))
+    }
+
+    fn all_gather(&self, local: &[u8]) -> Vec<Vec<u8>> {
+        let bytes = local.len() * (self.size() - 1);
+        self.count(bytes, || self.inner.all_gather(local))
+    }
+
+    fn traffic(&self) -> Traffic {
+        *self.counted.lock().expect("the meter is never poisoned")
+    }
 }
 
 /// The run's ranks (absent: one rank, the whole run in this process).
@@ -126,6 +196,11 @@ impl Ranks {
     /// Whether every rank's `ok` is true.
     pub fn all(&self, ok: bool) -> bool {
         self.gather(&[ok as u8]).into_iter().all(|b| b == 1)
+    }
+
+    /// This rank's traffic so far.
+    pub fn traffic(&self) -> Traffic {
+        self.0.traffic()
     }
 }
 

@@ -1,10 +1,9 @@
 //! Ranks over MPI (feature `mpi`): the [`Transport`] of `mpiexec` runs.
 
-use super::{Ranks, Transport};
+use super::{Metered, Ranks, Transport};
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
-use std::sync::Arc;
 
 pub use mpi::environment::Universe;
 
@@ -20,8 +19,9 @@ unsafe impl Send for MpiRanks {}
 unsafe impl Sync for MpiRanks {}
 
 impl MpiRanks {
+    /// The communicator's ranks, with their traffic counted.
     pub fn ranks(comm: SimpleCommunicator) -> Ranks {
-        Ranks(Arc::new(MpiRanks { comm }))
+        Metered::ranks(MpiRanks { comm })
     }
 }
 

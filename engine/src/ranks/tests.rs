@@ -52,3 +52,21 @@ fn reductions_agree_on_every_rank() {
         assert_eq!(g.3, vec![0, 0, 1, 1, 2, 2, 3, 3]);
     }
 }
+
+#[test]
+fn the_meter_counts_each_call_and_the_bytes_sent_to_other_ranks() {
+    let got = on_threads(3, |r| {
+        let me = r.rank();
+        // Rank r sends r + 1 + to bytes to rank `to`; its own parcel is not traffic.
+        let parcels: Vec<Vec<u8>> = (0..3).map(|to| vec![0; me + 1 + to]).collect();
+        r.0.all_to_all(&parcels);
+        r.0.all_gather(&[1, 2, 3, 4]);
+        r.traffic()
+    });
+    for (me, t) in got.iter().enumerate() {
+        let to_others: usize = (0..3).filter(|&to| to != me).map(|to| me + 1 + to).sum();
+        assert_eq!(t.calls, 2, "rank {me}");
+        assert_eq!(t.bytes_sent, (to_others + 4 * 2) as u64, "rank {me}");
+        assert!(t.seconds >= 0.0);
+    }
+}

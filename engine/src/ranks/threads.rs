@@ -2,7 +2,7 @@
 //! that want the distributed code path without MPI. Each rank's thread holds
 //! its own `World`; the exchanges meet in a shared mailbox.
 
-use super::{Ranks, Transport};
+use super::{Metered, Ranks, Transport};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
@@ -44,10 +44,10 @@ impl ThreadRanks {
         });
         (0..size)
             .map(|rank| {
-                Ranks(Arc::new(ThreadRanks {
+                Metered::ranks(ThreadRanks {
                     rank,
                     shared: shared.clone(),
-                }))
+                })
             })
             .collect()
     }

@@ -254,6 +254,30 @@ impl Simulation {
     }
 
     /// The CPU seconds of every rank together (`local`: this one's).
+    /// The summary's `ranks` entry of a distributed run (None on one rank):
+    /// the halo fraction and the collective calls' traffic of the steps and
+    /// outputs so far, over all ranks. Every rank must call it.
+    fn ranks_entry(&self) -> Option<serde_json::Value> {
+        let r = self.ranks()?;
+        // Before the reductions below add their own.
+        let t = r.traffic();
+        let halo = self
+            .world()
+            .get_resource::<crate::decomposition::step::HaloStats>()
+            .copied()
+            .unwrap_or_default();
+        let (own_rows, halo_rows) = (r.total(halo.own), r.total(halo.halo));
+        Some(serde_json::json!({
+            "size": r.size(),
+            "exchanges": halo.exchanges,
+            "halo_fraction": halo_rows as f64 / own_rows.max(1) as f64,
+            "collective_calls": t.calls,
+            "bytes_sent": r.total(t.bytes_sent),
+            "collective_seconds_rank0": r.gather(&[t.seconds])[0],
+            "collective_seconds_max": r.max(t.seconds),
+        }))
+    }
+
     fn all_ranks_cpu(&self, local: f64) -> f64 {
         match self.ranks() {
             Some(r) => r.exact_sums(&[[local].into_iter().collect()])[0],

@@ -105,6 +105,7 @@ impl Simulation {
             Err(Halt::Stop(msg, write_state)) => return Err(self.abort(files, msg, write_state)),
         };
         progress.end();
+        let ranks_entry = self.ranks_entry();
 
         // The problems' final figures and the summary see every particle:
         // on several ranks they all move to rank 0 for it.
@@ -124,6 +125,7 @@ impl Simulation {
             cpu_seconds: self.all_ranks_cpu(cpu_seconds() - cpu0),
             stopped,
             resumed,
+            ranks: ranks_entry,
         };
         let json = summary_json(self, &params, &facts);
         let summary = RunSummary {

@@ -42,6 +42,8 @@ pub(super) struct RunFacts {
     pub cpu_seconds: f64,
     pub stopped: Stopped,
     pub resumed: bool,
+    /// A distributed run's halo and traffic (`Simulation::ranks_entry`).
+    pub ranks: Option<serde_json::Value>,
 }
 
 /// The summary's entries (see docs/outputs.md), the problem's own last.
@@ -95,6 +97,9 @@ pub(super) fn summary_json(
     put("n_negative", state.n_negative.into());
     put("final_state_hash", hash.into());
     put("threads", rayon::current_num_threads().into());
+    if let Some(r) = &facts.ranks {
+        put("ranks", r.clone());
+    }
     put("interrupted", facts.stopped.interrupted.into());
     if facts.stopped.wall_limited {
         put("wall_limit_reached", true.into());
