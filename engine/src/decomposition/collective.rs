@@ -232,17 +232,24 @@ pub fn refresh_halo(
 /// [`collect_snapshot`](crate::recording::collect_snapshot), sent to rank 0
 /// and merged in particle-id order. Every rank must call it.
 pub fn gather_snapshot(ranks: &Ranks, world: &mut World) -> Result<Option<Snapshot>, String> {
-    let own = crate::recording::collect_snapshot(world).encode();
+    let own = crate::recording::collect_snapshot(world);
+    let first = ranks.rank() == 0;
+    // Rank 0 keeps its own part as it is (no encoding it to itself).
     let mut parcels = vec![Vec::new(); ranks.size()];
-    parcels[0] = own;
+    if !first {
+        parcels[0] = own.encode();
+    }
     let came = ranks.0.all_to_all(&parcels);
-    if ranks.rank() != 0 {
+    if !first {
         return Ok(None);
     }
-    let parts = came
+    let others = came
         .iter()
         .enumerate()
-        .map(|(r, b)| Snapshot::decode(b).map_err(|e| format!("snapshot from rank {r}: {e}")))
+        .skip(1)
+        .map(|(r, b)| Snapshot::decode(b).map_err(|e| format!("snapshot from rank {r}: {e}")));
+    let parts = std::iter::once(Ok(own))
+        .chain(others)
         .collect::<Result<Vec<_>, _>>()?;
     Snapshot::merged(parts).map(Some)
 }
