@@ -32,11 +32,13 @@
 use crate::Problem;
 use crate::collapse_units::PhysicalUnits;
 use crate::glass;
+use spmhd_engine::exact_sum::ExactSum;
 use spmhd_engine::params::{
     Check, ParamSchema, ParamSpec, ParamValue::Bool, ParamValue::Float, ParamValue::Int,
     ParamValue::Str,
 };
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::{AllRanks, Ranks};
 use spmhd_physics::eos::barotropic::{Barotropic, BarotropicPlugin};
 use spmhd_physics::gravity::SelfGravityPlugin;
 use std::f64::consts::PI;
@@ -359,34 +361,52 @@ fn cylindrical(d: DVec3, b: DVec3) -> (f64, f64) {
     }
 }
 
+/// The collapse's figures over every particle: this process's, and with
+/// `ranks` every rank's (sums exact, so the split does not change them).
 fn collapse_state(
     q: &Query<(&Mass, &Position, &Velocity, &Density, &MagneticField), Without<Frozen>>,
     c: &Cloud,
+    ranks: Option<&Ranks>,
 ) -> CollapseState {
-    let mut s = CollapseState::default();
-    let (mut bphi_bp, mut angle) = (0.0, 0.0);
+    // L_z, outflow mass, momentum, Σ m |B_φ|/|B_p|, Σ m angle.
+    let mut sums: [ExactSum; 5] = Default::default();
+    // ρ_max, outflow v_max, z_max.
+    let mut maxima = [0.0f64; 3];
     for (m, x, v, rho, b) in q {
         let d = x.0 - c.centre;
-        s.rho_max = s.rho_max.max(rho.0);
-        s.l_z += m.0 * (d.x * v.0.y - d.y * v.0.x);
+        maxima[0] = maxima[0].max(rho.0);
+        sums[0].add(m.0 * (d.x * v.0.y - d.y * v.0.x));
         // Away from the mid-plane faster than c_s = 1, inside R0/2.
         let v_away = v.0.z * d.z.signum();
         if v_away > 1.0 && d.length() < 0.5 * c.radius {
-            s.outflow_mass += m.0;
-            s.outflow_vmax = s.outflow_vmax.max(v.0.length());
-            s.outflow_momentum += m.0 * v_away;
-            s.outflow_zmax = s.outflow_zmax.max(d.z.abs());
+            sums[1].add(m.0);
+            maxima[1] = maxima[1].max(v.0.length());
+            sums[2].add(m.0 * v_away);
+            maxima[2] = maxima[2].max(d.z.abs());
             let (b_r, b_phi) = cylindrical(d, b.0);
             let b_p = b_r.hypot(b.0.z);
             if b_p > 0.0 {
-                bphi_bp += m.0 * b_phi.abs() / b_p;
-                angle += m.0 * b_r.abs().atan2(b.0.z.abs());
+                sums[3].add(m.0 * b_phi.abs() / b_p);
+                sums[4].add(m.0 * b_r.abs().atan2(b.0.z.abs()));
             }
         }
     }
+    let (t, maxima) = match ranks {
+        Some(r) => (r.exact_sums(&sums), maxima.map(|x| r.max(x))),
+        None => (sums.iter().map(ExactSum::value).collect(), maxima),
+    };
+    let mut s = CollapseState {
+        rho_max: maxima[0],
+        l_z: t[0],
+        outflow_mass: t[1],
+        outflow_vmax: maxima[1],
+        outflow_momentum: t[2],
+        outflow_zmax: maxima[2],
+        ..Default::default()
+    };
     if s.outflow_mass > 0.0 {
-        s.outflow_bphi_over_bp = bphi_bp / s.outflow_mass;
-        s.outflow_field_angle = angle.to_degrees() / s.outflow_mass;
+        s.outflow_bphi_over_bp = t[3] / s.outflow_mass;
+        s.outflow_field_angle = t[4].to_degrees() / s.outflow_mass;
     }
     s
 }
@@ -422,9 +442,10 @@ fn measure_collapse(
     q: Query<(&Mass, &Position, &Velocity, &Density, &MagneticField), Without<Frozen>>,
     cloud: Res<Cloud>,
     clock: Res<SimClock>,
+    ranks: AllRanks,
     mut report: ResMut<EnergyReport>,
 ) {
-    let s = collapse_state(&q, &cloud);
+    let s = collapse_state(&q, &cloud, ranks.ranks());
     report.diagnostics.extend(s.columns(clock.t, &cloud));
 }
 
@@ -434,7 +455,8 @@ fn summarise(
     clock: Res<SimClock>,
     mut extras: ResMut<SummaryExtras>,
 ) {
-    let s = collapse_state(&q, &cloud);
+    // Every particle is on this process for the summary (rank 0's, on ranks).
+    let s = collapse_state(&q, &cloud, None);
     extras
         .0
         .insert("rho_max_over_rho0".into(), s.rho_max.into());

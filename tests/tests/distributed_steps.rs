@@ -3,6 +3,7 @@
 //! one process: every own particle sees its halo with the owners' values and
 //! sums over its neighbours in one process's order.
 
+use glam::DVec3;
 use spmhd_engine::prelude::*;
 use spmhd_engine::ranks::Ranks;
 use spmhd_engine::ranks::threads::ThreadRanks;
@@ -215,24 +216,107 @@ static GLASS: std::sync::LazyLock<&'static str> = std::sync::LazyLock::new(|| {
     Box::leak(format!("Mode.ICFFile={}", path.display()).into_boxed_str())
 });
 
-/// What does not run on several ranks yet (an isolated collapse with
-/// self-gravity) stops the set-up on every rank with a message naming it,
-/// instead of running wrong.
-#[test]
-fn what_cannot_run_on_ranks_yet_is_refused_by_name() {
-    for (problem, sets, named) in [(
-        "mhd_collapse",
-        Box::leak(Box::new([*GLASS])),
-        "several ranks",
-    )] {
-        let handles = on_thread_ranks(problem, sets, 2, |_, mut sim| {
-            sim.initialise().map(|_| ()).map_err(|e| e.to_string())
-        });
-        for h in handles {
-            let err = h.join().unwrap().expect_err("refused");
-            assert!(err.contains(named), "{problem}: {err}");
-            eprintln!("{problem}: {err}");
+/// Each particle's velocity and the run's (t, E_tot, E_grav) after `STEPS`
+/// steps of the 500-particle collapse on `ranks` ranks, with `sets` added.
+fn collapse_on_ranks(ranks: usize, sets: [&'static str; 2]) -> (Vec<(u64, DVec3)>, [f64; 3]) {
+    let sets = Box::leak(Box::new([*GLASS, sets[0], sets[1]]));
+    let handles = on_thread_ranks("mhd_collapse", sets, ranks, |_, mut sim| {
+        sim.initialise().expect("setup succeeds");
+        for _ in 0..STEPS {
+            let dt = sim.world().resource::<TimestepLimit>().get();
+            sim.step(dt);
+            if let Some(f) = sim.world().get_resource::<StepFailure>() {
+                panic!("mhd_collapse: {}", f.0);
+            }
+        }
+        let report = sim.world().resource::<EnergyReport>();
+        let e_grav = report
+            .extra
+            .iter()
+            .find(|e| e.0 == "E_grav")
+            .expect("E_grav")
+            .1;
+        let figures = [sim.world().resource::<SimClock>().t, report.e_tot(), e_grav];
+        let w = sim.world_mut();
+        let mut q = w.query::<(&ParticleId, &Velocity)>();
+        (
+            q.iter(w).map(|(id, v)| (id.0, v.0)).collect::<Vec<_>>(),
+            figures,
+        )
+    });
+    let mut all = Vec::new();
+    let mut figures = Vec::new();
+    for h in handles {
+        let (rows, f) = h.join().expect("a rank failed");
+        all.extend(rows);
+        figures.push(f);
+    }
+    assert!(
+        figures.iter().all(|f| f == &figures[0]),
+        "the ranks disagree: {figures:?}"
+    );
+    all.sort_unstable_by_key(|r| r.0);
+    (all, figures[0])
+}
+
+/// How far the collapse on 2 and 3 ranks is from one rank's after `STEPS`
+/// steps with `sets`: the largest relative differences of (velocities, as a
+/// fraction of their rms; t; E_tot; E_grav).
+fn collapse_differences(sets: [&'static str; 2]) -> [f64; 4] {
+    let (one, [t1, e1, g1]) = collapse_on_ranks(1, sets);
+    let rms = |v: &mut dyn Iterator<Item = f64>| {
+        let (s, n) = v.fold((0.0, 0.0), |(s, n), x| (s + x * x, n + 1.0));
+        (s / n).sqrt()
+    };
+    let v_rms = rms(&mut one.iter().map(|r| r.1.length()));
+    let mut worst = [0.0f64; 4];
+    for ranks in [2, 3] {
+        let (many, [t, e, g]) = collapse_on_ranks(ranks, sets);
+        assert_eq!(
+            many.iter().map(|r| r.0).collect::<Vec<_>>(),
+            one.iter().map(|r| r.0).collect::<Vec<_>>(),
+            "{ranks} ranks: the particles"
+        );
+        let dv = rms(&mut one.iter().zip(&many).map(|(a, b)| (a.1 - b.1).length())) / v_rms;
+        let d = [dv, (t - t1) / t1, (e - e1) / e1, (g - g1) / g1];
+        eprintln!(
+            "collapse with {sets:?} on {ranks} ranks after {STEPS} steps, relative to one rank's: \
+             velocities {:.2e} (of their rms), t {:.2e}, E_tot {:.2e}, E_grav {:.2e}",
+            d[0], d[1], d[2], d[3]
+        );
+        for (w, x) in worst.iter_mut().zip(d) {
+            *w = w.max(x.abs());
         }
     }
+    worst
+}
+
+/// The collapse (an isolated box; self-gravity from each rank's own tree and
+/// the others' essential trees) on 2 and 3 ranks. With every tree node
+/// opened (θ = 0.01: a direct sum) it is one rank's run to round-off, so the
+/// halo, the decomposition of an isolated box and the exported particles
+/// are complete; at the default θ = 0.5 with individual time steps it
+/// differs by the tree's error (the nodes depend on the split), measured
+/// 1.2e-4 of the velocities' rms after 12 steps.
+#[test]
+fn the_collapse_on_two_and_three_ranks_follows_one_ranks_run() {
+    let [dv, dt, de, dg] = collapse_differences([
+        "Gravity.OpeningAngle=0.01",
+        "Time.IndividualTimeSteps=false",
+    ]);
+    assert!(
+        dv < 1e-12 && dt < 1e-12,
+        "θ = 0.01: velocities {dv:.2e}, t {dt:.2e}"
+    );
+    assert!(
+        de < 1e-12 && dg < 1e-12,
+        "θ = 0.01: E_tot {de:.2e}, E_grav {dg:.2e}"
+    );
+    let [dv, dt, ..] =
+        collapse_differences(["Gravity.OpeningAngle=0.5", "Time.IndividualTimeSteps=true"]);
+    assert!(
+        dv < 1e-3 && dt < 1e-4,
+        "θ = 0.5: velocities {dv:.2e}, t {dt:.2e}"
+    );
     std::fs::remove_file(GLASS.trim_start_matches("Mode.ICFFile=")).ok();
 }

@@ -19,14 +19,21 @@ impl KeyFrame {
     /// The box of `domain` if any axis is periodic, else the bounding box of
     /// `positions` (an isolated collapse may occupy a small part of its box).
     pub fn of(domain: &Domain, positions: &[DVec3]) -> KeyFrame {
-        let (lo, hi) = if domain.periodic.iter().any(|&p| p) {
-            (domain.lo, domain.hi)
+        if domain.periodic.iter().any(|&p| p) {
+            KeyFrame::spanning(domain.lo, domain.hi)
         } else {
-            positions.iter().fold(
-                (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-                |(lo, hi), &x| (lo.min(x), hi.max(x)),
-            )
-        };
+            KeyFrame::over(positions)
+        }
+    }
+
+    /// The frame of the bounding box of `positions`.
+    pub fn over(positions: &[DVec3]) -> KeyFrame {
+        let (lo, hi) = bounds(positions);
+        KeyFrame::spanning(lo, hi)
+    }
+
+    /// The frame of the box from `lo` to `hi` (its longest side sets the scale).
+    pub fn spanning(lo: DVec3, hi: DVec3) -> KeyFrame {
         let extent = (hi - lo).max_element().max(f64::MIN_POSITIVE);
         KeyFrame {
             lo,
@@ -45,6 +52,14 @@ impl KeyFrame {
     pub fn keys(&self, positions: &[DVec3]) -> Vec<u64> {
         positions.par_iter().map(|&x| self.key(x)).collect()
     }
+}
+
+/// The smallest and largest coordinates of `positions` (∞ and −∞ for none).
+pub fn bounds(positions: &[DVec3]) -> (DVec3, DVec3) {
+    positions.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &x| (lo.min(x), hi.max(x)),
+    )
 }
 
 /// The index of the Morton cell of `level` (2^level cells per axis) holding key `k`.

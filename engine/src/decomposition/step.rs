@@ -184,14 +184,6 @@ pub fn refuse_on_ranks(why: &'static str) -> impl FnMut(Option<Res<Ranks>>, Comm
 pub fn keep_own_range(world: &mut World) {
     let ranks = world.resource::<Ranks>().clone();
     let domain = world.resource::<Domain>().clone();
-    if !domain.periodic.iter().any(|&p| p) {
-        world.insert_resource(SetupError(format!(
-            "a box with no periodic axis (an isolated collapse) does not run on several \
-             ranks yet (this run has {}): run it on one",
-            ranks.size()
-        )));
-        return;
-    }
     let all = own_particles(world);
     let pos: Vec<DVec3> = all.iter().map(|p| p.2).collect();
     let keys = KeyFrame::of(&domain, &pos).keys(&pos);
@@ -201,6 +193,30 @@ pub fn keep_own_range(world: &mut World) {
             world.despawn(p.1);
         }
     }
+}
+
+/// The keys' frame of this step, the same on every rank: the box, or in a
+/// box with no periodic axis the bounding box of every rank's particles (as
+/// [`keep_own_range`] sees it, every rank holding all of them then).
+fn key_frame(ranks: &Ranks, domain: &Domain, own: &[DVec3]) -> KeyFrame {
+    if domain.periodic.iter().any(|&p| p) {
+        return KeyFrame::of(domain, own);
+    }
+    let (lo, hi) = super::keys::bounds(own);
+    // Negated highs: one gather of minima gives both corners.
+    let corners = ranks.gather(&[lo.x, lo.y, lo.z, -hi.x, -hi.y, -hi.z]);
+    let min = |a: usize| {
+        corners
+            .iter()
+            .skip(a)
+            .step_by(6)
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    };
+    KeyFrame::spanning(
+        DVec3::new(min(0), min(1), min(2)),
+        -DVec3::new(min(3), min(4), min(5)),
+    )
 }
 
 /// Moves the particles to their ranks and brings each rank its halo (see
@@ -224,15 +240,10 @@ fn own_particles(world: &mut World) -> Vec<(u64, Entity, DVec3, f64)> {
 
 fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
     let domain = world.resource::<Domain>().clone();
-    if !domain.periodic.iter().any(|&p| p) {
-        return Err("a distributed run needs a box with a periodic axis \
-                    (isolated boxes are not decomposed yet)"
-            .into());
-    }
     // Each particle to the rank of its key range (work: one per particle).
     let own = own_particles(world);
     let pos: Vec<DVec3> = own.iter().map(|p| p.2).collect();
-    let frame = KeyFrame::of(&domain, &pos);
+    let frame = key_frame(ranks, &domain, &pos);
     let keys = frame.keys(&pos);
     let d = decompose(ranks, &keys, &vec![1.0; keys.len()]);
     let me = ranks.rank();

@@ -24,6 +24,9 @@ use super::softening::Softening;
 use glam::DVec3;
 use rayon::prelude::*;
 
+mod essential;
+pub use essential::TargetBox;
+
 /// Particles per leaf.
 const LEAF_SIZE: usize = 8;
 /// Particles per group of targets that share a walk ([`Octree::fields_where`]).
@@ -43,9 +46,12 @@ const EXPANSION_MIN_TARGETS: usize = 4;
 const EXPANSION_DISTANCE: f64 = 7.0;
 /// Deeper than this, coincident particles share a leaf.
 const MAX_DEPTH: usize = 48;
+/// `start` and `end` of a node of an essential tree whose subtree was left
+/// out: closed for every target that walks it.
+const PRUNED: u32 = u32::MAX;
 
 #[derive(Clone, Debug)]
-struct Node {
+pub(super) struct Node {
     com: DVec3,
     mass: f64,
     /// Traceless Q_ab = Σ m (3 y_a y_b − |y|² δ_ab), y relative to the centre of
@@ -245,7 +251,7 @@ impl Octree {
     /// particle `skip` (the target itself, by input index) is left out.
     pub fn field_at(&self, x: DVec3, h: f64, skip: Option<u32>, soft: &Softening) -> Field {
         let mut f = [Field::default()];
-        self.walk_group(&[Target { x, h, skip }], soft, &mut f);
+        self.walk_group(&[], &[Target { x, h, skip }], soft, &mut f);
         f[0]
     }
 
@@ -258,6 +264,17 @@ impl Octree {
     /// tree order, so the result does not depend on the thread count.
     pub fn fields_where(
         &self,
+        wanted: impl Fn(usize) -> bool + Sync,
+        soft: &Softening,
+    ) -> Vec<Field> {
+        self.fields_with(&[], wanted, soft)
+    }
+
+    /// [`fields_where`](Self::fields_where) with the other ranks' essential
+    /// trees `imported` added to every walk (after this tree, in their order).
+    pub fn fields_with(
+        &self,
+        imported: &[Octree],
         wanted: impl Fn(usize) -> bool + Sync,
         soft: &Softening,
     ) -> Vec<Field> {
@@ -276,7 +293,7 @@ impl Octree {
                     .collect();
                 let mut f = vec![Field::default(); targets.len()];
                 if !targets.is_empty() {
-                    self.walk_group(&targets, soft, &mut f);
+                    self.walk_group(imported, &targets, soft, &mut f);
                 }
                 targets.iter().map(|t| t.skip.unwrap()).zip(f).collect()
             })
@@ -315,39 +332,54 @@ impl Octree {
         groups
     }
 
-    /// Adds to `out[k]` the field at `targets[k]`, for one group's targets in one walk.
+    /// Adds to `out[k]` the field at `targets[k]`, for one group's targets in
+    /// one walk of this tree and then of each of `imported` (other ranks'
+    /// essential trees, [`super::essential`]), in that order.
     ///
     /// A closed node far enough from the group (its distance from the centre
     /// of the group's box at least [`EXPANSION_DISTANCE`] times the group's
     /// radius) adds to one [`LocalExpansion`] about that centre instead of to
     /// each target, when the group has enough targets for that to pay.
-    fn walk_group(&self, targets: &[Target], soft: &Softening, out: &mut [Field]) {
-        let (glo, ghi) = bounds(targets.iter().map(|t| t.x));
-        let s_own = targets.iter().map(|t| t.h).fold(0.0, f64::max) * self.softening_radius;
-        let centre = 0.5 * (glo + ghi);
-        let radius2 = targets
-            .iter()
-            .map(|t| (t.x - centre).length_squared())
-            .fold(0.0, f64::max);
-        let far2 = if targets.len() >= EXPANSION_MIN_TARGETS {
-            EXPANSION_DISTANCE * EXPANSION_DISTANCE * radius2
-        } else {
-            f64::INFINITY
-        };
+    fn walk_group(
+        &self,
+        imported: &[Octree],
+        targets: &[Target],
+        soft: &Softening,
+        out: &mut [Field],
+    ) {
+        let group = Group::of(targets, self.softening_radius);
         let mut local = LocalExpansion::default();
+        for tree in std::iter::once(self).chain(imported) {
+            tree.walk_tree(&group, targets, soft, out, &mut local);
+        }
+        if group.far2.is_finite() {
+            for (f, t) in out.iter_mut().zip(targets) {
+                local.add_to(f, t.x - group.centre);
+            }
+        }
+    }
+
+    /// One tree's part of [`walk_group`](Self::walk_group): the far nodes
+    /// into `local`, the rest into `out`.
+    #[inline(always)]
+    fn walk_tree(
+        &self,
+        group: &Group,
+        targets: &[Target],
+        soft: &Softening,
+        out: &mut [Field],
+        local: &mut LocalExpansion,
+    ) {
         let mut k = 0;
         while k < self.nodes.len() {
             let n = &self.nodes[k];
-            // Nearest approach of the group's box to the node's com and box.
-            let to_com = (glo - n.com).max(n.com - ghi).max(DVec3::ZERO);
-            let gap = (n.lo - ghi).max(glo - n.hi).max(DVec3::ZERO);
-            let reach = s_own.max(n.soft);
-            let softened = gap.length_squared() < reach * reach;
-            let open = to_com.length_squared() < n.open2 || softened;
-            if !open {
-                let d = centre - n.com;
+            let (open, softened) = group.opens(n);
+            // A pruned node is closed for every target of the box it was
+            // exported to, so for every group inside it (`essential`).
+            if !open || n.start == PRUNED {
+                let d = group.centre - n.com;
                 let d2 = d.length_squared();
-                if d2 >= far2 {
+                if d2 >= group.far2 {
                     local.add_node(d, d2, n.mass, &n.quad);
                 } else {
                     for (f, t) in out.iter_mut().zip(targets) {
@@ -368,11 +400,6 @@ impl Octree {
                 k = n.skip as usize;
             } else {
                 k += 1;
-            }
-        }
-        if far2.is_finite() {
-            for (f, t) in out.iter_mut().zip(targets) {
-                local.add_to(f, t.x - centre);
             }
         }
     }
@@ -417,6 +444,55 @@ impl Octree {
     /// Number of nodes (for diagnostics and tests).
     pub fn n_nodes(&self) -> usize {
         self.nodes.len()
+    }
+}
+
+/// Where a walk's targets are: their bounding box, the largest softening
+/// radius among them, and the squared distance beyond which a closed node
+/// goes into the local expansion (∞: none).
+pub(super) struct Group {
+    pub lo: DVec3,
+    pub hi: DVec3,
+    pub centre: DVec3,
+    pub s_own: f64,
+    pub far2: f64,
+}
+
+impl Group {
+    fn of(targets: &[Target], softening_radius: f64) -> Group {
+        let (lo, hi) = bounds(targets.iter().map(|t| t.x));
+        let s_own = targets.iter().map(|t| t.h).fold(0.0, f64::max) * softening_radius;
+        let centre = 0.5 * (lo + hi);
+        let radius2 = targets
+            .iter()
+            .map(|t| (t.x - centre).length_squared())
+            .fold(0.0, f64::max);
+        let far2 = if targets.len() >= EXPANSION_MIN_TARGETS {
+            EXPANSION_DISTANCE * EXPANSION_DISTANCE * radius2
+        } else {
+            f64::INFINITY
+        };
+        Group {
+            lo,
+            hi,
+            centre,
+            s_own,
+            far2,
+        }
+    }
+
+    /// Whether node `n` must be opened for some point of the box (its com
+    /// within the opening radius, or its particles within a softening
+    /// radius), and whether the second holds. Both can only turn false as
+    /// the box shrinks or `s_own` falls: a node closed for a box is closed
+    /// for every group inside it.
+    #[inline(always)]
+    pub(super) fn opens(&self, n: &Node) -> (bool, bool) {
+        let to_com = (self.lo - n.com).max(n.com - self.hi).max(DVec3::ZERO);
+        let gap = (n.lo - self.hi).max(self.lo - n.hi).max(DVec3::ZERO);
+        let reach = self.s_own.max(n.soft);
+        let softened = gap.length_squared() < reach * reach;
+        (to_com.length_squared() < n.open2 || softened, softened)
     }
 }
 
@@ -547,7 +623,13 @@ mod tests {
     use spmhd_engine::kernels::CubicSpline;
 
     /// Direct sum of the same softened pair forces.
-    fn direct(pos: &[DVec3], mass: &[f64], h: &[f64], i: usize, soft: &Softening) -> Field {
+    pub(super) fn direct(
+        pos: &[DVec3],
+        mass: &[f64],
+        h: &[f64],
+        i: usize,
+        soft: &Softening,
+    ) -> Field {
         let mut f = Field::default();
         for j in (0..pos.len()).filter(|&j| j != i) {
             let dx = pos[i] - pos[j];
@@ -561,7 +643,7 @@ mod tests {
 
     /// 10⁴ particles: a uniform sphere plus a dense clump (the kind of
     /// distribution a collapse makes), small smoothing lengths.
-    fn cloud(n: usize) -> (Vec<DVec3>, Vec<f64>, Vec<f64>) {
+    pub(super) fn cloud(n: usize) -> (Vec<DVec3>, Vec<f64>, Vec<f64>) {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
         let mut pos = Vec::with_capacity(n);
         while pos.len() < n {

@@ -11,6 +11,11 @@
 //!
 //! Boundary ([`Frozen`]) particles neither attract nor are attracted.
 //!
+//! On several ranks the tree is of the rank's own particles, and the other
+//! ranks' parts of the field come from their locally essential trees
+//! ([`TargetBox`], `octree/essential.rs`): the field is then the single
+//! tree's to its accuracy, not to its bits.
+//!
 //! Adaptive softening (Price & Monaghan 2007, §2.3): h_i varies with ρ_i, so
 //! the softened potential energy depends on the positions through h as well;
 //! its gradient adds, over the SPH neighbours,
@@ -21,12 +26,14 @@
 //! (with the pair weights of the engine's number-density ρ_i = m_i Σ_j W_ij(h_i)),
 //! without which the total energy drifts as the core's h shrinks.
 
-use super::octree::{Field, Octree};
+use super::octree::{Field, Octree, TargetBox};
 use super::softening::Softening;
 use crate::integrator::{AddRateTerm, RateTerm, StateDelta, TermKind, TermSet, Weights};
 use rayon::prelude::*;
+use spmhd_engine::decomposition::step::HaloRows;
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
+use spmhd_engine::ranks::{AllRanks, Ranks, from_wire, to_wire};
 
 spmhd_engine::particle_column!(
     /// Gravitational potential φ at the particle from its last evaluation (G = 1).
@@ -64,14 +71,7 @@ impl Plugin for SelfGravityPlugin {
         let theta = params.f64("Gravity", "OpeningAngle");
         let kernel = app.world().resource::<KernelChoice>().0;
         let softening = spmhd_engine::with_kernel!(kernel, K => Softening::of_kernel::<K>());
-        app.add_systems(
-            Setup,
-            spmhd_engine::decomposition::step::refuse_on_ranks(
-                "self-gravity does not run on several ranks yet: run on one rank",
-            )
-            .in_set(SetupSet::Prepare),
-        )
-        .insert_resource(SelfGravity {
+        app.insert_resource(SelfGravity {
             softening,
             opening_angle: theta,
         })
@@ -115,9 +115,11 @@ fn require_isolated_3d(
 
 /// A recording does not hold φ: a resumed run evaluates it at the restored
 /// positions, so that its first `Energy.dat` row has E_grav (all particles
-/// are in step at a snapshot, so this is the φ the uninterrupted run had).
+/// are in step at a snapshot, so this is the φ the uninterrupted run had;
+/// on several ranks, to the tree's accuracy).
 fn potential_on_resume(
     gravity: Res<SelfGravity>,
+    ranks: AllRanks,
     mut q: Query<
         (
             &ParticleId,
@@ -134,16 +136,20 @@ fn potential_on_resume(
     let pos: Vec<DVec3> = rows.iter().map(|r| r.1.0).collect();
     let mass: Vec<f64> = rows.iter().map(|r| r.2.0).collect();
     let h: Vec<f64> = rows.iter().map(|r| r.3.0).collect();
-    let fields = tree_fields(&gravity, &pos, &mass, &h, |_| true);
+    let fields = tree_fields(&gravity, ranks.ranks(), &pos, &mass, &h, |_| true);
     for (r, f) in rows.iter_mut().zip(fields) {
         r.4.0 = f.potential;
     }
 }
 
 /// The field at each source particle `t` for which `wanted(t)` holds (zero
-/// elsewhere), from one tree of all of them, each skipping itself.
+/// elsewhere), each skipping itself: from one tree of all of them, and on
+/// several ranks (`ranks`) — the sources being this rank's own particles —
+/// also from the other ranks' essential trees for the box of this rank's
+/// wanted ones ([`TargetBox`]). Every rank must call it at the same point.
 fn tree_fields(
     gravity: &SelfGravity,
+    ranks: Option<&Ranks>,
     pos: &[DVec3],
     mass: &[f64],
     h: &[f64],
@@ -151,24 +157,67 @@ fn tree_fields(
 ) -> Vec<Field> {
     let soft = &gravity.softening;
     let tree = Octree::build(pos, mass, h, soft, gravity.opening_angle);
-    tree.fields_where(wanted, soft)
+    let Some(ranks) = ranks else {
+        return tree.fields_where(wanted, soft);
+    };
+    let targets = (0..pos.len())
+        .filter(|&t| wanted(t))
+        .map(|t| (pos[t], h[t]));
+    let mine = TargetBox::of(targets, soft.radius());
+    let boxes: Vec<TargetBox> = ranks
+        .gather(&mine.to_values())
+        .chunks_exact(7)
+        .map(TargetBox::from_values)
+        .collect();
+    let me = ranks.rank();
+    let parcels: Vec<Vec<u8>> = boxes
+        .iter()
+        .enumerate()
+        .map(|(r, b)| {
+            if r == me || b.is_empty() || pos.is_empty() {
+                Vec::new()
+            } else {
+                to_wire(&tree.essential_for(b).to_values())
+            }
+        })
+        .collect();
+    let imported: Vec<Octree> = ranks
+        .0
+        .all_to_all(&parcels)
+        .iter()
+        .filter(|b| !b.is_empty())
+        .map(|b| Octree::from_values(&from_wire::<f64>(b)))
+        .collect();
+    tree.fields_with(&imported, wanted, soft)
 }
 
-/// Builds the tree and evaluates the gravity of every rated fluid particle.
+/// Builds the tree and evaluates the gravity of every rated fluid particle
+/// (this rank's own: the halo's rows are their owners' to evaluate).
 fn evaluate_field(
     mut sorted: Sorted<&mut KeptZeta>,
     gravity: Res<SelfGravity>,
+    ranks: AllRanks,
+    halo: HaloRows,
     mut field: ResMut<GravityField>,
 ) {
     let a = sorted.arrays();
-    let sources: Vec<usize> = (0..a.len()).filter(|&i| !a.frozen[i]).collect();
+    let sources: Vec<usize> = (0..a.len())
+        .filter(|&i| !a.frozen[i] && !a.halo[i])
+        .collect();
     let pick = |v: &Vec<f64>| sources.iter().map(|&i| v[i]).collect::<Vec<_>>();
     let pos: Vec<DVec3> = sources.iter().map(|&i| a.pos[i]).collect();
-    let results = tree_fields(&gravity, &pos, &pick(&a.mass), &pick(&a.h), |t| {
-        a.rated[sources[t]]
-    });
+    let results = tree_fields(
+        &gravity,
+        ranks.ranks(),
+        &pos,
+        &pick(&a.mass),
+        &pick(&a.h),
+        |t| a.rated[sources[t]],
+    );
     let mut zeta = zeta(a, &gravity.softening);
     sorted.keep_rated_recall_near(&mut zeta, |k| &mut k.0);
+    // A halo row's list may lack neighbours: its owner's ζ.
+    halo.share(sorted.arrays(), &mut zeta);
     let a = sorted.arrays();
     field.acc.clear();
     field.acc.resize(a.len(), DVec3::ZERO);
@@ -247,11 +296,13 @@ fn store_potential(field: Res<GravityField>, mut sorted: Sorted<&mut Gravitation
     );
 }
 
-/// E_grav = ½ Σ m φ, in row order (independent of the thread count).
+/// E_grav = ½ Σ m φ, summed exactly (independent of the thread count and of
+/// how the particles are split between ranks).
 fn report_potential_energy(
     q: Query<(&Mass, &GravitationalPotential), Without<Frozen>>,
+    ranks: AllRanks,
     mut report: ResMut<EnergyReport>,
 ) {
-    let e: f64 = q.iter().map(|(m, phi)| 0.5 * m.0 * phi.0).sum();
+    let e = ranks.sum(q.iter().map(|(m, phi)| 0.5 * m.0 * phi.0));
     report.extra.push(("E_grav", e));
 }
