@@ -308,6 +308,12 @@ impl Octree {
     /// Tree-order ranges of the groups: the largest subtrees of at most
     /// [`GROUP_SIZE`] particles (or leaves, which may hold more at MAX_DEPTH).
     fn groups(&self) -> Vec<std::ops::Range<usize>> {
+        self.subtrees_of(GROUP_SIZE)
+    }
+
+    /// Tree-order ranges of the largest subtrees of at most `size`
+    /// particles (or leaves, which may hold more at MAX_DEPTH).
+    fn subtrees_of(&self, size: usize) -> Vec<std::ops::Range<usize>> {
         let n = self.order.len();
         let end_of = |k: usize| {
             let s = self.nodes[k].skip as usize;
@@ -322,7 +328,7 @@ impl Octree {
         while k < self.nodes.len() {
             let node = &self.nodes[k];
             let (a, b) = (node.start as usize, end_of(k));
-            if b - a <= GROUP_SIZE || node.end > node.start {
+            if b - a <= size || node.end > node.start {
                 groups.push(a..b);
                 k = node.skip as usize;
             } else {
@@ -450,6 +456,7 @@ impl Octree {
 /// Where a walk's targets are: their bounding box, the largest softening
 /// radius among them, and the squared distance beyond which a closed node
 /// goes into the local expansion (∞: none).
+#[derive(Clone)]
 pub(super) struct Group {
     pub lo: DVec3,
     pub hi: DVec3,

@@ -160,24 +160,19 @@ fn tree_fields(
     let Some(ranks) = ranks else {
         return tree.fields_where(wanted, soft);
     };
-    let targets = (0..pos.len())
-        .filter(|&t| wanted(t))
-        .map(|t| (pos[t], h[t]));
-    let mine = TargetBox::of(targets, soft.radius());
-    let boxes: Vec<TargetBox> = ranks
-        .gather(&mine.to_values())
-        .chunks_exact(7)
-        .map(TargetBox::from_values)
-        .collect();
+    let mine = TargetBox::to_values(&tree.target_boxes(&wanted));
     let me = ranks.rank();
-    let parcels: Vec<Vec<u8>> = boxes
+    let parcels: Vec<Vec<u8>> = ranks
+        .0
+        .all_gather(&to_wire(&mine))
         .iter()
         .enumerate()
         .map(|(r, b)| {
-            if r == me || b.is_empty() || pos.is_empty() {
+            let boxes = TargetBox::from_values(&from_wire::<f64>(b));
+            if r == me || boxes.is_empty() || pos.is_empty() {
                 Vec::new()
             } else {
-                to_wire(&tree.essential_for(b).to_values())
+                to_wire(&tree.essential_for(&boxes).to_values())
             }
         })
         .collect();

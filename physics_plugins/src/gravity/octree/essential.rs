@@ -21,7 +21,16 @@ const FOREIGN: u32 = u32::MAX;
 const NODE_VALUES: usize = 21;
 const PARTICLE_VALUES: usize = 5;
 
-/// Where a rank's targets are, for the other ranks' exports: their
+/// Targets per [`TargetBox`]: a rank describes its targets to the others as
+/// the boxes of its tree's subtrees of at most this many particles, each with
+/// its own largest softening radius, so that a dense core's small h is not
+/// judged by the outskirts' large ones. Measured on the clumpy sphere of the
+/// tests split in 2 (f64s exchanged): one box per rank 112 537, boxes of
+/// 1024 targets 98 606, of 256 95 924, of 64 94 160 (the walks, and so the
+/// fields, are the same bits whatever the boxes).
+pub const TARGETS_PER_BOX: usize = 256;
+
+/// Where some of a rank's targets are, for the other ranks' exports: their
 /// bounding box and the largest softening radius among them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TargetBox {
@@ -54,17 +63,26 @@ impl TargetBox {
         self.lo.x > self.hi.x
     }
 
-    pub fn to_values(&self) -> [f64; 7] {
-        let (l, h) = (self.lo, self.hi);
-        [l.x, l.y, l.z, h.x, h.y, h.z, self.s_own]
+    /// Boxes as f64s, seven each.
+    pub fn to_values(boxes: &[TargetBox]) -> Vec<f64> {
+        boxes
+            .iter()
+            .flat_map(|b| {
+                let (l, h) = (b.lo, b.hi);
+                [l.x, l.y, l.z, h.x, h.y, h.z, b.s_own]
+            })
+            .collect()
     }
 
-    pub fn from_values(v: &[f64]) -> TargetBox {
-        TargetBox {
-            lo: DVec3::new(v[0], v[1], v[2]),
-            hi: DVec3::new(v[3], v[4], v[5]),
-            s_own: v[6],
-        }
+    /// The boxes of [`to_values`](Self::to_values).
+    pub fn from_values(v: &[f64]) -> Vec<TargetBox> {
+        v.chunks_exact(7)
+            .map(|v| TargetBox {
+                lo: DVec3::new(v[0], v[1], v[2]),
+                hi: DVec3::new(v[3], v[4], v[5]),
+                s_own: v[6],
+            })
+            .collect()
     }
 
     fn group(&self) -> Group {
@@ -79,10 +97,28 @@ impl TargetBox {
 }
 
 impl Octree {
-    /// The part of this tree the targets in `b` walk: every node the walk of
-    /// the whole box opens, with its children; below them, the first closed
-    /// node of each branch, pruned; and the particles of every opened leaf.
-    pub fn essential_for(&self, b: &TargetBox) -> Octree {
+    /// The boxes of this tree's particles (by input index) for which
+    /// `wanted` holds, [`TARGETS_PER_BOX`] subtree by subtree; none if no
+    /// particle is wanted. Every group of the tree's walks lies in one.
+    pub fn target_boxes(&self, wanted: impl Fn(usize) -> bool) -> Vec<TargetBox> {
+        self.subtrees_of(TARGETS_PER_BOX)
+            .into_iter()
+            .map(|r| {
+                let targets = r.filter(|&t| wanted(self.order[t] as usize));
+                TargetBox::of(
+                    targets.map(|t| (self.pos[t], self.h[t])),
+                    self.softening_radius,
+                )
+            })
+            .filter(|b| !b.is_empty())
+            .collect()
+    }
+
+    /// The part of this tree the targets in `boxes` walk: every node the
+    /// walk of some box opens, with its children; below them, the first
+    /// node of each branch no box opens, pruned; and the particles of every
+    /// opened leaf. Empty for no boxes.
+    pub fn essential_for(&self, boxes: &[TargetBox]) -> Octree {
         let mut out = Octree {
             nodes: Vec::new(),
             order: Vec::new(),
@@ -91,18 +127,26 @@ impl Octree {
             h: Vec::new(),
             softening_radius: self.softening_radius,
         };
-        if !self.nodes.is_empty() {
-            self.copy_essential(0, &b.group(), &mut out);
+        let groups: Vec<Group> = boxes.iter().map(TargetBox::group).collect();
+        if !self.nodes.is_empty() && !groups.is_empty() {
+            self.copy_essential(0, &groups, &mut out);
         }
         out.order = vec![FOREIGN; out.pos.len()];
         out
     }
 
-    fn copy_essential(&self, k: usize, group: &Group, out: &mut Octree) {
+    /// Copies node `k` for the boxes that opened its parent (a box that
+    /// closed the parent never reaches it).
+    fn copy_essential(&self, k: usize, opening_parent: &[Group], out: &mut Octree) {
         let n = &self.nodes[k];
         let me = out.nodes.len();
         let mut node = n.clone();
-        if !group.opens(n).0 {
+        let opening: Vec<Group> = opening_parent
+            .iter()
+            .filter(|g| g.opens(n).0)
+            .cloned()
+            .collect();
+        if opening.is_empty() {
             (node.start, node.end) = (PRUNED, PRUNED);
             out.nodes.push(node);
         } else if n.end > n.start {
@@ -119,7 +163,7 @@ impl Octree {
             out.nodes.push(node);
             let mut c = k + 1;
             while c < n.skip as usize {
-                self.copy_essential(c, group, out);
+                self.copy_essential(c, &opening, out);
                 c = self.nodes[c].skip as usize;
             }
         }
@@ -215,10 +259,7 @@ mod tests {
                 Octree::build(&x, &pick(p, mass), &pick(p, h), soft, theta)
             })
             .collect();
-        let boxes: Vec<TargetBox> = parts
-            .iter()
-            .map(|p| TargetBox::of(p.iter().map(|&i| (pos[i], h[i])), soft.radius()))
-            .collect();
+        let boxes: Vec<Vec<TargetBox>> = trees.iter().map(|t| t.target_boxes(|_| true)).collect();
         let mut out = vec![Default::default(); pos.len()];
         let mut sent = 0;
         for (r, p) in parts.iter().enumerate() {
