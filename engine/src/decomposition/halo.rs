@@ -45,6 +45,13 @@ impl DomainBox {
     }
 
     /// The squared distance from x to the box, over the nearest periodic image.
+    /// Whether a particle at x with smoothing length h is within reach of
+    /// the box (`support`: the kernel's radius in units of h).
+    fn within_reach(&self, x: DVec3, h: f64, support: f64, domain: &Domain) -> bool {
+        let reach = support * h.max(self.h_max);
+        self.lo.x <= self.hi.x && self.distance2(x, domain) < reach * reach
+    }
+
     fn distance2(&self, x: DVec3, domain: &Domain) -> f64 {
         let len = domain.size();
         (0..domain.dim)
@@ -133,10 +140,7 @@ impl RankBoxes {
         support: f64,
         domain: &Domain,
     ) -> Vec<usize> {
-        let near = |b: &DomainBox| {
-            let reach = support * h.max(b.h_max);
-            b.lo.x <= b.hi.x && b.distance2(x, domain) < reach * reach
-        };
+        let near = |b: &DomainBox| b.within_reach(x, h, support, domain);
         (0..self.ranks())
             .filter(|&r| r != own && near(&self.outer[r]) && self.boxes[r].iter().any(near))
             .collect()
@@ -160,16 +164,18 @@ impl RankBoxes {
             .into_par_iter()
             .with_min_len(256)
             .map(|j| {
-                let (x, hj) = (positions[j], h[j]);
-                let near = |b: &DomainBox| {
-                    let reach = support * hj.max(b.h_max);
-                    b.distance2(x, domain) < reach * reach
-                };
                 let mut ranks: Vec<usize> = grid
-                    .candidates(x)
+                    .candidates(positions[j])
                     .iter()
                     .filter(|&&(r, _)| r as usize != own[j])
-                    .filter(|&&(r, b)| near(&self.boxes[r as usize][b as usize]))
+                    .filter(|&&(r, b)| {
+                        self.boxes[r as usize][b as usize].within_reach(
+                            positions[j],
+                            h[j],
+                            support,
+                            domain,
+                        )
+                    })
                     .map(|&(r, _)| r as usize)
                     .collect();
                 ranks.dedup();

@@ -2,9 +2,8 @@
 
 use super::{AdiabaticIndex, InitialPressure};
 use rayon::prelude::*;
-use spmhd_engine::decomposition::step::{HaloLinks, share_rows};
+use spmhd_engine::decomposition::step::HaloRows;
 use spmhd_engine::prelude::*;
-use spmhd_engine::ranks::Ranks;
 
 pub struct IdealGasPlugin;
 
@@ -40,7 +39,7 @@ fn apply_initial_pressure(
     mut sorted: Sorted<(&InitialPressure, &mut InternalEnergy)>,
     gamma: Res<AdiabaticIndex>,
     clock: Res<SimClock>,
-    halo: Option<(Res<Ranks>, Res<HaloLinks>)>,
+    halo: HaloRows,
 ) {
     if clock.step != 0 || (clock.dt != 0.0 && !clock.relaxing) {
         return;
@@ -58,11 +57,9 @@ fn apply_initial_pressure(
         a.u[s] = u;
     }
     // On several ranks the halo's u was sent before its owner set it.
-    if let Some((ranks, links)) = halo {
-        let mut u = std::mem::take(&mut a.u);
-        share_rows(&ranks, &links, a, &mut u);
-        a.u = u;
-    }
+    let mut u = std::mem::take(&mut a.u);
+    halo.share(a, &mut u);
+    a.u = u;
 }
 
 pub fn ideal_gas_eos(mut arr: ResMut<ParticleArrays>, gamma: Res<AdiabaticIndex>) {

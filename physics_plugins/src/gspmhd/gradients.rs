@@ -7,10 +7,9 @@
 use super::reconstruction::{Primitive, PrimitiveGradient};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
-use spmhd_engine::decomposition::step::{HaloLinks, Shared, share_rows};
+use spmhd_engine::decomposition::step::{HaloRows, Shared};
 use spmhd_engine::neighbours::image_dx;
 use spmhd_engine::prelude::*;
-use spmhd_engine::ranks::Ranks;
 
 /// Per-particle primitive states and their gradients, in sorted order: the
 /// gradients of the rated particles (and of boundary ones) from
@@ -26,14 +25,11 @@ pub struct PrimitiveField {
 /// The owners' gradients into the halo rows (runs on several ranks): the
 /// pairs across a rank border reconstruct from them.
 pub fn share_gradients(
-    ranks: Res<Ranks>,
-    links: Option<Res<HaloLinks>>,
+    halo: HaloRows,
     arr: Res<ParticleArrays>,
     mut field: ResMut<PrimitiveField>,
 ) {
-    if let Some(links) = links {
-        share_rows(&ranks, &links, &arr, &mut field.grad);
-    }
+    halo.share(&arr, &mut field.grad);
 }
 
 impl Shared for PrimitiveGradient {
