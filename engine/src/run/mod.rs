@@ -155,7 +155,14 @@ impl Simulation {
             world
                 .resource_mut::<TimestepLimit>()
                 .propose(from.state.dt_next, "the recorded state");
-            world.resource_mut::<WorkCounters>().particle_updates = from.state.particle_updates;
+            // The recorded count is every rank's: rank 0 carries it on, the
+            // others count their own from here (the totals add them).
+            let first = world.get_resource::<Ranks>().is_none_or(|r| r.rank() == 0);
+            world.resource_mut::<WorkCounters>().particle_updates = if first {
+                from.state.particle_updates
+            } else {
+                0
+            };
             world.run_schedule(Measure);
             self.state = from.state;
         } else {

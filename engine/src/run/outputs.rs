@@ -49,7 +49,12 @@ pub(super) fn record(files: &mut RunFiles, sim: &Simulation) -> Result<(), RunEr
 /// Writes the current state, with the run loop's, as a snapshot (on several
 /// ranks every rank must call it: rank 0 writes the merged particles).
 pub(super) fn snapshot(files: &mut Option<RunFiles>, sim: &mut Simulation) -> Result<(), RunError> {
-    let state = serde_json::to_value(sim.run_state()).expect("run state serialises");
+    let mut run_state = sim.run_state();
+    if let Some(r) = sim.ranks() {
+        // Each rank counts its own particles' updates.
+        run_state.particle_updates = r.total(run_state.particle_updates);
+    }
+    let state = serde_json::to_value(run_state).expect("run state serialises");
     let snap = match sim.ranks() {
         Some(r) => gather_snapshot(&r, sim.world_mut()).map_err(RunError::Setup)?,
         None => files.is_some().then(|| collect_snapshot(sim.world_mut())),

@@ -320,7 +320,11 @@ pub fn solve_riemann_problems(
     };
     solve(&arr, &field, g, jumps, &mut fluxes);
     speeds.0 = fast_speeds(&arr, g);
-    work.particle_updates += arr.rated.iter().filter(|&&r| r).count() as u64;
+    // Own particles only: an active halo row is rated (for its pair list)
+    // but updated by its owner.
+    work.particle_updates += (0..arr.len())
+        .filter(|&s| arr.rated[s] && !arr.halo[s])
+        .count() as u64;
 }
 
 /// The GSPMHD force, induction and heating: pair terms from the pairs'
