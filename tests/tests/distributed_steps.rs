@@ -39,16 +39,21 @@ fn on_thread_ranks<T: Send + 'static>(
         .collect()
 }
 
+/// One step of the largest allowed dt; a failed step panics with its message.
+fn step_or_panic(sim: &mut Simulation, problem: &str) {
+    let dt = sim.world().resource::<TimestepLimit>().get();
+    sim.step(dt);
+    if let Some(f) = sim.world().get_resource::<StepFailure>() {
+        panic!("{problem}: {}", f.0);
+    }
+}
+
 fn run_on_ranks(problem: &'static str, sets: &'static [&'static str], ranks: usize) -> Run {
     let handles = on_thread_ranks(problem, sets, ranks, |problem, mut sim| {
         sim.initialise().expect("setup succeeds");
         let mut partial = 0;
         for _ in 0..STEPS {
-            let dt = sim.world().resource::<TimestepLimit>().get();
-            sim.step(dt);
-            if let Some(f) = sim.world().get_resource::<StepFailure>() {
-                panic!("{problem}: {}", f.0);
-            }
+            step_or_panic(&mut sim, problem);
             let arr = sim.world().resource::<ParticleArrays>();
             if let Some(set) = sim.world().get_resource::<ActiveSet>() {
                 partial += (0..arr.len()).any(|s| !set.active[s] && !arr.frozen[s]) as usize;
@@ -223,11 +228,7 @@ fn collapse_on_ranks(ranks: usize, sets: [&'static str; 2]) -> (Vec<(u64, DVec3)
     let handles = on_thread_ranks("mhd_collapse", sets, ranks, |_, mut sim| {
         sim.initialise().expect("setup succeeds");
         for _ in 0..STEPS {
-            let dt = sim.world().resource::<TimestepLimit>().get();
-            sim.step(dt);
-            if let Some(f) = sim.world().get_resource::<StepFailure>() {
-                panic!("mhd_collapse: {}", f.0);
-            }
+            step_or_panic(&mut sim, "mhd_collapse");
         }
         let report = sim.world().resource::<EnergyReport>();
         let e_grav = report

@@ -243,14 +243,14 @@ impl RateTerm for GravityField {
     }
 }
 
-/// ζ_i of every rated fluid particle (zero otherwise: only these have
-/// lists of all their neighbours).
+/// ζ_i of every rated fluid particle of this rank (zero otherwise: only
+/// these have lists of all their neighbours; a halo row's comes from its owner).
 fn zeta(a: &ParticleArrays, soft: &Softening) -> Vec<f64> {
     (0..a.len())
         .into_par_iter()
         .with_min_len(64)
         .map(|i| {
-            if a.frozen[i] || !a.rated[i] {
+            if a.frozen[i] || !a.rated[i] || a.halo[i] {
                 return 0.0;
             }
             let mut sum = 0.0;
