@@ -188,11 +188,9 @@ pub fn exchange_halo(
     let received = ranks.0.all_to_all(&parcels);
     let mut halo = Vec::new();
     for (r, parcel) in parcels_from(&received, "halo ") {
-        let arrived =
-            transfer::unpack(world, &parcel?).map_err(|e| format!("halo from rank {r}: {e}"))?;
-        for &e in &arrived {
-            world.entity_mut(e).insert(HaloParticle { owner: r as u32 });
-        }
+        let owner = HaloParticle { owner: r as u32 };
+        let arrived = transfer::unpack_with(world, &parcel?, owner)
+            .map_err(|e| format!("halo from rank {r}: {e}"))?;
         halo.extend(arrived);
     }
     Ok(halo)

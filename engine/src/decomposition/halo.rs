@@ -105,25 +105,59 @@ pub fn domain_boxes(
     boxes
 }
 
-/// Every rank's boxes, and each rank's boxes joined (most particles are far
-/// from a rank, and one test of its outer box says so).
+/// Every rank's boxes, and over each rank's a tree of joined boxes: most
+/// particles are far from a rank, and one test of its root says so; a
+/// particle near one descends to a box in reach or prunes every branch
+/// (a joined box holds its children and their largest h, so the test of
+/// [`DomainBox::within_reach`] passes for it when it passes for any child).
 pub struct RankBoxes {
     boxes: Vec<Vec<DomainBox>>,
-    outer: Vec<DomainBox>,
+    trees: Vec<BoxTree>,
+}
+
+/// A rank's boxes (in key order, so that neighbouring boxes are near in
+/// space) as the leaves of a binary tree in heap layout: node 1 is the root,
+/// node i has children 2i and 2i + 1, leaf k is node `leaves + k`.
+struct BoxTree {
+    leaves: usize,
+    nodes: Vec<DomainBox>,
+}
+
+impl BoxTree {
+    fn new(boxes: &[DomainBox]) -> BoxTree {
+        let leaves = boxes.len().next_power_of_two();
+        let mut nodes = vec![DomainBox::empty(); 2 * leaves];
+        nodes[leaves..leaves + boxes.len()].copy_from_slice(boxes);
+        for i in (1..leaves).rev() {
+            let mut joined = nodes[2 * i];
+            joined.join(&nodes[2 * i + 1]);
+            nodes[i] = joined;
+        }
+        BoxTree { leaves, nodes }
+    }
+
+    /// Whether any leaf passes `near` (which must pass for a node whenever it
+    /// passes for one of its children).
+    fn any(&self, near: impl Fn(&DomainBox) -> bool) -> bool {
+        let mut stack = vec![1usize];
+        while let Some(i) = stack.pop() {
+            if !near(&self.nodes[i]) {
+                continue;
+            }
+            if i >= self.leaves {
+                return true;
+            }
+            stack.extend([2 * i + 1, 2 * i]);
+        }
+        false
+    }
 }
 
 impl RankBoxes {
     /// From each rank's boxes, in rank order.
     pub fn new(boxes: Vec<Vec<DomainBox>>) -> RankBoxes {
-        let outer = boxes
-            .iter()
-            .map(|bs| {
-                let mut all = DomainBox::empty();
-                bs.iter().for_each(|b| all.join(b));
-                all
-            })
-            .collect();
-        RankBoxes { boxes, outer }
+        let trees = boxes.iter().map(|bs| BoxTree::new(bs)).collect();
+        RankBoxes { boxes, trees }
     }
 
     pub fn ranks(&self) -> usize {
@@ -131,7 +165,9 @@ impl RankBoxes {
     }
 
     /// The ranks other than `own` that need a particle at `x` with
-    /// smoothing length `h` (`support`: the kernel's radius in units of h).
+    /// smoothing length `h` (`support`: the kernel's radius in units of h),
+    /// by testing every box of every rank: what [`exports`](Self::exports)
+    /// must agree with.
     pub fn wanted_by(
         &self,
         own: usize,
@@ -142,14 +178,14 @@ impl RankBoxes {
     ) -> Vec<usize> {
         let near = |b: &DomainBox| b.within_reach(x, h, support, domain);
         (0..self.ranks())
-            .filter(|&r| r != own && near(&self.outer[r]) && self.boxes[r].iter().any(near))
+            .filter(|&r| r != own && self.boxes[r].iter().any(near))
             .collect()
     }
 
     /// Which of `positions` (with `h`, held by rank `own`) each rank needs:
-    /// per rank, ascending indices into `positions` (none for `own`).
-    /// The same lists as [`wanted_by`](Self::wanted_by) of every particle,
-    /// but each particle tests only the boxes of its cell of a [`BoxGrid`].
+    /// per rank, ascending indices into `positions` (none for `own`). The
+    /// same lists as [`wanted_by`](Self::wanted_by) of every particle, from
+    /// a walk of each rank's tree of boxes.
     pub fn exports(
         &self,
         own: &[usize],
@@ -158,28 +194,14 @@ impl RankBoxes {
         support: f64,
         domain: &Domain,
     ) -> Vec<Vec<u32>> {
-        let h_max = h.iter().copied().fold(0.0, f64::max);
-        let grid = BoxGrid::new(self, support, h_max, domain);
         let wanted_by: Vec<Vec<usize>> = (0..positions.len())
             .into_par_iter()
             .with_min_len(256)
             .map(|j| {
-                let mut ranks: Vec<usize> = grid
-                    .candidates(positions[j])
-                    .iter()
-                    .filter(|&&(r, _)| r as usize != own[j])
-                    .filter(|&&(r, b)| {
-                        self.boxes[r as usize][b as usize].within_reach(
-                            positions[j],
-                            h[j],
-                            support,
-                            domain,
-                        )
-                    })
-                    .map(|&(r, _)| r as usize)
-                    .collect();
-                ranks.dedup();
-                ranks
+                let near = |b: &DomainBox| b.within_reach(positions[j], h[j], support, domain);
+                (0..self.ranks())
+                    .filter(|&r| r != own[j] && self.trees[r].any(near))
+                    .collect()
             })
             .collect();
         let mut lists = vec![Vec::new(); self.ranks()];
@@ -189,119 +211,6 @@ impl RankBoxes {
             }
         }
         lists
-    }
-}
-
-/// The boxes of every rank binned on a grid over the domain: each cell lists
-/// (in rank order, then box order) the boxes that a particle in the cell
-/// can be within reach of, so a particle tests a few dozen boxes, not all
-/// (a 262k-particle box on 2 ranks spent 0.3 s per exchange testing them all).
-struct BoxGrid {
-    lo: DVec3,
-    cell: DVec3,
-    cells: [usize; 3],
-    /// Where each cell's entries start in `entries` (CSR), and the entries:
-    /// (rank, box index).
-    start: Vec<u32>,
-    entries: Vec<(u32, u32)>,
-}
-
-/// Cells per axis at most (3-D: 32 768 cells).
-const BOX_GRID_CELLS: usize = 32;
-
-impl BoxGrid {
-    /// The grid for particles of smoothing length up to `h_max`.
-    fn new(boxes: &RankBoxes, support: f64, h_max: f64, domain: &Domain) -> BoxGrid {
-        let box_h = boxes
-            .boxes
-            .iter()
-            .flatten()
-            .map(|b| b.h_max)
-            .fold(0.0, f64::max);
-        let reach = support * h_max.max(box_h);
-        let size = domain.size();
-        let mut cells = [1usize; 3];
-        for a in 0..domain.dim {
-            let n = if reach > 0.0 {
-                (size[a] / reach).floor()
-            } else {
-                1.0
-            };
-            cells[a] = (n as usize).clamp(1, BOX_GRID_CELLS);
-        }
-        let cell = DVec3::new(
-            size.x / cells[0] as f64,
-            size.y / cells[1] as f64,
-            size.z / cells[2] as f64,
-        );
-        let total = cells[0] * cells[1] * cells[2];
-        // The cells each box, grown by the reach, covers (wrapped on periodic axes).
-        let covered = |b: &DomainBox| -> Vec<usize> {
-            let mut span = [(0i64, 0i64); 3];
-            for a in 0..3 {
-                let n = cells[a] as i64;
-                if a >= domain.dim || n == 1 {
-                    continue;
-                }
-                let at = |v: f64| ((v - domain.lo[a]) / cell[a]).floor() as i64;
-                // A margin far above rounding: no rounding at a cell's edge
-                // (or of a periodic image) can drop a box.
-                let grow = reach + 1e-9 * size[a];
-                let (from, to) = (at(b.lo[a] - grow), at(b.hi[a] + grow));
-                span[a] = if !domain.periodic[a] {
-                    (from.clamp(0, n - 1), to.clamp(0, n - 1))
-                } else if to - from + 1 >= n {
-                    (0, n - 1)
-                } else {
-                    (from, to)
-                };
-            }
-            let wrap = |i: i64, a: usize| i.rem_euclid(cells[a] as i64) as usize;
-            let mut out = Vec::new();
-            for i in span[0].0..=span[0].1 {
-                for j in span[1].0..=span[1].1 {
-                    for k in span[2].0..=span[2].1 {
-                        out.push(wrap(i, 0) + cells[0] * (wrap(j, 1) + cells[1] * wrap(k, 2)));
-                    }
-                }
-            }
-            out
-        };
-        let mut pairs: Vec<(usize, u32, u32)> = Vec::new();
-        for (r, bs) in boxes.boxes.iter().enumerate() {
-            for (k, b) in bs.iter().enumerate().filter(|(_, b)| b.lo.x <= b.hi.x) {
-                for c in covered(b) {
-                    pairs.push((c, r as u32, k as u32));
-                }
-            }
-        }
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut start = vec![0u32; total + 1];
-        for &(c, _, _) in &pairs {
-            start[c + 1] += 1;
-        }
-        for c in 0..total {
-            start[c + 1] += start[c];
-        }
-        let entries = pairs.into_iter().map(|(_, r, k)| (r, k)).collect();
-        BoxGrid {
-            lo: domain.lo,
-            cell,
-            cells,
-            start,
-            entries,
-        }
-    }
-
-    /// The boxes a particle at x may be within reach of, by rank.
-    fn candidates(&self, x: DVec3) -> &[(u32, u32)] {
-        let at = |a: usize| {
-            let i = ((x[a] - self.lo[a]) / self.cell[a]).floor();
-            (i.max(0.0) as usize).min(self.cells[a] - 1)
-        };
-        let c = at(0) + self.cells[0] * (at(1) + self.cells[1] * at(2));
-        &self.entries[self.start[c] as usize..self.start[c + 1] as usize]
     }
 }
 

@@ -190,7 +190,7 @@ fn the_cuts_do_not_depend_on_the_order_of_the_particles() {
 }
 
 #[test]
-fn the_binned_exports_are_every_particles_brute_force_ranks() {
+fn the_tree_walks_exports_are_every_particles_brute_force_ranks() {
     let support = 2.0;
     for domain in boxes() {
         let (pos, h) = clumpy(2000, domain.dim);

@@ -208,6 +208,13 @@ impl AddParticleColumn for App {
                     .after(restore_particles),
             );
         }
+        // Every particle spawned from now on comes with the column's default
+        // in one archetype move, not one per column: a distributed step spawns
+        // its halo each step. (Already required, by another field of `C`: fine;
+        // particles spawned before this: `attach` gives them the column.)
+        let _ = self
+            .world_mut()
+            .try_register_required_components::<ParticleId, C>();
         let core = ParticleBundle::recorded_column_names();
         let mut columns = self.world_mut().resource_mut::<PluginColumns>();
         assert!(

@@ -56,6 +56,16 @@ pub fn pack(world: &World, entities: &[Entity]) -> Snapshot {
 /// Spawns the particles of a [`pack`]ed parcel, in its order, with every
 /// field and plugin column it carries; returns their entities.
 pub fn unpack(world: &mut World, parcel: &Snapshot) -> Result<Vec<Entity>, String> {
+    unpack_with(world, parcel, ())
+}
+
+/// [`unpack`], each particle spawned with `extra` too (a marker such as a
+/// halo's owner: one archetype move per particle, not two).
+pub fn unpack_with<X: Bundle + Clone>(
+    world: &mut World,
+    parcel: &Snapshot,
+    extra: X,
+) -> Result<Vec<Entity>, String> {
     let bundles = ParticleBundle::all_of_state(parcel)?;
     let frozen = match parcel.column(FROZEN) {
         Some(Column::U64(f)) => f.clone(),
@@ -70,9 +80,9 @@ pub fn unpack(world: &mut World, parcel: &Snapshot) -> Result<Vec<Entity>, Strin
         .zip(frozen)
         .map(|(b, f)| {
             if f != 0 {
-                world.spawn((b, Frozen)).id()
+                world.spawn((b, Frozen, extra.clone())).id()
             } else {
-                world.spawn(b).id()
+                world.spawn((b, extra.clone())).id()
             }
         })
         .collect();
