@@ -87,9 +87,10 @@ impl ParticleArrays {
 
     /// Whether this evaluation solves particle s's density: the rated ones
     /// and the boundary ones (never rated with individual steps, but solved
-    /// every time).
+    /// every time); never a halo row (its owner solves it, and a share
+    /// brings the result).
     pub fn density_solved(&self, s: usize) -> bool {
-        self.rated[s] || self.frozen[s]
+        (self.rated[s] || self.frozen[s]) && !self.halo[s]
     }
 
     /// Whether every particle is rated (a global step).

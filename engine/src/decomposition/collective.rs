@@ -166,7 +166,8 @@ pub fn despawn_halo(world: &mut World) {
         .query_filtered::<Entity, With<HaloParticle>>()
         .iter(world)
         .collect();
-    for e in halo {
+    // Last rows first: each leaves its table with no row moved into its place.
+    for e in halo.into_iter().rev() {
         world.despawn(e);
     }
 }

@@ -43,6 +43,14 @@ pub const FIRST_HALO_REACH: f64 = 2.0;
 /// Morton level of the boxes that describe a rank's domain to the others.
 const BOX_LEVEL: u32 = 4;
 
+/// Which of this rank's own particles this step evaluates (solves or rates),
+/// where an integrator evaluates only some (individual time steps): the
+/// others then get the neighbours of these and, of the rest, only those
+/// this step evaluates (an inactive neighbour takes its half of each pair
+/// with them). Absent: every particle, every step.
+#[derive(Resource, Clone, Copy)]
+pub struct EvaluatedThisStep(pub fn(&World, Entity) -> bool);
+
 /// Which own particles this rank sent to each rank, and the halo it got (in
 /// rank order, each owner's in its export order): the rows a share fills.
 #[derive(Resource, Default)]
@@ -265,9 +273,41 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
     let reaches: Vec<f64> = own.iter().map(|p| reach * p.3).collect();
     let keys = frame.keys(&pos);
     let support = world.resource::<KernelChoice>().0.radius();
-    let mut boxes = domain_boxes(&d, &keys, &pos, &reaches, BOX_LEVEL);
-    let all_boxes = rank_boxes(ranks, &boxes.swap_remove(me));
-    let exports = all_boxes.exports(&vec![me; own.len()], &pos, &reaches, support, &domain);
+    let evaluated = world.get_resource::<EvaluatedThisStep>().map(|f| {
+        entities
+            .iter()
+            .map(|&e| (f.0)(world, e))
+            .collect::<Vec<bool>>()
+    });
+    let exports = match evaluated {
+        None => {
+            let boxes = own_boxes(&d, me, &keys, &pos, &reaches, None);
+            let all_boxes = rank_boxes(ranks, &boxes);
+            all_boxes.exports(&vec![me; own.len()], &pos, &reaches, support, &domain)
+        }
+        Some(evaluated) => {
+            // What the others' evaluated particles need (the neighbours of
+            // their boxes), and this rank's evaluated ones near any of theirs.
+            let evaluated_boxes = own_boxes(&d, me, &keys, &pos, &reaches, Some(&evaluated));
+            let evaluated_boxes = rank_boxes(ranks, &evaluated_boxes);
+            let all_boxes = rank_boxes(ranks, &own_boxes(&d, me, &keys, &pos, &reaches, None));
+            let mine = vec![me; own.len()];
+            let near = evaluated_boxes.exports(&mine, &pos, &reaches, support, &domain);
+            let index: Vec<u32> = (0..own.len() as u32).collect();
+            let index = picked(&index, &evaluated);
+            let active = all_boxes.exports(
+                &mine[..index.len()],
+                &picked(&pos, &evaluated),
+                &picked(&reaches, &evaluated),
+                support,
+                &domain,
+            );
+            near.into_iter()
+                .zip(active)
+                .map(|(a, b)| union(a, b.iter().map(|&k| index[k as usize])))
+                .collect()
+        }
+    };
     let came = exchange_halo(ranks, world, &entities, &exports)?;
     let sent = exports
         .iter()
@@ -288,6 +328,41 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
         particles: ranks.total(own.len() as u64) as usize,
     });
     Ok(())
+}
+
+/// This rank's boxes of its own particles (those `only` marks, if given).
+fn own_boxes(
+    d: &super::Decomposition,
+    me: usize,
+    keys: &[u64],
+    pos: &[DVec3],
+    reaches: &[f64],
+    only: Option<&[bool]>,
+) -> Vec<super::DomainBox> {
+    let mut boxes = match only {
+        None => domain_boxes(d, keys, pos, reaches, BOX_LEVEL),
+        Some(only) => domain_boxes(
+            d,
+            &picked(keys, only),
+            &picked(pos, only),
+            &picked(reaches, only),
+            BOX_LEVEL,
+        ),
+    };
+    boxes.swap_remove(me)
+}
+
+/// The values of `v` that `only` marks, in order.
+fn picked<T: Copy>(v: &[T], only: &[bool]) -> Vec<T> {
+    v.iter().zip(only).filter(|p| *p.1).map(|p| *p.0).collect()
+}
+
+/// The ascending union of two ascending index lists.
+fn union(a: Vec<u32>, b: impl Iterator<Item = u32>) -> Vec<u32> {
+    let mut all: Vec<u32> = a.into_iter().chain(b).collect();
+    all.sort_unstable();
+    all.dedup();
+    all
 }
 
 /// The owners' h, ρ and Ω into the halo rows; a particle whose h grew past

@@ -53,14 +53,21 @@ macro_rules! particle_fields {
                 world: &World,
                 entities: &[Entity],
             ) -> Vec<(String, $crate::recording::Column)> {
+                // One entity lookup per particle, not one per field.
+                let bundles: Vec<ParticleBundle> = entities
+                    .iter()
+                    .map(|&e| {
+                        let p = world.entity(e);
+                        ParticleBundle {
+                            $($field: *p.get::<$Comp>().expect("every particle has every core field"),)*
+                        }
+                    })
+                    .collect();
                 vec![$(
                     (
                         particle_fields!(@state_name $rec, $field).to_string(),
                         <$ty as $crate::store::ColumnValue>::column(
-                            entities
-                                .iter()
-                                .map(|&e| world.get::<$Comp>(e).expect("every particle has every core field").0)
-                                .collect(),
+                            bundles.iter().map(|b| b.$field.0).collect(),
                         ),
                     ),
                 )*]

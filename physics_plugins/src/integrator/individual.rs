@@ -27,7 +27,7 @@ use super::leapfrog::{Evolved, HalfStepState};
 use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
 use rayon::prelude::*;
-use spmhd_engine::decomposition::step::HaloRows;
+use spmhd_engine::decomposition::step::{EvaluatedThisStep, HaloRows};
 use spmhd_engine::prelude::*;
 use spmhd_engine::ranks::AllRanks;
 
@@ -91,6 +91,7 @@ pub(super) fn add_systems(app: &mut App) {
         .init_resource::<KickSums>()
         .init_resource::<SortedBins>()
         .init_resource::<ParticleStepLimits>()
+        .insert_resource(EvaluatedThisStep(evaluated_this_step))
         .add_systems(Measure, keep_block.in_set(MeasureSet::Extra))
         .add_systems(
             Setup,
@@ -299,6 +300,18 @@ fn drift_and_predict(
 
 /// Particles per parallel work item of the drift.
 const DRIFT_CHUNK: usize = 4096;
+
+/// Whether the step (its tick already advanced) evaluates particle `e`: as
+/// [`mark_active`] will mark it, boundary particles included (their density
+/// is solved every step). The halo exchange asks this before the gather.
+fn evaluated_this_step(world: &World, e: Entity) -> bool {
+    let block = world.resource::<Block>();
+    world.get::<Frozen>(e).is_some()
+        || !block.started
+        || world
+            .get::<TimeBin>(e)
+            .is_none_or(|tb| tb.next == block.tick)
+}
 
 /// Which sorted particles are active, and the time since their last evaluation.
 fn mark_active(
