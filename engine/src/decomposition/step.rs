@@ -51,6 +51,19 @@ const BOX_LEVEL: u32 = 4;
 #[derive(Resource, Clone, Copy)]
 pub struct EvaluatedThisStep(pub fn(&World, Entity) -> bool);
 
+/// How often each own particle is evaluated, relative to the others (with
+/// individual time steps 2^bin; absent: all alike). The cut balances
+/// `1 + EVALUATION_WORK · rate / (the largest rate of any rank)` per
+/// particle: the rows every sub-step touches, and the evaluations.
+#[derive(Resource, Clone, Copy)]
+pub struct EvaluationRate(pub fn(&World, Entity) -> f64);
+
+/// What an evaluation weighs against a row's share of one sub-step's
+/// bookkeeping (its gather, drift, export test). On the 2e4 collapse's core
+/// phase on 2 ranks, 0 left rank 0 with 1.21× rank 1's evaluations, 32 with
+/// 1.02× (and 0.91× its rows): docs/notes/distributed_runs.md.
+pub const EVALUATION_WORK: f64 = 32.0;
+
 /// Which own particles this rank sent to each rank, and the halo it got (in
 /// rank order, each owner's in its export order): the rows a share fills.
 #[derive(Resource, Default)]
@@ -253,7 +266,8 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
     let pos: Vec<DVec3> = own.iter().map(|p| p.2).collect();
     let frame = key_frame(ranks, &domain, &pos);
     let keys = frame.keys(&pos);
-    let d = decompose(ranks, &keys, &vec![1.0; keys.len()]);
+    let work = particle_work(world, ranks, &own);
+    let d = decompose(ranks, &keys, &work);
     let me = ranks.rank();
     let leaving: Vec<(Entity, usize)> = own
         .iter()
@@ -328,6 +342,19 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
         particles: ranks.total(own.len() as u64) as usize,
     });
     Ok(())
+}
+
+/// Each own particle's work for the cut (see [`EvaluationRate`]).
+fn particle_work(world: &World, ranks: &Ranks, own: &[(u64, Entity, DVec3, f64)]) -> Vec<f64> {
+    let Some(rate) = world.get_resource::<EvaluationRate>().copied() else {
+        return vec![1.0; own.len()];
+    };
+    let rates: Vec<f64> = own.iter().map(|p| (rate.0)(world, p.1)).collect();
+    let fastest = ranks.max(rates.iter().copied().fold(0.0, f64::max));
+    rates
+        .iter()
+        .map(|&r| 1.0 + EVALUATION_WORK * r / fastest.max(f64::MIN_POSITIVE))
+        .collect()
 }
 
 /// This rank's boxes of its own particles (those `only` marks, if given).

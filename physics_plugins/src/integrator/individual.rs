@@ -27,7 +27,7 @@ use super::leapfrog::{Evolved, HalfStepState};
 use super::step_limits::ParticleStepLimits;
 use super::timestep::{Cfl, particle_timestep};
 use rayon::prelude::*;
-use spmhd_engine::decomposition::step::{EvaluatedThisStep, HaloRows};
+use spmhd_engine::decomposition::step::{EvaluatedThisStep, EvaluationRate, HaloRows};
 use spmhd_engine::prelude::*;
 use spmhd_engine::ranks::AllRanks;
 
@@ -92,6 +92,7 @@ pub(super) fn add_systems(app: &mut App) {
         .init_resource::<SortedBins>()
         .init_resource::<ParticleStepLimits>()
         .insert_resource(EvaluatedThisStep(evaluated_this_step))
+        .insert_resource(EvaluationRate(evaluation_rate))
         .add_systems(Measure, keep_block.in_set(MeasureSet::Extra))
         .add_systems(
             Setup,
@@ -311,6 +312,16 @@ fn evaluated_this_step(world: &World, e: Entity) -> bool {
         || world
             .get::<TimeBin>(e)
             .is_none_or(|tb| tb.next == block.tick)
+}
+
+/// How often particle `e` is evaluated: 2^bin (every particle alike
+/// before the first block).
+fn evaluation_rate(world: &World, e: Entity) -> f64 {
+    let started = world.resource::<Block>().started;
+    match world.get::<TimeBin>(e) {
+        Some(tb) if started => (tb.bin as f64).exp2(),
+        _ => 1.0,
+    }
 }
 
 /// Which sorted particles are active, and the time since their last evaluation.
