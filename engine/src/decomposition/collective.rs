@@ -265,15 +265,17 @@ pub fn gather_particles_on_first(ranks: &Ranks, world: &mut World) -> Result<(),
     if ranks.rank() == 0 {
         // Spawned again in id order, as a one-process set-up spawns them:
         // the problems' final sums then run in one process's order.
-        let mut held: Vec<(u64, Entity)> = world
+        let stored: Vec<(u64, Entity)> = world
             .query::<(Entity, &ParticleId)>()
             .iter(world)
             .map(|(e, id)| (id.0, e))
             .collect();
+        let mut held = stored.clone();
         held.sort_unstable();
         let entities: Vec<Entity> = held.iter().map(|p| p.1).collect();
         let parcel = transfer::pack(world, &entities);
-        for e in entities {
+        // Last rows first: no row is moved into a freed place.
+        for &(_, e) in stored.iter().rev() {
             world.despawn(e);
         }
         transfer::unpack(world, &parcel)?;
