@@ -194,10 +194,26 @@ impl RankBoxes {
         support: f64,
         domain: &Domain,
     ) -> Vec<Vec<u32>> {
+        self.exports_of(own, positions, h, support, domain, |_| true)
+    }
+
+    /// [`exports`](Self::exports) of the particles `of` marks only.
+    pub fn exports_of(
+        &self,
+        own: &[usize],
+        positions: &[DVec3],
+        h: &[f64],
+        support: f64,
+        domain: &Domain,
+        of: impl Fn(usize) -> bool + Sync,
+    ) -> Vec<Vec<u32>> {
         let wanted_by: Vec<Vec<usize>> = (0..positions.len())
             .into_par_iter()
             .with_min_len(256)
             .map(|j| {
+                if !of(j) {
+                    return Vec::new();
+                }
                 let near = |b: &DomainBox| b.within_reach(positions[j], h[j], support, domain);
                 (0..self.ranks())
                     .filter(|&r| r != own[j] && self.trees[r].any(near))

@@ -293,32 +293,21 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
             .map(|&e| (f.0)(world, e))
             .collect::<Vec<bool>>()
     });
+    let mine = vec![me; own.len()];
+    let all_boxes = rank_boxes(ranks, &own_boxes(&d, me, &keys, &pos, &reaches, None));
     let exports = match evaluated {
-        None => {
-            let boxes = own_boxes(&d, me, &keys, &pos, &reaches, None);
-            let all_boxes = rank_boxes(ranks, &boxes);
-            all_boxes.exports(&vec![me; own.len()], &pos, &reaches, support, &domain)
-        }
+        None => all_boxes.exports(&mine, &pos, &reaches, support, &domain),
         Some(evaluated) => {
             // What the others' evaluated particles need (the neighbours of
             // their boxes), and this rank's evaluated ones near any of theirs.
             let evaluated_boxes = own_boxes(&d, me, &keys, &pos, &reaches, Some(&evaluated));
             let evaluated_boxes = rank_boxes(ranks, &evaluated_boxes);
-            let all_boxes = rank_boxes(ranks, &own_boxes(&d, me, &keys, &pos, &reaches, None));
-            let mine = vec![me; own.len()];
             let near = evaluated_boxes.exports(&mine, &pos, &reaches, support, &domain);
-            let index: Vec<u32> = (0..own.len() as u32).collect();
-            let index = picked(&index, &evaluated);
-            let active = all_boxes.exports(
-                &mine[..index.len()],
-                &picked(&pos, &evaluated),
-                &picked(&reaches, &evaluated),
-                support,
-                &domain,
-            );
+            let active =
+                all_boxes.exports_of(&mine, &pos, &reaches, support, &domain, |j| evaluated[j]);
             near.into_iter()
                 .zip(active)
-                .map(|(a, b)| union(a, b.iter().map(|&k| index[k as usize])))
+                .map(|(a, b)| union(a, b))
                 .collect()
         }
     };
@@ -385,7 +374,7 @@ fn picked<T: Copy>(v: &[T], only: &[bool]) -> Vec<T> {
 }
 
 /// The ascending union of two ascending index lists.
-fn union(a: Vec<u32>, b: impl Iterator<Item = u32>) -> Vec<u32> {
+fn union(a: Vec<u32>, b: Vec<u32>) -> Vec<u32> {
     let mut all: Vec<u32> = a.into_iter().chain(b).collect();
     all.sort_unstable();
     all.dedup();

@@ -74,6 +74,12 @@ impl Block {
     fn tau(&self) -> f64 {
         self.dt / END as f64
     }
+
+    /// Whether a fluid particle whose step ends at tick `next` is active in
+    /// this step (all are before the first block).
+    fn due(&self, next: u64) -> bool {
+        !self.started || next == self.tick
+    }
 }
 
 /// Per-particle bins in sorted order, during a step.
@@ -307,11 +313,7 @@ const DRIFT_CHUNK: usize = 4096;
 /// is solved every step). The halo exchange asks this before the gather.
 fn evaluated_this_step(world: &World, e: Entity) -> bool {
     let block = world.resource::<Block>();
-    world.get::<Frozen>(e).is_some()
-        || !block.started
-        || world
-            .get::<TimeBin>(e)
-            .is_none_or(|tb| tb.next == block.tick)
+    world.get::<Frozen>(e).is_some() || world.get::<TimeBin>(e).is_none_or(|tb| block.due(tb.next))
 }
 
 /// How often particle `e` is evaluated: 2^bin (every particle alike
@@ -350,7 +352,7 @@ fn mark_active(
     let arr = sorted.arrays_mut();
     for s in 0..n {
         let frozen = arr.frozen[s];
-        let active = !frozen && (!block.started || bins.next[s] == block.tick);
+        let active = !frozen && block.due(bins.next[s]);
         set.active.push(active);
         set.since.push(if frozen {
             f64::INFINITY
