@@ -269,15 +269,18 @@ pub fn build_pair_list(
         tree.refresh_h(&a.h);
     }
     let search = Search::of(&a.grid, a.tree.as_ref());
+    // No pair of two halo rows is used (their rates, gradients and densities
+    // are their owners'): a halo row lists only this rank's particles.
+    let apart = a.halo.contains(&true).then_some(&a.halo[..]);
     crate::with_kernel!(kernel.0, K => {
         let k = crate::kernels::KernelEval::<K>::new(domain.dim);
         if a.all_rated() {
-            a.pairs.rebuild(search, &a.pos, &a.h, &a.near, &k)
+            a.pairs.rebuild(search, &a.pos, &a.h, &a.near, apart, &k)
         } else {
             // Boundary particles are never rated but keep full lists: their
             // gradients are summed afresh (they have no last evaluation).
             let full: Vec<bool> = a.rated.iter().zip(&a.frozen).map(|(&r, &f)| r || f).collect();
-            a.near = a.pairs.rebuild_around(search, &a.pos, &a.h, &full, &k);
+            a.near = a.pairs.rebuild_around(search, &a.pos, &a.h, &full, apart, &k);
         }
     });
 }

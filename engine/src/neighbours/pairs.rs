@@ -254,7 +254,7 @@ impl PairList {
         kernel: &KernelEval<K>,
     ) -> PairList {
         let mut list = PairList::default();
-        list.rebuild(search, pos, h, &vec![true; pos.len()], kernel);
+        list.rebuild(search, pos, h, &vec![true; pos.len()], None, kernel);
         list
     }
 
@@ -277,16 +277,19 @@ impl PairList {
     /// [`build`](Self::build) into this list for the particles of `rows`, reusing its buffers: the lists
     /// hold ~10⁷ entries in 3-D, and fresh allocations of that size cost a
     /// page fault per 4 KiB every step (measured: 15% of a box3d step).
+    /// Particles marked in `apart` (copies of other ranks' particles) get
+    /// no entries to each other: no pair of two of them is used here.
     pub fn rebuild<K: Kernel>(
         &mut self,
         search: Search<'_>,
         pos: &[DVec3],
         h: &[f64],
         rows: &[bool],
+        apart: Option<&[bool]>,
         kernel: &KernelEval<K>,
     ) {
         let mut scratch = std::mem::take(&mut self.scratch);
-        search_rows::<K>(&mut scratch, search, pos, h, rows);
+        search_rows::<K>(&mut scratch, search, pos, h, rows, apart);
         self.scratch = scratch;
         self.assemble(pos.len(), h, kernel);
     }
@@ -297,13 +300,14 @@ impl PairList {
     /// criterion is symmetric, so those lists are the full lists seen from the
     /// other side, and only the `full` rows are searched. Every entry then has
     /// its reverse. Returns the mask of particles with a list (`full` and
-    /// their neighbours).
+    /// their neighbours). `apart` as in [`rebuild`](Self::rebuild).
     pub fn rebuild_around<K: Kernel>(
         &mut self,
         search: Search<'_>,
         pos: &[DVec3],
         h: &[f64],
         full: &[bool],
+        apart: Option<&[bool]>,
         kernel: &KernelEval<K>,
     ) -> Vec<bool> {
         let n = pos.len();
@@ -312,7 +316,7 @@ impl PairList {
             std::mem::take(&mut self.scratch),
             std::mem::take(&mut self.scratch_more),
         );
-        search_rows::<K>(&mut first, search, pos, h, full);
+        search_rows::<K>(&mut first, search, pos, h, full, apart);
         let near = transpose_rows(&first[..nchunks], &mut more, full, n);
         // Each row's entries come from one of the two.
         first[..nchunks]
@@ -504,14 +508,21 @@ impl PartnerSort {
 
 /// Per chunk of `CHUNK` particles: each row's neighbour count (0 for a
 /// particle not in `rows`), then (j, image, r) of every entry, each row's
-/// entries sorted by (j, image) for the reverse search.
+/// entries sorted by (j, image) for the reverse search; none between two
+/// particles of `apart`.
 fn search_rows<K: Kernel>(
     scratch: &mut Vec<ChunkScratch>,
     search: Search<'_>,
     pos: &[DVec3],
     h: &[f64],
     rows: &[bool],
+    apart: Option<&[bool]>,
 ) {
+    // Whether j may be a partner of row i.
+    let partner = |i: usize| {
+        let apart_of_i = apart.filter(|a| a[i]);
+        move |j: usize| apart_of_i.is_none_or(|a| !a[j])
+    };
     let radius = K::RADIUS;
     let n = pos.len();
     let reach = search.cell_reach(h);
@@ -534,8 +545,11 @@ fn search_rows<K: Kernel>(
                     for i in members {
                         let before = s.entries.len();
                         if rows[i] {
+                            let partner = partner(i);
                             near.for_each_neighbour(tree, pos, h, i, radius, |j, r2| {
-                                s.entries.push((j, CellGrid::NO_SHIFT, r2.sqrt()))
+                                if partner(j as usize) {
+                                    s.entries.push((j, CellGrid::NO_SHIFT, r2.sqrt()))
+                                }
                             });
                             s.entries[before..].sort_unstable_by_key(|e| (e.0, e.1));
                         }
@@ -551,6 +565,7 @@ fn search_rows<K: Kernel>(
                     continue;
                 }
                 let hi = h[i];
+                let partner = partner(i);
                 search.for_each_pair_candidate(
                     pos,
                     pos[i],
@@ -562,7 +577,7 @@ fn search_rows<K: Kernel>(
                             return;
                         }
                         let r = radius * hi.max(h[j as usize]);
-                        if r2 < r * r {
+                        if r2 < r * r && partner(j as usize) {
                             s.entries.push((j, code, r2.sqrt()));
                         }
                     },

@@ -239,6 +239,7 @@ fn rebuilding_a_used_list_equals_a_fresh_build() {
         &sp,
         &narrow,
         &vec![true; sp.len()],
+        None,
         &kern,
     );
     let fresh = PairList::build(Search::Grid(&grid), &sp, &narrow, &kern);
@@ -272,7 +273,7 @@ fn a_list_of_some_rows_matches_the_full_list_there() {
     let rows: Vec<bool> = (0..sp.len()).map(|i| i % 3 != 0).collect();
     let full = PairList::build(Search::Grid(&grid), &sp, &h, &kern);
     let mut part = PairList::default();
-    part.rebuild(Search::Grid(&grid), &sp, &h, &rows, &kern);
+    part.rebuild(Search::Grid(&grid), &sp, &h, &rows, None, &kern);
     let mut unmatched = 0;
     for i in 0..sp.len() {
         if !rows[i] {
@@ -374,12 +375,12 @@ fn the_lists_around_some_particles_hold_their_neighbours_by_tree_and_grid() {
     );
     for search in [Search::Grid(&grid), Search::Tree(&tree)] {
         let mut around = PairList::default();
-        let near = around.rebuild_around(search, &sp, &sh, &rated, &kern);
+        let near = around.rebuild_around(search, &sp, &sh, &rated, None, &kern);
         assert_eq!(near, expected);
         // The rated rows as one search of those rows gives them; the other
         // rows those entries of theirs whose partner is rated.
         let mut once = PairList::default();
-        once.rebuild(search, &sp, &sh, &near, &kern);
+        once.rebuild(search, &sp, &sh, &near, None, &kern);
         for i in 0..sp.len() {
             let want: Vec<(u32, u16)> = once
                 .range(i)
@@ -401,5 +402,40 @@ fn the_lists_around_some_particles_hold_their_neighbours_by_tree_and_grid() {
                 assert_eq!(around.grad_j[k], around.grad_i[back]);
             }
         }
+    }
+}
+
+#[test]
+fn particles_kept_apart_list_no_pair_of_two_of_them() {
+    let (grid, sp, sh) = clumpy_isolated_sorted(3000);
+    let tree = NeighbourTree::build(&sp, &sh);
+    let kern = crate::kernels::KernelEval::<crate::kernels::CubicSpline>::new(3);
+    // A third of the particles are another rank's copies; some of every kind are rated.
+    let apart: Vec<bool> = (0..sp.len()).map(|i| i % 3 == 1).collect();
+    let rated: Vec<bool> = (0..sp.len()).map(|i| i % 5 < 2).collect();
+    for search in [Search::Grid(&grid), Search::Tree(&tree)] {
+        let mut free = PairList::default();
+        let near_free = free.rebuild_around(search, &sp, &sh, &rated, None, &kern);
+        let mut kept = PairList::default();
+        let near_kept = kept.rebuild_around(search, &sp, &sh, &rated, Some(&apart), &kern);
+        let mut between = 0;
+        for i in 0..sp.len() {
+            // The unrestricted list less its entries between two apart particles.
+            let want: Vec<(u32, u16, f64)> = free
+                .range(i)
+                .filter(|&k| !(apart[i] && apart[free.neighbours[k] as usize]))
+                .map(|k| (free.neighbours[k], free.images[k], free.grad_i[k]))
+                .collect();
+            between += free.range(i).len() - want.len();
+            let got: Vec<(u32, u16, f64)> = kept
+                .range(i)
+                .map(|k| (kept.neighbours[k], kept.images[k], kept.grad_i[k]))
+                .collect();
+            assert_eq!(got, want, "row {i}");
+            if !apart[i] {
+                assert_eq!(near_kept[i], near_free[i], "row {i}");
+            }
+        }
+        assert!(between > 1000, "the case has pairs between apart particles");
     }
 }

@@ -425,8 +425,10 @@ fn solve_pairs<L: LimiterRule>(
                     continue;
                 }
                 let slot = fluxes.next().expect("one slot per owned pair");
-                // With individual steps only the pairs of active particles.
-                if !(a.rated[i] || a.rated[j]) {
+                // With individual steps only the pairs of active particles;
+                // on ranks none between two halo rows (no rates of theirs are
+                // taken here).
+                if !(a.rated[i] || a.rated[j]) || (a.halo[i] && a.halo[j]) {
                     continue;
                 }
                 let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));

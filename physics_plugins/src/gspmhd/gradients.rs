@@ -71,8 +71,9 @@ pub fn compute_gradients(
         .into_par_iter()
         .with_min_len(64)
         .map(|i| {
-            // Only these have lists of all their neighbours.
-            if arr.rated[i] || arr.frozen[i] {
+            // Only these have lists of all their neighbours; a halo row's
+            // come from its owner (`share_gradients`).
+            if (arr.rated[i] || arr.frozen[i]) && !arr.halo[i] {
                 gradient_of(&arr, state, i, domain.dim)
             } else {
                 PrimitiveGradient::default()

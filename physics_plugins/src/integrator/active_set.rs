@@ -88,8 +88,8 @@ pub struct ActiveSet {
 /// the particles it touches only (a sub-step costs what it touches, not N).
 #[derive(Resource, Default)]
 pub(crate) struct KickSums {
-    /// The fluid particles with a list ([`near`](ParticleArrays::near)), in
-    /// sorted order: the ones kicked.
+    /// The own fluid particles with a list ([`near`](ParticleArrays::near)),
+    /// in sorted order: the ones kicked (a halo row's kicks are its owner's).
     pub rows: Vec<u32>,
     /// The place in `rows` of sorted particle s (stale for the others).
     pub slot: Vec<u32>,
@@ -98,11 +98,17 @@ pub(crate) struct KickSums {
 }
 
 impl KickSums {
-    /// Empty sums for this evaluation's near fluid particles.
+    /// Whether sorted particle s is kicked this evaluation: an own fluid
+    /// particle with a list.
+    pub fn kicked(a: &ParticleArrays, s: usize) -> bool {
+        a.near[s] && !a.frozen[s] && !a.halo[s]
+    }
+
+    /// Empty sums for this evaluation's kicked particles.
     pub fn reset(&mut self, a: &ParticleArrays) {
         self.rows.clear();
         self.rows
-            .extend((0..a.len() as u32).filter(|&s| a.near[s as usize] && !a.frozen[s as usize]));
+            .extend((0..a.len() as u32).filter(|&s| Self::kicked(a, s as usize)));
         self.slot.resize(a.len(), u32::MAX);
         for (k, &s) in self.rows.iter().enumerate() {
             self.slot[s as usize] = k as u32;

@@ -545,7 +545,7 @@ fn assign_steps(
     let short: Vec<bool> = (0..n)
         .into_par_iter()
         .with_min_len(1024)
-        .map(|i| set_now.active[i] && set_now.any_shortfall(&arr.pairs, i))
+        .map(|i| set_now.active[i] && own(i) && set_now.any_shortfall(&arr.pairs, i))
         .collect();
     set.short = short;
     sums.reset(&arr);
@@ -576,7 +576,7 @@ fn apply_kicks(
     // Only the near particles' bins can have changed (the active ones and
     // the neighbours they woke).
     sorted.for_each_mut_where(
-        |arr, s| arr.near[s],
+        KickSums::kicked,
         |_, s, (mut hs, mut tb, mut e)| {
             let before = *hs;
             let k = sums.slot[s] as usize;

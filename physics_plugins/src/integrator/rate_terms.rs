@@ -399,8 +399,10 @@ impl<T> Default for KeptRates<T> {
     }
 }
 
+/// Whether this rank evaluates the term's rates of particle i (never of a
+/// halo row: its owner does, and its kicks are its owner's).
 fn evaluated<T: RateTerm>(a: &ParticleArrays, i: usize) -> bool {
-    a.rated[i] && (T::EVALUATES_BOUNDARY || !a.frozen[i])
+    a.rated[i] && !a.halo[i] && (T::EVALUATES_BOUNDARY || !a.frozen[i])
 }
 
 /// Where [`RateTerm::rates_keeping`] puts the part of pair-list entry `kk` of
@@ -635,17 +637,11 @@ fn kick<T: RateTerm>(
         });
     }
     let Some(mut ledger) = ledger else { return };
-    // Summed exactly over the own particles of every rank (a halo row's
-    // kicks are its owner's).
-    let own: ExactSum = rows
-        .iter()
-        .zip(&booked)
-        .filter(|(i, _)| !a.halo[**i as usize])
-        .map(|(_, b)| b[0] + b[1])
-        .collect();
+    // Summed exactly over the own particles of every rank (the kicked rows).
+    let own: ExactSum = booked.iter().map(|b| b[0] + b[1]).collect();
     ledger.removed += ranks.total(&own);
     sorted.for_each_mut_where(
-        |a, i| a.near[i] && !a.frozen[i],
+        KickSums::kicked,
         |_, i, mut opened| {
             let [close, open] = booked[slot[i] as usize];
             // An active particle's state now holds all but this opening half.
@@ -678,7 +674,12 @@ fn limit_particles<T: RateTerm>(
     set: Res<ActiveSet>,
     mut limits: ResMut<ParticleStepLimits>,
 ) {
-    for i in set.rows.iter().map(|&i| i as usize) {
+    for i in set
+        .rows
+        .iter()
+        .map(|&i| i as usize)
+        .filter(|&i| !arr.halo[i])
+    {
         let dt = T::step_limit(&p, &arr, i);
         if dt.is_finite() {
             limits.propose(i, dt);
