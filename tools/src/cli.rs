@@ -103,10 +103,11 @@ pub fn main() -> ExitCode {
         Ok(r) => r,
         Err(f) => return fail(f),
     };
-    if crate::ranks::ranks().is_some() && cli.command.is_some() {
+    let on_ranks = matches!(cli.command, None | Some(Command::Bench(_)));
+    if crate::ranks::ranks().is_some() && !on_ranks {
         return fail(Failure::input(
-            "only a run (--problem, --ic or --resume) runs on several ranks; \
-             run the subcommands as one process",
+            "only a run (--problem, --ic or --resume) and `engine bench` run on \
+             several ranks; run the other subcommands as one process",
         ));
     }
     // SIGINT/SIGTERM, for the commands that run simulations or relax a glass:

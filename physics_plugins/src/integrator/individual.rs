@@ -575,21 +575,18 @@ fn apply_kicks(
 ) {
     // Only the near particles' bins can have changed (the active ones and
     // the neighbours they woke).
-    sorted.for_each_mut_where(
-        KickSums::kicked,
-        |_, s, (mut hs, mut tb, mut e)| {
-            let before = *hs;
-            let k = sums.slot[s] as usize;
-            let mut both = sums.close[k];
-            both += sums.open[k];
-            *hs = plus(&before, both, 1.0);
-            if set.active[s] {
-                tb.base = plus(&before, sums.close[k], 1.0);
-                e.set(&tb.base);
-            }
-            tb.bin = bins.bin[s];
-            tb.last = bins.last[s];
-            tb.next = bins.next[s];
-        },
-    );
+    sorted.for_each_mut_where(KickSums::kicked, |_, s, (mut hs, mut tb, mut e)| {
+        let before = *hs;
+        let k = sums.slot[s] as usize;
+        let mut both = sums.close[k];
+        both += sums.open[k];
+        *hs = plus(&before, both, 1.0);
+        if set.active[s] {
+            tb.base = plus(&before, sums.close[k], 1.0);
+            e.set(&tb.base);
+        }
+        tb.bin = bins.bin[s];
+        tb.last = bins.last[s];
+        tb.next = bins.next[s];
+    });
 }

@@ -640,18 +640,15 @@ fn kick<T: RateTerm>(
     // Summed exactly over the own particles of every rank (the kicked rows).
     let own: ExactSum = booked.iter().map(|b| b[0] + b[1]).collect();
     ledger.removed += ranks.total(&own);
-    sorted.for_each_mut_where(
-        KickSums::kicked,
-        |_, i, mut opened| {
-            let [close, open] = booked[slot[i] as usize];
-            // An active particle's state now holds all but this opening half.
-            opened.0 = if set.active[i] {
-                open
-            } else {
-                opened.0 + close + open
-            };
-        },
-    );
+    sorted.for_each_mut_where(KickSums::kicked, |_, i, mut opened| {
+        let [close, open] = booked[slot[i] as usize];
+        // An active particle's state now holds all but this opening half.
+        opened.0 = if set.active[i] {
+            open
+        } else {
+            opened.0 + close + open
+        };
+    });
 }
 
 fn limit_global<T: RateTerm>(

@@ -17,10 +17,16 @@
 //!   fixed number of steps and also report `divb_mean` and the density along
 //!   the diagonal (gridded 256², in the JSON), and the L1 difference of the
 //!   two profiles when both ran.
+//!
+//! Under `mpiexec -n R engine bench …` (feature `mpi`) the fixed-step cases
+//! run on R ranks × the given threads each: the updates are every rank's,
+//! the wall time the slowest rank's, the CPU time every rank's (MPI's
+//! waits poll, so it counts them too).
 
 use crate::Failure;
 use crate::cli::with_threads;
 use crate::gridding::{GridSpec, grid_fields};
+use crate::ranks::{is_first, ranks};
 use clap::Args;
 use spmhd_engine::params::{ParamValue, Params};
 use spmhd_engine::prelude::{
@@ -187,10 +193,23 @@ fn profile_l1(a: &[f64], b: &[f64]) -> f64 {
 pub fn run(a: &BenchArgs) -> Result<(), Failure> {
     let mut results = Vec::new();
     let mut profiles: Vec<(&str, usize, Flow)> = Vec::new();
-    println!(
-        "{:<16} {:>7} {:>9} {:>10} {:>12} {:>16} {:>17}",
-        "case", "threads", "particles", "neighbours", "updates", "updates/cpu_s", "updates/wall_s"
-    );
+    let rank_count = ranks().map_or(1, |r| r.size());
+    if is_first() {
+        println!(
+            "{:<16} {:>7} {:>9} {:>10} {:>12} {:>16} {:>17}",
+            "case",
+            if rank_count > 1 {
+                "ranks×t"
+            } else {
+                "threads"
+            },
+            "particles",
+            "neighbours",
+            "updates",
+            "updates/cpu_s",
+            "updates/wall_s"
+        );
+    }
     for name in &a.cases {
         let case = CASES.iter().find(|c| c.name == name).ok_or_else(|| {
             Failure::input(format!(
@@ -198,20 +217,29 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
                 CASES.map(|c| c.name).join(", ")
             ))
         })?;
+        if case.to_end && rank_count > 1 {
+            return Err(Failure::input(format!(
+                "bench case '{name}' runs to TEnd and compares profiles on one process; \
+                 on several ranks only the fixed-step cases run (alfven2d, box3d, ot3d_slab)"
+            )));
+        }
         for &threads in &a.threads {
             let cost = if a.set.is_empty() {
                 format!("{} on a 2-core machine", case.cost(threads))
             } else {
                 "sizes changed by --set".to_string()
             };
-            eprintln!("bench: {} on {threads} thread(s), {cost}", case.name);
+            if is_first() {
+                eprintln!("bench: {} on {threads} thread(s), {cost}", case.name);
+            }
             let params =
                 params_of(case, &a.set)?.with("IO", "OutputFileNumber", ParamValue::Int(1))?;
             let steps = a.steps;
             let problem = crate::commands::run::find_problem(case.problem)?;
             let to_end = case.to_end;
             let r = with_threads(Some(threads), move || -> Result<_, Failure> {
-                let mut sim = crate::app::catalogue().simulation(problem, params);
+                let sim = crate::app::catalogue().simulation(problem, params);
+                let mut sim = crate::commands::run::on_ranks(sim);
                 if to_end {
                     let s = sim.run(Output::None, &mut Silent)?;
                     let updates = s.json["particle_updates"].as_u64().unwrap_or(0);
@@ -238,14 +266,41 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
                 let wall = wall0.elapsed().as_secs_f64();
                 let updates = sim.world().resource::<WorkCounters>().particle_updates - updates0;
                 let arr = sim.world().resource::<ParticleArrays>();
-                let neighbours = arr.pairs.total_pairs() as f64 / arr.len() as f64;
-                Ok((arr.len(), neighbours, updates, cpu, wall, None))
+                // On ranks: every rank's own particles, updates and CPU, the slowest wall.
+                let own = (0..arr.len()).filter(|&i| !arr.halo[i]);
+                let n = own.clone().count() as u64;
+                let pairs = own.map(|i| arr.pairs.range(i).len() as u64).sum::<u64>();
+                Ok(match ranks() {
+                    Some(r) => {
+                        let n = r.total(n);
+                        let neighbours = r.total(pairs) as f64 / n as f64;
+                        let cpu = r.gather(&[cpu]).iter().sum();
+                        let (updates, wall) = (r.total(updates), r.max(wall));
+                        (n as usize, neighbours, updates, cpu, wall, None)
+                    }
+                    None => (
+                        n as usize,
+                        pairs as f64 / n as f64,
+                        updates,
+                        cpu,
+                        wall,
+                        None,
+                    ),
+                })
             })??;
             let (n, neighbours, updates, cpu, wall, flow) = r;
+            if !is_first() {
+                continue;
+            }
+            let threads_shown = if rank_count > 1 {
+                format!("{rank_count}×{threads}")
+            } else {
+                threads.to_string()
+            };
             println!(
                 "{:<16} {:>7} {:>9} {:>10.1} {:>12} {:>16.4e} {:>17.4e}",
                 case.name,
-                threads,
+                threads_shown,
                 n,
                 neighbours,
                 updates,
@@ -253,7 +308,7 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
                 updates as f64 / wall
             );
             let mut row = serde_json::json!({
-                "case": case.name, "threads": threads, "particles": n,
+                "case": case.name, "threads": threads, "ranks": rank_count, "particles": n,
                 "neighbours_per_particle": neighbours,
                 "particle_updates": updates,
                 "cpu_seconds": cpu, "wall_seconds": wall,
@@ -285,7 +340,7 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
             );
         }
     }
-    if let Some(path) = &a.json {
+    if let Some(path) = a.json.as_ref().filter(|_| is_first()) {
         let text = serde_json::to_string_pretty(&results).expect("serialises");
         std::fs::write(path, text + "\n")
             .map_err(|e| Failure::run(format!("cannot write {}: {e}", path.display())))?;

@@ -100,7 +100,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
 }
 
 /// The simulation on this process's ranks, if it has several.
-fn on_ranks(mut sim: Simulation) -> Simulation {
+pub(crate) fn on_ranks(mut sim: Simulation) -> Simulation {
     if let Some(r) = ranks() {
         sim.world_mut().insert_resource(r.clone());
     }
