@@ -12,5 +12,5 @@ pub mod writer;
 pub use energy_log::EnergyLog;
 pub use point_cloud::TOPIC_POINT_CLOUD;
 pub use reader::{FrameChoice, ReadError, Recording};
-pub use snapshot::{Column, SNAPSHOT_ENCODING, Snapshot, collect_snapshot};
+pub use snapshot::{Column, FrameHeader, SNAPSHOT_ENCODING, Snapshot, collect_snapshot};
 pub use writer::{RecordingWriter, TOPIC_DIAGNOSTICS, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};

@@ -3,7 +3,7 @@
 //! resumes from ([`Recording::restore_point`]).
 
 use super::scan::{self, Damage, Ending};
-use super::{Snapshot, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};
+use super::{FrameHeader, Snapshot, TOPIC_RUN_INFO, TOPIC_SNAPSHOT};
 use crate::domain::Domain;
 use crate::kernels::KernelKind;
 use crate::params::{ParamSchema, Params};
@@ -43,6 +43,8 @@ pub struct Recording {
     salvage: bool,
     /// The damaged stretches skipped when opened with `salvage`.
     pub damage: Vec<Damage>,
+    /// Snapshots readable (counted when opened).
+    frame_count: usize,
 }
 
 /// Which snapshot(s) a command works on: `--frame N|last|all`.
@@ -94,6 +96,7 @@ impl Recording {
             complete: true,
             salvage,
             damage: Vec::new(),
+            frame_count: 0,
         };
         let mut info = None;
         let mut frames = 0usize;
@@ -132,6 +135,7 @@ impl Recording {
             );
         }
         rec.damage = walk.damage;
+        rec.frame_count = frames;
         rec.info = info.ok_or_else(|| {
             if !rec.complete {
                 return ReadError::new(format!(
@@ -178,6 +182,21 @@ impl Recording {
             Ok::<bool, ReadError>(true)
         })?;
         Ok(n)
+    }
+
+    /// Every snapshot's time, step and particle count (headers only).
+    pub fn frame_headers(&self) -> Result<Vec<FrameHeader>, ReadError> {
+        let mut out = Vec::new();
+        self.for_each_message(|topic, bytes| {
+            if topic == TOPIC_SNAPSHOT {
+                out.push(
+                    Snapshot::decode_header(bytes)
+                        .map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))?,
+                );
+            }
+            Ok(true)
+        })?;
+        Ok(out)
     }
 
     /// Every snapshot, decoded.
@@ -237,26 +256,53 @@ impl Recording {
             .collect()
     }
 
+    /// The number of snapshots (frames) the recording holds.
+    pub fn frame_count(&self) -> usize {
+        self.frame_count
+    }
+
     fn frames_unchecked(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, ReadError> {
-        let all = self.snapshots()?;
-        let n = all.len();
+        let n = self.frame_count;
         if n == 0 {
             return Err(ReadError::new(format!(
                 "'{}' holds no snapshot",
                 self.path.display()
             )));
         }
-        Ok(match choice {
-            FrameChoice::All => all.into_iter().enumerate().collect(),
-            FrameChoice::Last => vec![(n - 1, all.into_iter().last().unwrap())],
-            FrameChoice::Index(i) if i < n => vec![(i, all.into_iter().nth(i).unwrap())],
+        let wanted = match choice {
+            FrameChoice::All => return Ok(self.snapshots()?.into_iter().enumerate().collect()),
+            FrameChoice::Last => n - 1,
+            FrameChoice::Index(i) if i < n => i,
             FrameChoice::Index(i) => {
                 return Err(ReadError::new(format!(
                     "--frame {i}: the recording has frames 0..{}",
                     n - 1
                 )));
             }
-        })
+        };
+        // Only the chosen one is decoded: a long run's frames together need
+        // not fit in memory (a 3e5 collapse's 40 frames took 14 GB).
+        let (mut index, mut chosen) = (0, None);
+        self.for_each_message(|topic, bytes| {
+            if topic != TOPIC_SNAPSHOT {
+                return Ok(true);
+            }
+            if index == wanted {
+                let snap = Snapshot::decode(bytes)
+                    .map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))?;
+                chosen = Some(snap);
+                return Ok(false);
+            }
+            index += 1;
+            Ok::<bool, ReadError>(true)
+        })?;
+        let snap = chosen.ok_or_else(|| {
+            ReadError::new(format!(
+                "'{}' changed while it was read: frame {wanted} is gone",
+                self.path.display()
+            ))
+        })?;
+        Ok(vec![(wanted, snap)])
     }
 
     pub fn problem(&self) -> &str {

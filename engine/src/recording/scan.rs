@@ -13,6 +13,7 @@
 //! [`Ending::Corrupt`], with the byte offset of the record.
 
 use mcap::records::{Record, op};
+use std::borrow::Cow;
 use std::collections::HashMap;
 
 /// How the walk over a file ended.
@@ -58,15 +59,20 @@ fn u64_at(data: &[u8], at: usize) -> u64 {
 }
 
 /// A chunk's records, decompressed and checked against its size and CRC.
-/// The output grows with what the data really holds (a damaged size field
-/// asks for no allocation of its own).
+/// The output is sized for the header's size up to 32× the compressed bytes
+/// (a damaged size field asks for no more) and grows with what the data
+/// really holds: one allocation for a snapshot's chunk of ~10⁸ bytes, not a
+/// doubling series of copies.
 fn chunk_records(
     header: &mcap::records::ChunkHeader,
     compressed: &[u8],
 ) -> Result<Vec<u8>, String> {
     use std::io::Read;
     let want = header.uncompressed_size;
-    let mut out = Vec::new();
+    let bound = (compressed.len() as u64)
+        .saturating_mul(32)
+        .saturating_add(64);
+    let mut out = Vec::with_capacity(usize::try_from(want.min(bound)).unwrap_or(0));
     match header.compression.as_str() {
         "" => out.extend_from_slice(compressed),
         "zstd" => {
@@ -94,25 +100,39 @@ fn chunk_records(
     Ok(out)
 }
 
-/// The messages of one chunk (topic by channel id), fully checked before
-/// they are returned.
-fn chunk_messages(
-    header: mcap::records::ChunkHeader,
-    compressed: &[u8],
+/// A message of a chunk: its channel id and its bytes (borrowed from the
+/// chunk's decompressed records).
+type ChunkMessage<'r> = (u16, Cow<'r, [u8]>);
+
+/// The messages of one chunk's decompressed `records` (topic by channel
+/// id), borrowed from them, all parsed before they are returned.
+fn chunk_messages<'r>(
+    records: &'r [u8],
     channels: &mut HashMap<u16, String>,
-) -> Result<Vec<(u16, Vec<u8>)>, String> {
-    let records = chunk_records(&header, compressed)?;
+) -> Result<Vec<ChunkMessage<'r>>, String> {
     let mut out = Vec::new();
-    for record in mcap::read::LinearReader::sans_magic(&records) {
+    for record in mcap::read::LinearReader::sans_magic(records) {
         match record.map_err(|e| e.to_string())? {
             Record::Channel(c) => {
                 channels.insert(c.id, c.topic);
             }
-            Record::Message { header, data } => out.push((header.channel_id, data.into_owned())),
+            Record::Message { header, data } => out.push((header.channel_id, data)),
             _ => {}
         }
     }
     Ok(out)
+}
+
+/// A chunk's messages, decompressed and checked ([`chunk_records`], [`chunk_messages`]).
+fn with_chunk_messages<T>(
+    header: &mcap::records::ChunkHeader,
+    compressed: &[u8],
+    channels: &mut HashMap<u16, String>,
+    f: impl FnOnce(&HashMap<u16, String>, Vec<ChunkMessage<'_>>) -> T,
+) -> Result<T, String> {
+    let records = chunk_records(header, compressed)?;
+    let messages = chunk_messages(&records, channels)?;
+    Ok(f(channels, messages))
 }
 
 /// Calls `f(topic, data)` for every message of `data` in file order until it
@@ -181,16 +201,21 @@ pub fn walk<E>(
                         framed: true,
                     }),
                     Ok(Record::Chunk { header, data: c }) => {
-                        match chunk_messages(header, &c, &mut channels) {
-                            Ok(messages) => {
-                                let mut go_on = true;
+                        let delivered = with_chunk_messages(
+                            &header,
+                            &c,
+                            &mut channels,
+                            |channels, messages| {
                                 for (id, bytes) in &messages {
-                                    if go_on {
-                                        go_on = deliver(&channels, *id, bytes)?;
+                                    if !deliver(channels, *id, bytes)? {
+                                        return Ok(false);
                                     }
                                 }
-                                Ok((end, go_on))
-                            }
+                                Ok(true)
+                            },
+                        );
+                        match delivered {
+                            Ok(go_on) => Ok((end, go_on?)),
                             Err(why) => Err(Bad {
                                 why: format!("chunk: {why}"),
                                 framed: true,
@@ -314,7 +339,9 @@ fn next_intact_chunk(
             return false;
         };
         match mcap::parse_record(op::CHUNK, &data[p + RECORD_HEAD..end]) {
-            Ok(Record::Chunk { header, data: c }) => chunk_messages(header, &c, channels).is_ok(),
+            Ok(Record::Chunk { header, data: c }) => {
+                with_chunk_messages(&header, &c, channels, |_, _| ()).is_ok()
+            }
             _ => false,
         }
     })

@@ -57,6 +57,14 @@ impl Column {
     }
 }
 
+/// What a listing of frames shows of each ([`Snapshot::decode_header`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameHeader {
+    pub time: f64,
+    pub step: u64,
+    pub particles: usize,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Snapshot {
     pub time: f64,
@@ -164,7 +172,8 @@ impl Snapshot {
         out
     }
 
-    pub fn decode(data: &[u8]) -> Result<Snapshot, String> {
+    /// The JSON header of an encoded snapshot and where its columns start.
+    fn header_of(data: &[u8]) -> Result<(serde_json::Value, usize), String> {
         let bad = |why: &str| format!("not a {SNAPSHOT_ENCODING} message: {why}");
         if data.len() < 4 {
             return Err(bad("too short"));
@@ -175,7 +184,24 @@ impl Snapshot {
             .ok_or_else(|| bad("header truncated"))?;
         let header: serde_json::Value =
             serde_json::from_slice(header_bytes).map_err(|e| bad(&format!("header: {e}")))?;
-        let base = (4 + hlen).div_ceil(8) * 8;
+        Ok((header, (4 + hlen).div_ceil(8) * 8))
+    }
+
+    /// The time, step and particle count of an encoded snapshot, from its
+    /// header alone (a listing of frames decodes no column).
+    pub fn decode_header(data: &[u8]) -> Result<FrameHeader, String> {
+        let (header, _) = Self::header_of(data)?;
+        let bad = |k: &str| format!("not a {SNAPSHOT_ENCODING} message: no '{k}'");
+        Ok(FrameHeader {
+            time: header["time"].as_f64().ok_or_else(|| bad("time"))?,
+            step: header["step"].as_u64().unwrap_or(0),
+            particles: header["n"].as_u64().ok_or_else(|| bad("n"))? as usize,
+        })
+    }
+
+    pub fn decode(data: &[u8]) -> Result<Snapshot, String> {
+        let bad = |why: &str| format!("not a {SNAPSHOT_ENCODING} message: {why}");
+        let (header, base) = Self::header_of(data)?;
         let num = |k: &str| {
             header
                 .get(k)
@@ -201,24 +227,19 @@ impl Snapshot {
                     .as_u64()
                     .ok_or_else(|| bad("field without offset"))? as usize;
             let width = f["shape"].as_array().map(|s| s.len()).unwrap_or(1);
-            let words = |count: usize| -> Result<Vec<[u8; 8]>, String> {
+            let words = |count: usize| -> Result<_, String> {
                 let bytes = data
                     .get(off..off + 8 * count)
                     .ok_or_else(|| bad(&format!("field {name} truncated")))?;
                 Ok(bytes
                     .chunks_exact(8)
-                    .map(|c| c.try_into().unwrap())
-                    .collect())
+                    .map(|c| <[u8; 8]>::try_from(c).expect("8 bytes")))
             };
             let col = match (f["dtype"].as_str(), width) {
-                (Some("<u8"), 1) => {
-                    Column::U64(words(n)?.into_iter().map(u64::from_le_bytes).collect())
-                }
-                (Some("<f8"), 1) => {
-                    Column::F64(words(n)?.into_iter().map(f64::from_le_bytes).collect())
-                }
+                (Some("<u8"), 1) => Column::U64(words(n)?.map(u64::from_le_bytes).collect()),
+                (Some("<f8"), 1) => Column::F64(words(n)?.map(f64::from_le_bytes).collect()),
                 (Some("<f8"), 2) => {
-                    let w: Vec<f64> = words(3 * n)?.into_iter().map(f64::from_le_bytes).collect();
+                    let w: Vec<f64> = words(3 * n)?.map(f64::from_le_bytes).collect();
                     Column::Vec3(
                         w.chunks_exact(3)
                             .map(|c| DVec3::new(c[0], c[1], c[2]))

@@ -39,12 +39,12 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
     if let Some(out) = &a.measure {
         return with_threads(a.threads, || measure(&rec, out))?;
     }
-    let snaps = rec.snapshots()?;
+    let snaps = rec.frame_headers()?;
     let diagnostics = rec.diagnostics_count()?;
     let frames: Vec<serde_json::Value> = snaps
         .iter()
         .enumerate()
-        .map(|(i, s)| serde_json::json!({"index": i, "time": s.time, "step": s.step, "particles": s.n()}))
+        .map(|(i, s)| serde_json::json!({"index": i, "time": s.time, "step": s.step, "particles": s.particles}))
         .collect();
     if a.json {
         let doc = serde_json::json!({
@@ -70,7 +70,10 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
         "frame", "time", "step", "particles"
     );
     for (i, s) in snaps.iter().enumerate() {
-        println!("{:>6} {:>14.6e} {:>8} {:>10}", i, s.time, s.step, s.n());
+        println!(
+            "{:>6} {:>14.6e} {:>8} {:>10}",
+            i, s.time, s.step, s.particles
+        );
     }
     Ok(())
 }
