@@ -184,34 +184,38 @@ impl Recording {
         Ok(n)
     }
 
-    /// Every snapshot's time, step and particle count (headers only).
-    pub fn frame_headers(&self) -> Result<Vec<FrameHeader>, ReadError> {
+    /// A snapshot message's `decode`, its error naming the file.
+    fn decoded<T>(
+        &self,
+        decode: fn(&[u8]) -> Result<T, String>,
+        bytes: &[u8],
+    ) -> Result<T, ReadError> {
+        decode(bytes).map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))
+    }
+
+    /// Every snapshot message, decoded by `decode`, in order.
+    fn each_snapshot<T>(
+        &self,
+        decode: fn(&[u8]) -> Result<T, String>,
+    ) -> Result<Vec<T>, ReadError> {
         let mut out = Vec::new();
         self.for_each_message(|topic, bytes| {
             if topic == TOPIC_SNAPSHOT {
-                out.push(
-                    Snapshot::decode_header(bytes)
-                        .map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))?,
-                );
+                out.push(self.decoded(decode, bytes)?);
             }
             Ok(true)
         })?;
         Ok(out)
     }
 
+    /// Every snapshot's time, step and particle count (headers only).
+    pub fn frame_headers(&self) -> Result<Vec<FrameHeader>, ReadError> {
+        self.each_snapshot(Snapshot::decode_header)
+    }
+
     /// Every snapshot, decoded.
     pub fn snapshots(&self) -> Result<Vec<Snapshot>, ReadError> {
-        let mut out = Vec::new();
-        self.for_each_message(|topic, bytes| {
-            if topic == TOPIC_SNAPSHOT {
-                out.push(
-                    Snapshot::decode(bytes)
-                        .map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))?,
-                );
-            }
-            Ok(true)
-        })?;
-        Ok(out)
+        self.each_snapshot(Snapshot::decode)
     }
 
     /// Calls `f(index, snapshot)` for every snapshot in order, decoding one
@@ -256,11 +260,6 @@ impl Recording {
             .collect()
     }
 
-    /// The number of snapshots (frames) the recording holds.
-    pub fn frame_count(&self) -> usize {
-        self.frame_count
-    }
-
     fn frames_unchecked(&self, choice: FrameChoice) -> Result<Vec<(usize, Snapshot)>, ReadError> {
         let n = self.frame_count;
         if n == 0 {
@@ -288,9 +287,7 @@ impl Recording {
                 return Ok(true);
             }
             if index == wanted {
-                let snap = Snapshot::decode(bytes)
-                    .map_err(|e| ReadError::new(format!("{}: {e}", self.path.display())))?;
-                chosen = Some(snap);
+                chosen = Some(self.decoded(Snapshot::decode, bytes)?);
                 return Ok(false);
             }
             index += 1;

@@ -219,7 +219,7 @@ fn evaluate_field(
     field.potential.clear();
     field.potential.resize(a.len(), 0.0);
     for (&i, f) in sources.iter().zip(results) {
-        if !a.rated[i] || a.halo[i] {
+        if !a.rated[i] {
             continue;
         }
         let g = f.acc + softening_gradient(a, &zeta, i);

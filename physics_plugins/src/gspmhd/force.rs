@@ -425,10 +425,9 @@ fn solve_pairs<L: LimiterRule>(
                     continue;
                 }
                 let slot = fluxes.next().expect("one slot per owned pair");
-                // With individual steps only the pairs of active particles;
-                // on ranks none between two halo rows (no rates of theirs are
-                // taken here).
-                if !(a.rated[i] || a.rated[j]) || (a.halo[i] && a.halo[j]) {
+                // With individual steps only the pairs of active particles
+                // (on ranks the list holds no pair of two halo rows).
+                if !(a.rated[i] || a.rated[j]) {
                     continue;
                 }
                 let dx = image_dx(a.pos[i], a.pos[j], a.grid.shift(code));

@@ -270,23 +270,24 @@ pub fn run(a: &BenchArgs) -> Result<(), Failure> {
                 let own = (0..arr.len()).filter(|&i| !arr.halo[i]);
                 let n = own.clone().count() as u64;
                 let pairs = own.map(|i| arr.pairs.range(i).len() as u64).sum::<u64>();
-                Ok(match ranks() {
-                    Some(r) => {
-                        let n = r.total(n);
-                        let neighbours = r.total(pairs) as f64 / n as f64;
-                        let cpu = r.gather(&[cpu]).iter().sum();
-                        let (updates, wall) = (r.total(updates), r.max(wall));
-                        (n as usize, neighbours, updates, cpu, wall, None)
-                    }
-                    None => (
-                        n as usize,
-                        pairs as f64 / n as f64,
-                        updates,
-                        cpu,
-                        wall,
-                        None,
+                let (n, pairs, updates, cpu, wall) = match ranks() {
+                    Some(r) => (
+                        r.total(n),
+                        r.total(pairs),
+                        r.total(updates),
+                        r.gather(&[cpu]).iter().sum(),
+                        r.max(wall),
                     ),
-                })
+                    None => (n, pairs, updates, cpu, wall),
+                };
+                Ok((
+                    n as usize,
+                    pairs as f64 / n as f64,
+                    updates,
+                    cpu,
+                    wall,
+                    None,
+                ))
             })??;
             let (n, neighbours, updates, cpu, wall, flow) = r;
             if !is_first() {
