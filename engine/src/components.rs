@@ -5,6 +5,11 @@
 //! column and its restore on `--resume`. Plugins add their own per-particle
 //! state as [`ParticleColumn`](crate::store::ParticleColumn)s.
 //!
+//! Fields marked `owner_only` are not sent to another rank's copy of a
+//! particle (its halo row): the shares give it h, ρ and Ω of the density
+//! solve, the EOS computes P and c_s from them, and only the owner evaluates
+//! its rates and ∇·B.
+//!
 //! Units are code units (seed §1.2): B carries no 4π, magnetic pressure is B²/2.
 
 use crate::store::fields::particle_fields;
@@ -28,23 +33,23 @@ particle_fields! {
     /// Smoothing length h. Set as a first guess by the setup; the density system
     /// solves for it together with ρ.
     SmoothingLength(f64) as smoothing_length: ("h");
-    Density(f64) as density: ("rho");
+    Density(f64) as density: ("rho"), owner_only;
     /// Grad-h term Ω of the last density solve (kept for particles a step does
     /// not re-solve, see [`ParticleArrays::near`](crate::particles::ParticleArrays::near)).
     /// Not recorded: the first step after a resume solves every density.
-    GradH(f64) as grad_h: (unrecorded 1.0);
-    Pressure(f64) as pressure: ("P");
-    SoundSpeed(f64) as sound_speed: ("cs");
+    GradH(f64) as grad_h: (unrecorded 1.0), owner_only;
+    Pressure(f64) as pressure: ("P"), owner_only;
+    SoundSpeed(f64) as sound_speed: ("cs"), owner_only;
     /// ∇·B at the particle (difference form), for diagnostics.
-    DivergenceB(f64) as divergence_b: ("divB");
+    DivergenceB(f64) as divergence_b: ("divB"), owner_only;
     /// dv/dt from the last rate evaluation.
-    Acceleration(DVec3) as acceleration: ("acc");
+    Acceleration(DVec3) as acceleration: ("acc"), owner_only;
     /// du/dt from the last rate evaluation.
-    EnergyRate(f64) as energy_rate: ("dudt");
+    EnergyRate(f64) as energy_rate: ("dudt"), owner_only;
     /// dB/dt from the last rate evaluation.
-    InductionRate(DVec3) as induction_rate: ("dBdt");
+    InductionRate(DVec3) as induction_rate: ("dBdt"), owner_only;
     /// dψ/dt from the last rate evaluation.
-    PsiRate(f64) as psi_rate: ("dpsidt");
+    PsiRate(f64) as psi_rate: ("dpsidt"), owner_only;
 }
 
 /// Marks a boundary particle: it is a neighbour in every sum (so walls can be

@@ -7,7 +7,7 @@ use super::split::Decomposition;
 use crate::components::ParticleId;
 use crate::ranks::Ranks;
 use crate::recording::Snapshot;
-use crate::store::transfer;
+use crate::store::transfer::{self, Part};
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
@@ -129,7 +129,7 @@ fn parcels_from<'a>(
         })
 }
 
-/// The parcel of `own[exports[r]]` for each rank r (none for this one).
+/// The halo's parcel of `own[exports[r]]` for each rank r (none for this one).
 fn export_parcels(
     ranks: &Ranks,
     world: &World,
@@ -154,7 +154,7 @@ fn export_parcels(
             Ok(if entities.is_empty() {
                 Vec::new()
             } else {
-                transfer::pack(world, &entities).encode()
+                transfer::pack_part(world, &entities, Part::Halo).encode()
             })
         })
         .collect()
@@ -174,7 +174,7 @@ pub fn despawn_halo(world: &mut World) {
 
 /// Replaces this rank's halo: removes the [`HaloParticle`]s it held, sends
 /// each rank the particles of `own` that [`RankBoxes::exports`] lists for it
-/// (`exports[r]`: indices into `own`), and spawns what the others send as
+/// (`exports[r]`: indices into `own`; their [`Part::Halo`]), and spawns what the others send as
 /// halo particles marked with their owner. Every rank must call it. Returns
 /// the halo's entities: by owner rank, each owner's in its export order.
 /// Bad export lists on any rank are an error on every rank.
@@ -190,7 +190,7 @@ pub fn exchange_halo(
     let mut halo = Vec::new();
     for (r, parcel) in parcels_from(&received, "halo ") {
         let owner = HaloParticle { owner: r as u32 };
-        let arrived = transfer::unpack_with(world, &parcel?, owner)
+        let arrived = transfer::unpack_with(world, &parcel?, Part::Halo, owner)
             .map_err(|e| format!("halo from rank {r}: {e}"))?;
         halo.extend(arrived);
     }
@@ -214,7 +214,7 @@ pub fn refresh_halo(
         let parcel = parcel?;
         let n = parcel.n().min(rest.len());
         let (mine, tail) = rest.split_at(n);
-        transfer::overwrite(world, mine, &parcel)
+        transfer::overwrite(world, mine, &parcel, Part::Halo)
             .map_err(|e| format!("halo from rank {r}: {e}"))?;
         rest = tail;
     }

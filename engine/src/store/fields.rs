@@ -6,11 +6,14 @@
 //! Each entry reads `Component(type) as bundle_field: (recording)`, where the
 //! recording is `("name")` for a field recorded under that column name and
 //! restored from it, or `(unrecorded VALUE)` for one a snapshot does not hold
-//! (restored as VALUE).
+//! (restored as VALUE). An entry ending in `, owner_only` is a field that
+//! another rank's copy of the particle (a halo row, there for its neighbours)
+//! never reads before the step's shares refresh it: it is not sent with the
+//! halo ([`Part::Halo`](super::transfer::Part)), and a halo row holds its default.
 
 /// See the [module documentation](self).
 macro_rules! particle_fields {
-    ($( $(#[$meta:meta])* $Comp:ident($ty:ty) as $field:ident: $rec:tt; )*) => {
+    ($( $(#[$meta:meta])* $Comp:ident($ty:ty) as $field:ident: $rec:tt $(, $only:ident)?; )*) => {
         $(
             $(#[$meta])*
             #[derive(Component, Clone, Copy, Debug, Default)]
@@ -45,14 +48,17 @@ macro_rules! particle_fields {
                 out
             }
 
-            /// Every core field of `entities` (in that order), recorded or not,
-            /// as columns: all a particle needs to go on in another process.
-            /// Recorded fields keep their snapshot names, the others are
-            /// named after their bundle field.
+            /// The core fields of `entities` (in that order) that `part` holds,
+            /// recorded or not, as columns: with [`Part::Whole`](super::transfer::Part)
+            /// all a particle needs to go on in another process. Recorded
+            /// fields keep their snapshot names, the others are named after
+            /// their bundle field.
             pub(crate) fn state_columns(
                 world: &World,
                 entities: &[Entity],
+                part: $crate::store::transfer::Part,
             ) -> Vec<(String, $crate::recording::Column)> {
+                use $crate::store::transfer::Part;
                 // One entity lookup per particle, not one per field.
                 let bundles: Vec<ParticleBundle> = entities
                     .iter()
@@ -63,24 +69,38 @@ macro_rules! particle_fields {
                         }
                     })
                     .collect();
-                vec![$(
-                    (
-                        particle_fields!(@state_name $rec, $field).to_string(),
-                        <$ty as $crate::store::ColumnValue>::column(
-                            bundles.iter().map(|b| b.$field.0).collect(),
-                        ),
-                    ),
-                )*]
+                let mut out = Vec::new();
+                $(
+                    if part == Part::Whole || particle_fields!(@on_halo $($only)?) {
+                        out.push((
+                            particle_fields!(@state_name $rec, $field).to_string(),
+                            <$ty as $crate::store::ColumnValue>::column(
+                                bundles.iter().map(|b| b.$field.0).collect(),
+                            ),
+                        ));
+                    }
+                )*
+                out
             }
 
-            /// The particles of [`state_columns`](Self::state_columns), in their order.
+            /// The particles of [`state_columns`](Self::state_columns) of the
+            /// same `part`, in their order (the fields a halo is not sent:
+            /// their defaults).
             pub(crate) fn all_of_state(
                 s: &$crate::recording::Snapshot,
+                part: $crate::store::transfer::Part,
             ) -> Result<Vec<ParticleBundle>, String> {
-                $( let $field = <$ty as $crate::store::ColumnValue>::of_snapshot(
-                    s,
-                    particle_fields!(@state_name $rec, $field),
-                )?; )*
+                use $crate::store::transfer::Part;
+                use std::borrow::Cow;
+                $( let $field: Cow<[$ty]> =
+                    if part == Part::Whole || particle_fields!(@on_halo $($only)?) {
+                        Cow::Borrowed(<$ty as $crate::store::ColumnValue>::of_snapshot(
+                            s,
+                            particle_fields!(@state_name $rec, $field),
+                        )?)
+                    } else {
+                        Cow::Owned(vec![<$ty>::default(); s.n()])
+                    }; )*
                 Ok((0..s.n())
                     .map(|i| ParticleBundle {
                         $($field: $Comp($field[i]),)*
@@ -114,6 +134,12 @@ macro_rules! particle_fields {
         ));
     };
     (@record (unrecorded $reset:expr), $($rest:tt)*) => {};
+    (@on_halo) => {
+        true
+    };
+    (@on_halo owner_only) => {
+        false
+    };
     (@state_name ($name:literal), $field:ident) => {
         $name
     };

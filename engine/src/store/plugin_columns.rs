@@ -42,6 +42,7 @@ use crate::recording::{Column, Snapshot};
 use crate::restart::{RestoreFrom, restore_particles};
 use crate::run_error::SetupError;
 use crate::schedule::{Setup, SetupSet};
+use crate::store::transfer::Part;
 use bevy_app::App;
 use bevy_ecs::component::Mutable;
 use bevy_ecs::prelude::*;
@@ -102,6 +103,8 @@ type Restore = Box<dyn Fn(&mut World, &[Entity], &Column) -> Result<(), String> 
 struct Entry {
     name: &'static str,
     persistence: Persistence,
+    /// Sent to another rank's copy of the particle (see [`AddParticleColumn::owner_only`]).
+    on_halo: bool,
     attach: fn(&mut World),
     collect: Collect,
     restore: Restore,
@@ -124,20 +127,27 @@ impl PluginColumns {
             .filter(|e| e.persistence != Persistence::Scratch)
     }
 
+    /// The carried columns that `part` holds.
+    fn carried_in(&self, part: Part) -> impl Iterator<Item = &Entry> {
+        self.carried()
+            .filter(move |e| part == Part::Whole || e.on_halo)
+    }
+
     /// Attaches every column to the particles that lack it, and sets each
-    /// carried one of `entities` from the column of that name in `s` (in
-    /// the order of `entities`): the other end of [`moving`](Self::moving)
-    /// for particles that move between processes.
+    /// carried one of `entities` that `part` holds from the column of that
+    /// name in `s` (in the order of `entities`): the other end of
+    /// [`moving`](Self::moving) for particles that move between processes.
     pub(crate) fn attach_and_set(
         &self,
         world: &mut World,
         entities: &[Entity],
         s: &Snapshot,
+        part: Part,
     ) -> Result<(), String> {
         for e in &self.0 {
             (e.attach)(world);
         }
-        for e in self.carried() {
+        for e in self.carried_in(part) {
             let column = s
                 .column(e.name)
                 .ok_or_else(|| format!("the particles came without their column '{}'", e.name))?;
@@ -154,10 +164,15 @@ impl PluginColumns {
             .collect()
     }
 
-    /// Every carried column of `entities` (in that order), for particles
-    /// that move between ranks.
-    pub(crate) fn moving(&self, world: &World, entities: &[Entity]) -> Vec<(String, Column)> {
-        self.carried()
+    /// Every carried column of `entities` (in that order) that `part`
+    /// holds, for particles that move between ranks or refresh their halo.
+    pub(crate) fn moving(
+        &self,
+        world: &World,
+        entities: &[Entity],
+        part: Part,
+    ) -> Vec<(String, Column)> {
+        self.carried_in(part)
             .map(|e| (e.name.to_string(), (e.collect)(world, entities)))
             .collect()
     }
@@ -190,6 +205,15 @@ pub trait AddParticleColumn {
         get: fn(&C) -> V,
         set: fn(&mut C, V),
     ) -> &mut Self;
+
+    /// Marks registered columns that another rank's copy of a particle (a
+    /// halo row, held for its neighbours) never reads, or reads only after
+    /// a share has refreshed it: they stay with their owner and a halo row
+    /// holds their default. Unmarked columns are sent with the halo.
+    ///
+    /// # Panics
+    /// If a name is not a registered column.
+    fn owner_only(&mut self, names: &[&'static str]) -> &mut Self;
 }
 
 impl AddParticleColumn for App {
@@ -224,6 +248,7 @@ impl AddParticleColumn for App {
         columns.0.push(Entry {
             name,
             persistence,
+            on_halo: true,
             attach: attach::<C>,
             collect: Box::new(move |world, entities| {
                 V::column(
@@ -244,6 +269,17 @@ impl AddParticleColumn for App {
                 Ok(())
             }),
         });
+        self
+    }
+
+    fn owner_only(&mut self, names: &[&'static str]) -> &mut Self {
+        let mut columns = self.world_mut().resource_mut::<PluginColumns>();
+        for &name in names {
+            let entry = columns.0.iter_mut().find(|e| e.name == name);
+            entry
+                .unwrap_or_else(|| panic!("owner_only: no particle column is named '{name}'"))
+                .on_halo = false;
+        }
         self
     }
 }

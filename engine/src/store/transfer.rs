@@ -1,10 +1,11 @@
 //! Particles packed to go on in another process (another MPI rank), or to
-//! refresh the copies another process holds of them (its halo): every
-//! core field, recorded or not, the boundary flag and every plugin column
-//! that is not scratch, as the columns of a [`Snapshot`] (whose
-//! [`encode`](Snapshot::encode) gives the bytes to send). Nothing here names a
-//! field: the store's tables do, so a plugin's column travels with no code of
-//! its own.
+//! refresh the copies another process holds of them (its halo), as the
+//! columns of a [`Snapshot`] (whose [`encode`](Snapshot::encode) gives the
+//! bytes to send): a particle that moves takes every core field, recorded or
+//! not, the boundary flag and every plugin column that is not scratch
+//! ([`Part::Whole`]); a halo row gets those of them that are not marked
+//! owner-only ([`Part::Halo`]). Nothing here names a field: the store's
+//! tables do, so a plugin's column travels with no code of its own.
 //!
 //! ```
 //! use spmhd_engine::prelude::*;
@@ -29,9 +30,24 @@ use bevy_ecs::prelude::*;
 /// The name of the boundary flag's column (1 for a [`Frozen`] particle).
 const FROZEN: &str = "frozen";
 
+/// Which of a particle's state a parcel holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// All of it: the particle goes on in another process.
+    Whole,
+    /// What another rank's copy of it (a halo row) reads: every field and
+    /// column not marked owner-only.
+    Halo,
+}
+
 /// The whole state of `entities` (in that order) as snapshot columns.
 pub fn pack(world: &World, entities: &[Entity]) -> Snapshot {
-    let mut columns = ParticleBundle::state_columns(world, entities);
+    pack_part(world, entities, Part::Whole)
+}
+
+/// The `part` of the state of `entities` (in that order) as snapshot columns.
+pub fn pack_part(world: &World, entities: &[Entity], part: Part) -> Snapshot {
+    let mut columns = ParticleBundle::state_columns(world, entities, part);
     columns.push((
         FROZEN.into(),
         Column::U64(
@@ -42,7 +58,7 @@ pub fn pack(world: &World, entities: &[Entity]) -> Snapshot {
         ),
     ));
     if let Some(plugins) = world.get_resource::<PluginColumns>() {
-        columns.extend(plugins.moving(world, entities));
+        columns.extend(plugins.moving(world, entities, part));
     }
     Snapshot {
         time: 0.0,
@@ -56,17 +72,19 @@ pub fn pack(world: &World, entities: &[Entity]) -> Snapshot {
 /// Spawns the particles of a [`pack`]ed parcel, in its order, with every
 /// field and plugin column it carries; returns their entities.
 pub fn unpack(world: &mut World, parcel: &Snapshot) -> Result<Vec<Entity>, String> {
-    unpack_with(world, parcel, ())
+    unpack_with(world, parcel, Part::Whole, ())
 }
 
-/// [`unpack`], each particle spawned with `extra` too (a marker such as a
-/// halo's owner: one archetype move per particle, not two).
+/// [`unpack`] of a parcel of [`pack_part`] with that `part`, each particle
+/// spawned with `extra` too (a marker such as a halo's owner: one archetype
+/// move per particle, not two).
 pub fn unpack_with<X: Bundle + Clone>(
     world: &mut World,
     parcel: &Snapshot,
+    part: Part,
     extra: X,
 ) -> Result<Vec<Entity>, String> {
-    let bundles = ParticleBundle::all_of_state(parcel)?;
+    let bundles = ParticleBundle::all_of_state(parcel, part)?;
     let frozen = match parcel.column(FROZEN) {
         Some(Column::U64(f)) => f.clone(),
         _ => {
@@ -86,15 +104,20 @@ pub fn unpack_with<X: Bundle + Clone>(
             }
         })
         .collect();
-    set_plugin_columns(world, &entities, parcel)?;
+    set_plugin_columns(world, &entities, parcel, part)?;
     Ok(entities)
 }
 
 /// Gives `entities` (as many as the parcel holds, in its order) the state
-/// the parcel carries: for particles held here as copies of another
-/// process's (a halo), refreshed in place.
-pub fn overwrite(world: &mut World, entities: &[Entity], parcel: &Snapshot) -> Result<(), String> {
-    let bundles = ParticleBundle::all_of_state(parcel)?;
+/// a parcel of [`pack_part`] with that `part` carries: for particles held
+/// here as copies of another process's (a halo), refreshed in place.
+pub fn overwrite(
+    world: &mut World,
+    entities: &[Entity],
+    parcel: &Snapshot,
+    part: Part,
+) -> Result<(), String> {
+    let bundles = ParticleBundle::all_of_state(parcel, part)?;
     if bundles.len() != entities.len() {
         return Err(format!(
             "{} particles came for {} places",
@@ -108,20 +131,22 @@ pub fn overwrite(world: &mut World, entities: &[Entity], parcel: &Snapshot) -> R
             .map_err(|_| "a particle to refresh is gone".to_string())?
             .insert(b);
     }
-    set_plugin_columns(world, entities, parcel)
+    set_plugin_columns(world, entities, parcel, part)
 }
 
-/// Every plugin column of `entities` from the parcel (none registered: nothing).
+/// Every plugin column of `entities` that `part` holds from the parcel
+/// (none registered: nothing).
 fn set_plugin_columns(
     world: &mut World,
     entities: &[Entity],
     parcel: &Snapshot,
+    part: Part,
 ) -> Result<(), String> {
     if !world.contains_resource::<PluginColumns>() {
         return Ok(());
     }
     world.resource_scope(|world, columns: Mut<PluginColumns>| {
-        columns.attach_and_set(world, entities, parcel)
+        columns.attach_and_set(world, entities, parcel, part)
     })
 }
 
@@ -135,6 +160,7 @@ mod tests {
 
     crate::particle_column!(struct Carried(f64) as "test.carried");
     crate::particle_column!(struct Rebuilt(u64) as "test.rebuilt");
+    crate::particle_column!(struct Booked(f64) as "test.booked");
 
     /// Every particle's whole state, in id order.
     fn state(world: &mut World) -> Snapshot {
@@ -202,6 +228,41 @@ mod tests {
     }
 
     #[test]
+    fn a_halo_parcel_leaves_the_owner_only_state_behind() {
+        let mut app = App::new();
+        app.add_particle_column::<Carried>(Persistence::Restored)
+            .add_particle_column::<Booked>(Persistence::Restored)
+            .owner_only(&["test.booked"]);
+        let world = app.world_mut();
+        let sent: Vec<Entity> = (0..4u64)
+            .map(|i| {
+                let mut b = ParticleBundle::new(i, 2.0, DVec3::X, DVec3::Y, 3.0, DVec3::Z, 0.1);
+                b.density = Density(5.0);
+                b.acceleration = Acceleration(DVec3::ONE);
+                world.spawn((b, Carried(7.0), Booked(9.0))).id()
+            })
+            .collect();
+        let parcel = pack_part(world, &sent, Part::Halo);
+        for name in ["rho", "acc", "P", "test.booked"] {
+            assert!(parcel.column(name).is_none(), "'{name}' went with the halo");
+        }
+        for name in ["id", "pos", "vel", "u", "B", "psi", "h", "test.carried"] {
+            assert!(parcel.column(name).is_some(), "'{name}' stayed behind");
+        }
+        let bytes = parcel.encode();
+        let back = unpack_with(world, &Snapshot::decode(&bytes).unwrap(), Part::Halo, ()).unwrap();
+        for e in back {
+            assert_eq!(world.get::<Velocity>(e).unwrap().0, DVec3::Y);
+            assert_eq!(world.get::<Carried>(e).unwrap().0, 7.0);
+            assert_eq!(world.get::<Density>(e).unwrap().0, 0.0);
+            assert_eq!(world.get::<Booked>(e).unwrap().0, 0.0);
+        }
+        // A particle that moves takes it all.
+        let whole = pack(world, &sent);
+        assert!(whole.column("rho").is_some() && whole.column("test.booked").is_some());
+    }
+
+    #[test]
     fn copies_refreshed_in_place_take_the_new_state() {
         let mut app = App::new();
         app.add_particle_column::<Carried>(Persistence::Restored);
@@ -216,12 +277,12 @@ mod tests {
         };
         let (old, new) = (spawn(world, 1.0), spawn(world, 2.0));
         let parcel = pack(world, &new);
-        overwrite(world, &old, &parcel).unwrap();
+        overwrite(world, &old, &parcel, Part::Whole).unwrap();
         for e in old {
             assert_eq!(world.get::<InternalEnergy>(e).unwrap().0, 2.0);
             assert_eq!(world.get::<Carried>(e).unwrap().0, 2.0);
         }
-        assert!(overwrite(world, &new[..2], &parcel).is_err());
+        assert!(overwrite(world, &new[..2], &parcel, Part::Whole).is_err());
     }
 
     #[test]

@@ -15,7 +15,9 @@ impl Plugin for IdealGasPlugin {
             Persistence::Carried,
             |p| p.0,
             |p, v| p.0 = v,
-        );
+        )
+        // A halo row's u is shared once its owner has set it.
+        .owner_only(&["eos.initial_pressure"]);
         app.insert_resource(AdiabaticIndex(gamma)).add_systems(
             Step,
             (apply_initial_pressure, ideal_gas_eos)

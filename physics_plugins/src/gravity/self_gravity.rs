@@ -78,6 +78,8 @@ impl Plugin for SelfGravityPlugin {
         .init_resource::<GravityField>()
         .add_particle_column::<GravitationalPotential>(Persistence::Scratch)
         .add_particle_column::<KeptZeta>(Persistence::Restored)
+        // A halo row's ζ is its owner's, shared after it is made.
+        .owner_only(&[KeptZeta::NAME])
         .add_systems(Setup, require_isolated_3d.in_set(SetupSet::Prepare))
         .add_systems(
             Setup,

@@ -45,6 +45,17 @@ pub(super) fn add_systems(app: &mut App) {
         ("gradients.by", b[1]),
         ("gradients.bz", b[2]),
     );
+    // A halo row's gradients are its owner's, shared after they are made.
+    app.owner_only(&[
+        "gradients.rho",
+        "gradients.p",
+        "gradients.vx",
+        "gradients.vy",
+        "gradients.vz",
+        "gradients.bx",
+        "gradients.by",
+        "gradients.bz",
+    ]);
     app.add_systems(
         Step,
         keep_and_recall

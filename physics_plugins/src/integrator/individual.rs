@@ -154,7 +154,19 @@ fn record_particle_state(app: &mut App) {
         Restored,
         |s| s.psi,
         |s, v| s.psi = v,
-    );
+    )
+    // A halo row arrives drifted and predicted by its owner, and only the
+    // owner kicks it: of these, it reads its bin and ticks only.
+    .owner_only(&[
+        "steps.base_vel",
+        "steps.base_u",
+        "steps.base_B",
+        "steps.base_psi",
+        "steps.half_vel",
+        "steps.half_u",
+        "steps.half_B",
+        "steps.half_psi",
+    ]);
 }
 
 const BLOCK_KEYS: [&str; 4] = [

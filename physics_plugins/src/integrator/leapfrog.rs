@@ -50,7 +50,14 @@ impl Plugin for LeapfrogPlugin {
                 Persistence::Carried,
                 |s| s.psi,
                 |s, p| s.psi = p,
-            );
+            )
+            // Only the owner kicks a particle: its halo rows never need it.
+            .owner_only(&[
+                "leapfrog.half_v",
+                "leapfrog.half_u",
+                "leapfrog.half_b",
+                "leapfrog.half_psi",
+            ]);
         if individual {
             super::individual::add_systems(app);
         } else {

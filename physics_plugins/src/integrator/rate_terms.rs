@@ -316,12 +316,14 @@ impl AddRateTerm for App {
                 );
             if individual {
                 let name: &'static str = Box::leak(format!("{}.opened", b.key).into_boxed_str());
+                // Booked by the owner's kicks only.
                 self.add_particle_field::<Opened<T>, f64>(
                     name,
                     Persistence::Restored,
                     |o| o.0,
                     |o, v| o.0 = v,
-                );
+                )
+                .owner_only(&[name]);
             }
         }
         self
