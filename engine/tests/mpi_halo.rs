@@ -130,15 +130,16 @@ fn main() {
         );
     }
 
-    // The owners store the sums; a refresh brings them to the halos.
+    // The owners store the sums (in u: a field the halo reads); a refresh
+    // brings them to the halos.
     for (&e, p) in own.iter().zip(&mine) {
-        world.get_mut::<Density>(e).unwrap().0 = serial[p.id as usize].0;
+        world.get_mut::<InternalEnergy>(e).unwrap().0 = serial[p.id as usize].0;
     }
     collective::refresh_halo(&ranks, world, &own, &exports, &halo).expect("the refresh");
     for (&e, g) in halo.iter().zip(&ghosts) {
-        let rho = world.get::<Density>(e).unwrap().0;
+        let u = world.get::<InternalEnergy>(e).unwrap().0;
         assert_eq!(
-            rho.to_bits(),
+            u.to_bits(),
             serial[g.id as usize].0.to_bits(),
             "refreshed {}",
             g.id
