@@ -274,6 +274,16 @@ impl Simulation {
             .copied()
             .unwrap_or_default();
         let (own_rows, halo_rows) = (r.total(halo.own), r.total(halo.halo));
+        // Every rank's seconds per set, and of them those in collective
+        // calls: where the ranks wait for each other, and for which.
+        let timings = self.world().resource::<crate::step_timing::StepTimings>();
+        let by_rank = |v: &[f64]| -> Vec<serde_json::Value> {
+            r.gather(v)
+                .chunks_exact(v.len())
+                .map(crate::step_timing::StepTimings::named)
+                .collect()
+        };
+        let (sets, waits) = (by_rank(&timings.seconds), by_rank(&timings.collective));
         Some(serde_json::json!({
             "size": r.size(),
             "exchanges": halo.exchanges,
@@ -282,6 +292,8 @@ impl Simulation {
             "bytes_sent": r.total(t.bytes_sent),
             "collective_seconds_rank0": r.gather(&[t.seconds])[0],
             "collective_seconds_max": r.max(t.seconds),
+            "step_set_seconds_by_rank": sets,
+            "step_set_collective_seconds_by_rank": waits,
         }))
     }
 
