@@ -298,7 +298,8 @@ fn collapse_differences(sets: [&'static str; 2]) -> [f64; 4] {
 /// halo, the decomposition of an isolated box and the exported particles
 /// are complete; at the default θ = 0.5 with individual time steps it
 /// differs by the tree's error (the nodes depend on the split), measured
-/// 1.2e-4 of the velocities' rms after 12 steps.
+/// 1.2e-4 of the velocities' rms after 12 steps, and E_tot and E_grav by
+/// 7e-6 of their value.
 #[test]
 fn the_collapse_on_two_and_three_ranks_follows_one_ranks_run() {
     let [dv, dt, de, dg] = collapse_differences([
@@ -313,11 +314,19 @@ fn the_collapse_on_two_and_three_ranks_follows_one_ranks_run() {
         de < 1e-12 && dg < 1e-12,
         "θ = 0.01: E_tot {de:.2e}, E_grav {dg:.2e}"
     );
-    let [dv, dt, ..] =
+    let [dv, dt, de, dg] =
         collapse_differences(["Gravity.OpeningAngle=0.5", "Time.IndividualTimeSteps=true"]);
     assert!(
         dv < 1e-3 && dt < 1e-4,
         "θ = 0.5: velocities {dv:.2e}, t {dt:.2e}"
+    );
+    // The last row is inside a block: the inactive particles' φ is that of
+    // their last evaluation, also for those that changed rank since (measured
+    // 7e-6 for both; 1.8e-3 and 1.1e-2 on 2 and 3 ranks when a particle
+    // that moved lost its φ).
+    assert!(
+        de < 1e-4 && dg < 1e-4,
+        "θ = 0.5: E_tot {de:.2e}, E_grav {dg:.2e}"
     );
     std::fs::remove_file(GLASS.trim_start_matches("Mode.ICFFile=")).ok();
 }

@@ -76,10 +76,13 @@ impl Plugin for SelfGravityPlugin {
             opening_angle: theta,
         })
         .init_resource::<GravityField>()
-        .add_particle_column::<GravitationalPotential>(Persistence::Scratch)
+        // φ of a particle not evaluated this step is its last one's: a
+        // particle that moves to another rank takes it along (E_grav of the
+        // rows inside a block), a halo row needs none.
+        .add_particle_column::<GravitationalPotential>(Persistence::Carried)
         .add_particle_column::<KeptZeta>(Persistence::Restored)
         // A halo row's ζ is its owner's, shared after it is made.
-        .owner_only(&[KeptZeta::NAME])
+        .owner_only(&[GravitationalPotential::NAME, KeptZeta::NAME])
         .add_systems(Setup, require_isolated_3d.in_set(SetupSet::Prepare))
         .add_systems(
             Setup,
