@@ -3,7 +3,8 @@
 //!
 //! * before the gather ([`GatherSet::Exchange`]): particles move to the rank
 //!   of their key range and each rank receives its halo — the others'
-//!   particles within reach of its own, with their whole state;
+//!   particles within reach of its own, with what a neighbour reads of their
+//!   state ([`Part::Halo`](crate::store::transfer::Part));
 //! * after the density ([`StepSet::ShareDensity`]): the owners' solved h, ρ
 //!   and Ω are copied into the halo's rows of the arrays;
 //! * after the gradients ([`StepSet::ShareGradients`]): a scheme copies the

@@ -12,7 +12,8 @@
 //! * [`sorted`]: components by sorted index ([`Sorted`]), for plugins that keep
 //!   per-particle results in a component;
 //! * [`transfer`]: particles packed whole (every core field and plugin
-//!   column) to move to another process, and spawned again from the parcel.
+//!   column) to move to another process, or as much of them as another
+//!   process's copy (a halo row) reads, and spawned again from the parcel.
 //!
 //! The sorted working copy the neighbour loops read is
 //! [`ParticleArrays`](crate::particles::ParticleArrays).
