@@ -58,7 +58,6 @@ macro_rules! particle_fields {
                 entities: &[Entity],
                 part: $crate::store::transfer::Part,
             ) -> Vec<(String, $crate::recording::Column)> {
-                use $crate::store::transfer::Part;
                 // One entity lookup per particle, not one per field.
                 let bundles: Vec<ParticleBundle> = entities
                     .iter()
@@ -71,7 +70,7 @@ macro_rules! particle_fields {
                     .collect();
                 let mut out = Vec::new();
                 $(
-                    if part == Part::Whole || particle_fields!(@on_halo $($only)?) {
+                    if part.holds(particle_fields!(@on_halo $($only)?)) {
                         out.push((
                             particle_fields!(@state_name $rec, $field).to_string(),
                             <$ty as $crate::store::ColumnValue>::column(
@@ -90,20 +89,18 @@ macro_rules! particle_fields {
                 s: &$crate::recording::Snapshot,
                 part: $crate::store::transfer::Part,
             ) -> Result<Vec<ParticleBundle>, String> {
-                use $crate::store::transfer::Part;
-                use std::borrow::Cow;
-                $( let $field: Cow<[$ty]> =
-                    if part == Part::Whole || particle_fields!(@on_halo $($only)?) {
-                        Cow::Borrowed(<$ty as $crate::store::ColumnValue>::of_snapshot(
-                            s,
-                            particle_fields!(@state_name $rec, $field),
-                        )?)
-                    } else {
-                        Cow::Owned(vec![<$ty>::default(); s.n()])
-                    }; )*
+                // None: a field the parcel does not hold (its default).
+                $( let $field: Option<&[$ty]> = if part.holds(particle_fields!(@on_halo $($only)?)) {
+                    Some(<$ty as $crate::store::ColumnValue>::of_snapshot(
+                        s,
+                        particle_fields!(@state_name $rec, $field),
+                    )?)
+                } else {
+                    None
+                }; )*
                 Ok((0..s.n())
                     .map(|i| ParticleBundle {
-                        $($field: $Comp($field[i]),)*
+                        $($field: $Comp($field.map_or_else(Default::default, |v| v[i])),)*
                     })
                     .collect())
             }

@@ -24,6 +24,6 @@ pub mod sorted;
 pub mod transfer;
 pub mod value;
 
-pub use plugin_columns::{AddParticleColumn, ParticleColumn, PluginColumns};
+pub use plugin_columns::{AddParticleColumn, Keeping, ParticleColumn, PluginColumns};
 pub use sorted::Sorted;
 pub use value::ColumnValue;

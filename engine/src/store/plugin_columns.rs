@@ -97,13 +97,43 @@ pub enum Persistence {
     Restored,
 }
 
+/// How the store keeps a column: its [`Persistence`], and whether another
+/// rank's copy of the particle (a halo row, held for its neighbours) is
+/// sent it. A [`Persistence`] alone means sent, which is always correct.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Keeping {
+    pub persistence: Persistence,
+    pub on_halo: bool,
+}
+
+impl Persistence {
+    /// This persistence, for a column that a halo row never reads, or reads
+    /// only after a share has refreshed it: it stays with its owner, and a
+    /// halo row holds its default.
+    pub fn owner_only(self) -> Keeping {
+        Keeping {
+            persistence: self,
+            on_halo: false,
+        }
+    }
+}
+
+impl From<Persistence> for Keeping {
+    fn from(persistence: Persistence) -> Keeping {
+        Keeping {
+            persistence,
+            on_halo: true,
+        }
+    }
+}
+
 type Collect = Box<dyn Fn(&World, &[Entity]) -> Column + Send + Sync>;
 type Restore = Box<dyn Fn(&mut World, &[Entity], &Column) -> Result<(), String> + Send + Sync>;
 
 struct Entry {
     name: &'static str,
     persistence: Persistence,
-    /// Sent to another rank's copy of the particle (see [`AddParticleColumn::owner_only`]).
+    /// Sent to another rank's copy of the particle ([`Persistence::owner_only`]).
     on_halo: bool,
     attach: fn(&mut World),
     collect: Collect,
@@ -129,8 +159,7 @@ impl PluginColumns {
 
     /// The carried columns that `part` holds.
     fn carried_in(&self, part: Part) -> impl Iterator<Item = &Entry> {
-        self.carried()
-            .filter(move |e| part == Part::Whole || e.on_halo)
+        self.carried().filter(move |e| part.holds(e.on_halo))
     }
 
     /// Attaches every column to the particles that lack it, and sets each
@@ -184,10 +213,10 @@ pub trait AddParticleColumn {
     ///
     /// # Panics
     /// If another column already has the name `C::NAME` (a clash between plugins).
-    fn add_particle_column<C: ParticleColumn>(&mut self, persistence: Persistence) -> &mut Self {
+    fn add_particle_column<C: ParticleColumn>(&mut self, keeping: impl Into<Keeping>) -> &mut Self {
         self.add_particle_field::<C, C::Value>(
             C::NAME,
-            persistence,
+            keeping,
             |c| c.value(),
             |c, v| *c = C::from_value(v),
         )
@@ -201,26 +230,17 @@ pub trait AddParticleColumn {
     fn add_particle_field<C: Component<Mutability = Mutable> + Default, V: ColumnValue>(
         &mut self,
         name: &'static str,
-        persistence: Persistence,
+        keeping: impl Into<Keeping>,
         get: fn(&C) -> V,
         set: fn(&mut C, V),
     ) -> &mut Self;
-
-    /// Marks registered columns that another rank's copy of a particle (a
-    /// halo row, held for its neighbours) never reads, or reads only after
-    /// a share has refreshed it: they stay with their owner and a halo row
-    /// holds their default. Unmarked columns are sent with the halo.
-    ///
-    /// # Panics
-    /// If a name is not a registered column.
-    fn owner_only(&mut self, names: &[&'static str]) -> &mut Self;
 }
 
 impl AddParticleColumn for App {
     fn add_particle_field<C: Component<Mutability = Mutable> + Default, V: ColumnValue>(
         &mut self,
         name: &'static str,
-        persistence: Persistence,
+        keeping: impl Into<Keeping>,
         get: fn(&C) -> V,
         set: fn(&mut C, V),
     ) -> &mut Self {
@@ -245,10 +265,14 @@ impl AddParticleColumn for App {
             !columns.names().any(|n| n == name) && !core.contains(&name),
             "two particle columns are named '{name}'"
         );
+        let Keeping {
+            persistence,
+            on_halo,
+        } = keeping.into();
         columns.0.push(Entry {
             name,
             persistence,
-            on_halo: true,
+            on_halo,
             attach: attach::<C>,
             collect: Box::new(move |world, entities| {
                 V::column(
@@ -269,17 +293,6 @@ impl AddParticleColumn for App {
                 Ok(())
             }),
         });
-        self
-    }
-
-    fn owner_only(&mut self, names: &[&'static str]) -> &mut Self {
-        let mut columns = self.world_mut().resource_mut::<PluginColumns>();
-        for &name in names {
-            let entry = columns.0.iter_mut().find(|e| e.name == name);
-            entry
-                .unwrap_or_else(|| panic!("owner_only: no particle column is named '{name}'"))
-                .on_halo = false;
-        }
         self
     }
 }

@@ -40,6 +40,14 @@ pub enum Part {
     Halo,
 }
 
+impl Part {
+    /// Whether a parcel of this part holds a field or column that is sent
+    /// to halo rows (`on_halo`) or not.
+    pub(crate) fn holds(self, on_halo: bool) -> bool {
+        self == Part::Whole || on_halo
+    }
+}
+
 /// The whole state of `entities` (in that order) as snapshot columns.
 pub fn pack(world: &World, entities: &[Entity]) -> Snapshot {
     pack_part(world, entities, Part::Whole)
@@ -231,8 +239,7 @@ mod tests {
     fn a_halo_parcel_leaves_the_owner_only_state_behind() {
         let mut app = App::new();
         app.add_particle_column::<Carried>(Persistence::Restored)
-            .add_particle_column::<Booked>(Persistence::Restored)
-            .owner_only(&["test.booked"]);
+            .add_particle_column::<Booked>(Persistence::Restored.owner_only());
         let world = app.world_mut();
         let sent: Vec<Entity> = (0..4u64)
             .map(|i| {

@@ -12,12 +12,11 @@ impl Plugin for IdealGasPlugin {
         let gamma = app.world().resource::<Params>().f64("Hydro", "Gamma");
         app.add_particle_field::<InitialPressure, f64>(
             "eos.initial_pressure",
-            Persistence::Carried,
+            // A halo row's u is shared once its owner has set it.
+            Persistence::Carried.owner_only(),
             |p| p.0,
             |p, v| p.0 = v,
-        )
-        // A halo row's u is shared once its owner has set it.
-        .owner_only(&["eos.initial_pressure"]);
+        );
         app.insert_resource(AdiabaticIndex(gamma)).add_systems(
             Step,
             (apply_initial_pressure, ideal_gas_eos)

@@ -79,10 +79,9 @@ impl Plugin for SelfGravityPlugin {
         // φ of a particle not evaluated this step is its last one's: a
         // particle that moves to another rank takes it along (E_grav of the
         // rows inside a block), a halo row needs none.
-        .add_particle_column::<GravitationalPotential>(Persistence::Carried)
-        .add_particle_column::<KeptZeta>(Persistence::Restored)
+        .add_particle_column::<GravitationalPotential>(Persistence::Carried.owner_only())
         // A halo row's ζ is its owner's, shared after it is made.
-        .owner_only(&[GravitationalPotential::NAME, KeptZeta::NAME])
+        .add_particle_column::<KeptZeta>(Persistence::Restored.owner_only())
         .add_systems(Setup, require_isolated_3d.in_set(SetupSet::Prepare))
         .add_systems(
             Setup,

@@ -23,7 +23,8 @@ macro_rules! restored {
         $(
             $app.add_particle_field::<KeptGradient, DVec3>(
                 $name,
-                Persistence::Restored,
+                // A halo row's gradients are its owner's, shared after they are made.
+                Persistence::Restored.owner_only(),
                 |g| g.0.$($field)+,
                 |g, v| g.0.$($field)+ = v,
             );
@@ -45,17 +46,6 @@ pub(super) fn add_systems(app: &mut App) {
         ("gradients.by", b[1]),
         ("gradients.bz", b[2]),
     );
-    // A halo row's gradients are its owner's, shared after they are made.
-    app.owner_only(&[
-        "gradients.rho",
-        "gradients.p",
-        "gradients.vx",
-        "gradients.vy",
-        "gradients.vz",
-        "gradients.bx",
-        "gradients.by",
-        "gradients.bz",
-    ]);
     app.add_systems(
         Step,
         keep_and_recall

@@ -119,6 +119,10 @@ pub(super) fn add_systems(app: &mut App) {
 /// one taken inside a block (an interrupt), continues bitwise.
 fn record_particle_state(app: &mut App) {
     use Persistence::Restored;
+    // A halo row arrives drifted and predicted by its owner, and only the
+    // owner kicks it: it reads its bin and ticks, not the base and
+    // half-step state.
+    let owned = Restored.owner_only();
     app.add_particle_field::<TimeBin, u64>(
         "steps.bin",
         Restored,
@@ -129,44 +133,27 @@ fn record_particle_state(app: &mut App) {
     .add_particle_field::<TimeBin, u64>("steps.next", Restored, |t| t.next, |t, v| t.next = v)
     .add_particle_field::<TimeBin, DVec3>(
         "steps.base_vel",
-        Restored,
+        owned,
         |t| t.base.v,
         |t, v| t.base.v = v,
     )
-    .add_particle_field::<TimeBin, f64>("steps.base_u", Restored, |t| t.base.u, |t, v| t.base.u = v)
-    .add_particle_field::<TimeBin, DVec3>(
-        "steps.base_B",
-        Restored,
-        |t| t.base.b,
-        |t, v| t.base.b = v,
-    )
+    .add_particle_field::<TimeBin, f64>("steps.base_u", owned, |t| t.base.u, |t, v| t.base.u = v)
+    .add_particle_field::<TimeBin, DVec3>("steps.base_B", owned, |t| t.base.b, |t, v| t.base.b = v)
     .add_particle_field::<TimeBin, f64>(
         "steps.base_psi",
-        Restored,
+        owned,
         |t| t.base.psi,
         |t, v| t.base.psi = v,
     )
-    .add_particle_field::<HalfStepState, DVec3>("steps.half_vel", Restored, |s| s.v, |s, v| s.v = v)
-    .add_particle_field::<HalfStepState, f64>("steps.half_u", Restored, |s| s.u, |s, v| s.u = v)
-    .add_particle_field::<HalfStepState, DVec3>("steps.half_B", Restored, |s| s.b, |s, v| s.b = v)
+    .add_particle_field::<HalfStepState, DVec3>("steps.half_vel", owned, |s| s.v, |s, v| s.v = v)
+    .add_particle_field::<HalfStepState, f64>("steps.half_u", owned, |s| s.u, |s, v| s.u = v)
+    .add_particle_field::<HalfStepState, DVec3>("steps.half_B", owned, |s| s.b, |s, v| s.b = v)
     .add_particle_field::<HalfStepState, f64>(
         "steps.half_psi",
-        Restored,
+        owned,
         |s| s.psi,
         |s, v| s.psi = v,
-    )
-    // A halo row arrives drifted and predicted by its owner, and only the
-    // owner kicks it: of these, it reads its bin and ticks only.
-    .owner_only(&[
-        "steps.base_vel",
-        "steps.base_u",
-        "steps.base_B",
-        "steps.base_psi",
-        "steps.half_vel",
-        "steps.half_u",
-        "steps.half_B",
-        "steps.half_psi",
-    ]);
+    );
 }
 
 const BLOCK_KEYS: [&str; 4] = [

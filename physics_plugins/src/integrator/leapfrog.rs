@@ -25,39 +25,34 @@ impl Plugin for LeapfrogPlugin {
         let cfl = params.f64("Hydro", "CFL");
         let individual = params.bool("Time", "IndividualTimeSteps");
         // The half-step state lives from the opening kick to the closing one:
-        // a particle that changes rank in between takes it along.
+        // a particle that changes rank in between takes it along. Only the
+        // owner kicks a particle: its halo rows never need it.
+        let carried = Persistence::Carried.owner_only();
         app.insert_resource(Cfl(cfl))
             .add_particle_field::<HalfStepState, DVec3>(
                 "leapfrog.half_v",
-                Persistence::Carried,
+                carried,
                 |s| s.v,
                 |s, v| s.v = v,
             )
             .add_particle_field::<HalfStepState, f64>(
                 "leapfrog.half_u",
-                Persistence::Carried,
+                carried,
                 |s| s.u,
                 |s, u| s.u = u,
             )
             .add_particle_field::<HalfStepState, DVec3>(
                 "leapfrog.half_b",
-                Persistence::Carried,
+                carried,
                 |s| s.b,
                 |s, b| s.b = b,
             )
             .add_particle_field::<HalfStepState, f64>(
                 "leapfrog.half_psi",
-                Persistence::Carried,
+                carried,
                 |s| s.psi,
                 |s, p| s.psi = p,
-            )
-            // Only the owner kicks a particle: its halo rows never need it.
-            .owner_only(&[
-                "leapfrog.half_v",
-                "leapfrog.half_u",
-                "leapfrog.half_b",
-                "leapfrog.half_psi",
-            ]);
+            );
         if individual {
             super::individual::add_systems(app);
         } else {

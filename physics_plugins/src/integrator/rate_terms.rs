@@ -319,11 +319,10 @@ impl AddRateTerm for App {
                 // Booked by the owner's kicks only.
                 self.add_particle_field::<Opened<T>, f64>(
                     name,
-                    Persistence::Restored,
+                    Persistence::Restored.owner_only(),
                     |o| o.0,
                     |o, v| o.0 = v,
-                )
-                .owner_only(&[name]);
+                );
             }
         }
         self
