@@ -76,12 +76,14 @@ pub struct HaloLinks {
     pub reach: f64,
 }
 
-/// This rank's halo over the run: how many exchanges, and the own and halo
-/// particles they summed (the halo fraction, for the cost of a run on more
-/// ranks: docs/notes/distributed_runs.md).
+/// This rank's halo over the run: how many exchanges, how many of them cut
+/// the curve afresh, and the own and halo particles they summed (the halo
+/// fraction, for the cost of a run on more ranks:
+/// docs/notes/distributed_runs.md).
 #[derive(Resource, Clone, Copy, Debug, Default)]
 pub struct HaloStats {
     pub exchanges: u64,
+    pub cuts: u64,
     pub own: u64,
     pub halo: u64,
 }
@@ -268,7 +270,7 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
     let frame = key_frame(ranks, &domain, &pos);
     let keys = frame.keys(&pos);
     let work = particle_work(world, ranks, &own);
-    let d = decompose(ranks, &keys, &work);
+    let d = cut_for_step(world, ranks, &keys, &work);
     let me = ranks.rank();
     let leaving: Vec<(Entity, usize)> = own
         .iter()
@@ -317,14 +319,10 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
         .iter()
         .map(|list| list.iter().map(|&k| entities[k as usize]).collect())
         .collect();
-    let mut stats = world
-        .get_resource::<HaloStats>()
-        .copied()
-        .unwrap_or_default();
+    let mut stats = world.get_resource_or_init::<HaloStats>();
     stats.exchanges += 1;
     stats.own += own.len() as u64;
     stats.halo += came.len() as u64;
-    world.insert_resource(stats);
     world.insert_resource(HaloLinks { sent, came, reach });
     let h_max = own.iter().map(|p| p.3).fold(0.0, f64::max);
     world.insert_resource(SharedGridScale {
@@ -332,6 +330,53 @@ fn exchange(world: &mut World, ranks: &Ranks) -> Result<(), String> {
         particles: ranks.total(own.len() as u64) as usize,
     });
     Ok(())
+}
+
+/// The cut of the last step that made one, kept while it stays balanced
+/// ([`REBALANCE_AT`]): a new cut all-gathers and sorts every particle's key.
+#[derive(Resource, Clone, Debug)]
+pub struct KeptCut(pub super::Decomposition);
+
+/// The imbalance (the largest rank's work over the mean) above which a step
+/// cuts the curve afresh; below it the last cut stays and only the
+/// particles whose keys left their rank's range move. Where the cut lies
+/// changes no result (every sum runs in one process's order), only the
+/// time the ranks take.
+pub const REBALANCE_AT: f64 = 1.03;
+
+/// The kept cut if, with this step's keys and work, no rank holds more than
+/// [`REBALANCE_AT`] times the mean work; otherwise a new balanced cut (kept).
+/// Every rank takes the same decision: it is made from every rank's sums.
+fn cut_for_step(
+    world: &mut World,
+    ranks: &Ranks,
+    keys: &[u64],
+    work: &[f64],
+) -> super::Decomposition {
+    let size = ranks.size();
+    if let Some(kept) = world
+        .get_resource::<KeptCut>()
+        .filter(|k| k.0.ranks() == size)
+    {
+        let mut mine = vec![0.0; size];
+        for (&k, &w) in keys.iter().zip(work) {
+            mine[kept.0.rank_of(k)] += w;
+        }
+        // Row q: rank q's work by the rank that will hold it.
+        let all = ranks.gather(&mine);
+        let sums: Vec<f64> = (0..size)
+            .map(|r| (0..size).map(|q| all[q * size + r]).sum())
+            .collect();
+        let mean = sums.iter().sum::<f64>() / size as f64;
+        let largest = sums.iter().copied().fold(0.0, f64::max);
+        if largest <= REBALANCE_AT * mean {
+            return kept.0.clone();
+        }
+    }
+    let d = decompose(ranks, keys, work);
+    world.insert_resource(KeptCut(d.clone()));
+    world.get_resource_or_init::<HaloStats>().cuts += 1;
+    d
 }
 
 /// Each own particle's work for the cut (see [`EvaluationRate`]).
@@ -443,4 +488,48 @@ pub fn agree_on_timestep(ranks: Res<Ranks>, mut limit: ResMut<TimestepLimit>) {
 pub fn drop_halo(world: &mut World) {
     despawn_halo(world);
     world.remove_resource::<HaloLinks>();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ranks::threads::ThreadRanks;
+
+    /// Each of two thread-ranks holds 100 particles of keys 100r..100r+99;
+    /// `heavy` multiplies rank 0's work. Returns each rank's cuts made so
+    /// far and the cut's rank of key 70 after each of three steps.
+    fn three_steps(heavy: [f64; 3]) -> Vec<Vec<(u64, usize)>> {
+        let handles: Vec<_> = ThreadRanks::set(2)
+            .into_iter()
+            .map(|ranks| {
+                std::thread::spawn(move || {
+                    let mut world = World::new();
+                    let me = ranks.rank() as u64;
+                    let keys: Vec<u64> = (100 * me..100 * me + 100).collect();
+                    heavy
+                        .iter()
+                        .map(|&f| {
+                            let w = if me == 0 { f } else { 1.0 };
+                            let d = cut_for_step(&mut world, &ranks, &keys, &vec![w; 100]);
+                            (world.resource::<HaloStats>().cuts, d.rank_of(70))
+                        })
+                        .collect()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    }
+
+    #[test]
+    fn a_cut_is_kept_while_balanced_and_made_afresh_when_not() {
+        // Balanced: the first step's cut (between the ranks' keys) stays.
+        for rank in three_steps([1.0, 1.0, 1.02]) {
+            assert_eq!(rank, vec![(1, 0), (1, 0), (1, 0)]);
+        }
+        // Rank 0's work tripled in the third step: a new cut (near key 67)
+        // moves its last keys to rank 1, on both ranks alike.
+        for rank in three_steps([1.0, 1.0, 3.0]) {
+            assert_eq!(rank, vec![(1, 0), (1, 0), (2, 1)]);
+        }
+    }
 }

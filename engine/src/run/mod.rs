@@ -287,6 +287,7 @@ impl Simulation {
         Some(serde_json::json!({
             "size": r.size(),
             "exchanges": halo.exchanges,
+            "cuts": halo.cuts,
             "halo_fraction": halo_rows as f64 / own_rows.max(1) as f64,
             "collective_calls": t.calls,
             "bytes_sent": r.total(t.bytes_sent),
