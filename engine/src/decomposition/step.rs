@@ -488,6 +488,12 @@ pub fn agree_on_timestep(ranks: Res<Ranks>, mut limit: ResMut<TimestepLimit>) {
 pub fn drop_halo(world: &mut World) {
     despawn_halo(world);
     world.remove_resource::<HaloLinks>();
+    // Each despawn leaves bevy a removal message per component of the
+    // particle, kept until the world's trackers are cleared (an App's
+    // update does it every frame; this engine runs its schedules itself).
+    // Nothing here reads them: cleared once a step, they no longer pile up
+    // (on the 2e4 collapse, a rank's memory grew by ~5 MB a step).
+    world.clear_trackers();
 }
 
 #[cfg(test)]
