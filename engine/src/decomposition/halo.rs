@@ -109,7 +109,7 @@ pub fn domain_boxes(
 /// particles are far from a rank, and one test of its root says so; a
 /// particle near one descends to a box in reach or prunes every branch
 /// (a joined box holds its children and their largest h, so the test of
-/// [`DomainBox::within_reach`] passes for it when it passes for any child).
+/// reach, `DomainBox::within_reach`, passes for it when it passes for any child).
 pub struct RankBoxes {
     boxes: Vec<Vec<DomainBox>>,
     trees: Vec<BoxTree>,

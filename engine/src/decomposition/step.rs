@@ -18,6 +18,11 @@
 //! in the order one process would (the shared grid scale and the sorted
 //! order by cell and id), so its sums — and the run — are bitwise those of
 //! one process.
+//!
+//! [`GatherSet::Exchange`]: crate::schedule::GatherSet::Exchange
+//! [`StepSet::ShareDensity`]: crate::schedule::StepSet::ShareDensity
+//! [`StepSet::ShareGradients`]: crate::schedule::StepSet::ShareGradients
+//! [`TimestepSet::Agree`]: crate::schedule::TimestepSet::Agree
 
 use super::collective::{decompose, despawn_halo, exchange_halo, migrate, rank_boxes};
 use super::{HaloParticle, KeyFrame, domain_boxes};

@@ -1,6 +1,6 @@
 //! The ranks of a distributed run and how they talk: a [`Transport`] moves
-//! bytes between them (MPI in [`mpi`], threads of one process in
-//! [`threads`]), and [`Ranks`] is the resource through which the rest of the
+//! bytes between them (MPI in `mpi`, built with the feature of that name;
+//! threads of one process in [`threads`]), and [`Ranks`] is the resource through which the rest of the
 //! engine reaches it. A run without the resource is one rank.
 //!
 //! Only two collective operations are needed, and everything else (key

@@ -98,7 +98,7 @@ impl TargetBox {
 
 impl Octree {
     /// The boxes of this tree's particles (by input index) for which
-    /// `wanted` holds, [`TARGETS_PER_BOX`] subtree by subtree; none if no
+    /// `wanted` holds, `TARGETS_PER_BOX` subtree by subtree; none if no
     /// particle is wanted. Every group of the tree's walks lies in one.
     pub fn target_boxes(&self, wanted: impl Fn(usize) -> bool) -> Vec<TargetBox> {
         self.subtrees_of(TARGETS_PER_BOX)
