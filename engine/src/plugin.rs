@@ -90,6 +90,7 @@ impl Plugin for CorePlugin {
                 )
                     .run_if(step::distributed),
             )
+            .add_systems(Step, end_frame.after(StepSet::ClosingKick))
             .add_systems(Measure, measure_energies.in_set(MeasureSet::Core));
         for pair in StepSet::ORDER.windows(2) {
             app.configure_sets(Step, pair[1].after(pair[0]));
@@ -149,4 +150,14 @@ impl Plugin for CorePlugin {
 
 fn reset_timestep_limit(mut limit: ResMut<TimestepLimit>) {
     limit.reset();
+}
+
+/// The end of a step, the engine's frame: bevy's trackers are cleared, as an
+/// App's update does every frame (the engine runs its schedules itself).
+/// Each despawn leaves a removal message per component of the entity, kept
+/// until then; nothing reads them, and without this they pile up on every
+/// step that despawns (on ranks each step drops its halo: on the 2e4
+/// collapse a rank's memory grew by ~5 MB a step).
+fn end_frame(world: &mut World) {
+    world.clear_trackers();
 }

@@ -48,9 +48,15 @@ impl Decomposition {
 
     /// Each rank's summed work, in key order.
     pub fn work_per_rank(&self, keys: &[u64], work: &[f64]) -> Vec<f64> {
+        let order = key_order(keys, work);
+        self.work_by_rank(order.iter().map(|&i| (keys[i as usize], work[i as usize])))
+    }
+
+    /// Each rank's summed work of `(key, work)` pairs, in the order given.
+    pub fn work_by_rank(&self, pairs: impl Iterator<Item = (u64, f64)>) -> Vec<f64> {
         let mut sums = vec![0.0; self.ranks()];
-        for i in key_order(keys, work) {
-            sums[self.rank_of(keys[i as usize])] += work[i as usize];
+        for (k, w) in pairs {
+            sums[self.rank_of(k)] += w;
         }
         sums
     }

@@ -363,10 +363,9 @@ fn cut_for_step(
         .get_resource::<KeptCut>()
         .filter(|k| k.0.ranks() == size)
     {
-        let mut mine = vec![0.0; size];
-        for (&k, &w) in keys.iter().zip(work) {
-            mine[kept.0.rank_of(k)] += w;
-        }
+        let mine = kept
+            .0
+            .work_by_rank(keys.iter().copied().zip(work.iter().copied()));
         // Row q: rank q's work by the rank that will hold it.
         let all = ranks.gather(&mine);
         let sums: Vec<f64> = (0..size)
@@ -493,12 +492,6 @@ pub fn agree_on_timestep(ranks: Res<Ranks>, mut limit: ResMut<TimestepLimit>) {
 pub fn drop_halo(world: &mut World) {
     despawn_halo(world);
     world.remove_resource::<HaloLinks>();
-    // Each despawn leaves bevy a removal message per component of the
-    // particle, kept until the world's trackers are cleared (an App's
-    // update does it every frame; this engine runs its schedules itself).
-    // Nothing here reads them: cleared once a step, they no longer pile up
-    // (on the 2e4 collapse, a rank's memory grew by ~5 MB a step).
-    world.clear_trackers();
 }
 
 #[cfg(test)]
